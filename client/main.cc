@@ -1,0 +1,57 @@
+// segfill: the command-line client. main only dispatches to a subcommand;
+// add a command with one line in kCommands.
+#include <iostream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "offline/cli.h"
+#include "offline/commands.h"
+
+namespace {
+
+using segfill::cli::CommandFn;
+
+struct Command {
+  std::string_view name;
+  std::string_view summary;
+  CommandFn run;
+};
+
+constexpr Command kCommands[] = {
+    {"analyze", "segregation analysis of a particle file (CSV or LAMMPS dump)",
+     &segfill::cli::RunAnalyze},
+    {"report", "SVG figures and an HTML page for one or several results", &segfill::cli::RunReport},
+};
+
+void PrintUsage(std::ostream& os) {
+  os << "usage: segfill COMMAND [options]   (segfill COMMAND --help for its options)\n\n"
+        "commands:\n";
+  for (const Command& c : kCommands) {
+    os << "  " << c.name << std::string(12 - std::min<size_t>(c.name.size(), 11), ' ') << c.summary
+       << "\n";
+  }
+  os << "\nexit codes: 0 ok, 1 runtime or server error, 2 usage error, 3 job failed\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty()) {
+    PrintUsage(std::cerr);
+    return segfill::cli::kExitUsage;
+  }
+  if (args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    PrintUsage(std::cout);
+    return segfill::cli::kExitOk;
+  }
+  for (const Command& c : kCommands) {
+    if (args[0] == c.name) {
+      return c.run(std::span<const std::string>(args).subspan(1), std::cout, std::cerr);
+    }
+  }
+  std::cerr << "segfill: unknown command '" << args[0] << "'\n\n";
+  PrintUsage(std::cerr);
+  return segfill::cli::kExitUsage;
+}
