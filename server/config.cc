@@ -1,0 +1,172 @@
+#include "server/config.h"
+
+#include <charconv>
+#include <fstream>
+#include <functional>
+#include <map>
+
+namespace segfill::server {
+namespace {
+
+using Setter = std::function<bool(ServeConfig*, const std::string&)>;
+
+template <typename T>
+bool ParseNumber(const std::string& text, T* out) {
+  if constexpr (std::is_floating_point_v<T>) {
+    try {
+      size_t used = 0;
+      *out = static_cast<T>(std::stod(text, &used));
+      return used == text.size();
+    } catch (...) {
+      return false;
+    }
+  } else {
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), *out);
+    return ec == std::errc() && end == text.data() + text.size();
+  }
+}
+
+template <typename T>
+Setter Number(T CoreOptions::*field, T min) {
+  return [=](ServeConfig* c, const std::string& v) {
+    T x{};
+    if (!ParseNumber(v, &x) || x < min) return false;
+    c->core.*field = x;
+    return true;
+  };
+}
+
+template <typename T>
+Setter LimitNumber(T Limits::*field, T min) {
+  return [=](ServeConfig* c, const std::string& v) {
+    T x{};
+    if (!ParseNumber(v, &x) || x < min) return false;
+    c->core.limits.*field = x;
+    return true;
+  };
+}
+
+Setter Text(std::string ServeConfig::*field) {
+  return [=](ServeConfig* c, const std::string& v) {
+    c->*field = v;
+    return true;
+  };
+}
+
+const std::map<std::string, Setter>& Options() {
+  static const std::map<std::string, Setter> kOptions = {
+      {"db", Text(&ServeConfig::db)},
+      {"data-dir", Text(&ServeConfig::data_dir)},
+      {"listen", Text(&ServeConfig::listen)},
+      {"tls-cert", Text(&ServeConfig::tls_cert)},
+      {"tls-key", Text(&ServeConfig::tls_key)},
+      {"tokens", Text(&ServeConfig::tokens)},
+      {"port-file", Text(&ServeConfig::port_file)},
+      {"workers", Number(&CoreOptions::workers, 1)},
+      {"threads-per-job", Number(&CoreOptions::threads_per_job, 0)},
+      {"checkpoint-interval", Number(&CoreOptions::checkpoint_interval_s, 0.0)},
+      {"progress-interval", Number(&CoreOptions::progress_interval_s, 0.01)},
+      {"max-particles", LimitNumber(&Limits::max_particles, int64_t{1})},
+      {"max-simulated-time", LimitNumber(&Limits::max_simulated_time, 0.0)},
+      {"max-message-bytes", LimitNumber(&Limits::max_message_bytes, int64_t{1024})},
+      {"max-batch-jobs", LimitNumber(&Limits::max_batch_jobs, 1)},
+  };
+  return kOptions;
+}
+
+std::string Trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
+
+Status Set(ServeConfig* config, const std::string& key, const std::string& value,
+           const std::string& where) {
+  const auto it = Options().find(key);
+  if (it == Options().end()) return InvalidArgument(where + "unknown option " + key);
+  if (!it->second(config, value)) {
+    return InvalidArgument(where + "bad value for " + key + ": \"" + value + "\"");
+  }
+  return OkStatus();
+}
+
+Status ReadConfigFile(const std::string& path, ServeConfig* config) {
+  std::ifstream in(path);
+  if (!in) return InvalidArgument("cannot read config file " + path);
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+    line = Trim(line);
+    if (line.empty()) continue;
+    const auto eq = line.find('=');
+    const std::string where = path + ":" + std::to_string(n) + ": ";
+    if (eq == std::string::npos) return InvalidArgument(where + "expected key = value");
+    if (Status s = Set(config, Trim(line.substr(0, eq)), Trim(line.substr(eq + 1)), where);
+        !s.ok()) {
+      return s;
+    }
+  }
+  return OkStatus();
+}
+
+}  // namespace
+
+Status ParseServeArgs(int argc, char** argv, ServeConfig* config) {
+  std::vector<std::pair<std::string, std::string>> flags;
+  for (int k = 0; k < argc; ++k) {
+    std::string arg = argv[k];
+    if (!arg.starts_with("--")) return InvalidArgument("unexpected argument " + arg);
+    arg = arg.substr(2);
+    std::string value;
+    if (const auto eq = arg.find('='); eq != std::string::npos) {
+      value = arg.substr(eq + 1);
+      arg.resize(eq);
+    } else if (k + 1 < argc) {
+      value = argv[++k];
+    } else {
+      return InvalidArgument("--" + arg + " needs a value");
+    }
+    if (arg == "config") {
+      if (Status s = ReadConfigFile(value, config); !s.ok()) return s;
+    } else {
+      flags.emplace_back(arg, value);
+    }
+  }
+  for (const auto& [key, value] : flags) {
+    if (Status s = Set(config, key, value, ""); !s.ok()) return s;
+  }
+  if (config->db.empty()) config->db = config->data_dir + "/segfill.db";
+  config->core.data_dir = config->data_dir;
+  return OkStatus();
+}
+
+const char* ServeUsage() {
+  return R"(usage: segfilld serve [--config FILE] [options]
+
+Runs the filling service: a gRPC daemon with a job queue, N workers and one
+SQLite result database. Every option may also be set in the config file as
+"name = value" (flags win).
+
+  --db PATH                  result database (default DATA_DIR/segfill.db)
+  --data-dir DIR             beds, checkpoints (default .segfill)
+  --listen ADDR              default 127.0.0.1:50051; port 0 picks a free one
+  --workers N                jobs run at once (default 1)
+  --threads-per-job T        engine threads per job (0 = scene's, then all cores)
+  --checkpoint-interval S    wall seconds between checkpoints (default 30)
+  --progress-interval S      wall seconds between progress updates (default 0.5)
+  --tls-cert FILE            PEM certificate chain; required off loopback
+  --tls-key FILE             PEM private key; required off loopback
+  --tokens FILE              "TOKEN USER [admin]" lines; required off loopback,
+                             optional on loopback (then every call needs a token)
+  --max-particles N          per job (default 2000000)
+  --max-simulated-time S     per job (default 3600)
+  --max-message-bytes N      largest request (default 67108864)
+  --max-batch-jobs N         jobs per SubmitJobs call (default 10000)
+  --port-file FILE           write the bound port here once serving
+
+SIGTERM or SIGINT: running jobs checkpoint and go back to the queue, watch
+streams end, the daemon exits 0. After SIGKILL, a restart resumes them.
+)";
+}
+
+}  // namespace segfill::server

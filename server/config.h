@@ -1,0 +1,29 @@
+// Settings of `segfilld serve`: flags, or the same names in a config file
+// ("key = value" lines, '#' comments; see deploy/segfilld.conf). Flags win.
+#pragma once
+
+#include <string>
+
+#include "server/job_manager.h"
+#include "server/status.h"
+
+namespace segfill::server {
+
+struct ServeConfig {
+  std::string db;  // default: DATA_DIR/segfill.db
+  std::string data_dir = ".segfill";
+  std::string listen = "127.0.0.1:50051";
+  std::string tls_cert;  // PEM; required off loopback
+  std::string tls_key;
+  std::string tokens;     // tokens file; required off loopback
+  std::string port_file;  // written with the bound port once serving
+  CoreOptions core;
+};
+
+// Parses argv (after "serve"); a --config FILE is read first.
+Status ParseServeArgs(int argc, char** argv, ServeConfig* config);
+
+// The --help text of serve.
+const char* ServeUsage();
+
+}  // namespace segfill::server

@@ -1,0 +1,30 @@
+// What the core needs from the engine, behind an interface so that the queue
+// can be tested with a scripted runner. MakeEngine() is the real one.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/runner.h"
+#include "segfill/v1/scene.pb.h"
+#include "server/status.h"
+
+namespace segfill::server {
+
+class EnginePort {
+ public:
+  virtual ~EnginePort() = default;
+  virtual std::vector<FieldError> Validate(const v1::Scene& scene) = 0;
+  virtual std::string CanonicalJson(const v1::Scene& scene) = 0;
+  virtual std::string Version() = 0;
+  virtual RunOutcome Run(const v1::Scene& scene, const RunControl& control) = 0;
+  // bed.csv (and the rest of the runner's files) into dir.
+  virtual void WriteOutputs(const std::filesystem::path& dir, const RunOutcome& outcome) = 0;
+};
+
+// The engine of segfilld run (engine/runner.h).
+std::unique_ptr<EnginePort> MakeEngine();
+
+}  // namespace segfill::server

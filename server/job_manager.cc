@@ -1,0 +1,422 @@
+#include "server/job_manager.h"
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "server/sha256.h"
+
+namespace segfill::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kMaxPageSize = 1000;
+constexpr int kDefaultPageSize = 100;
+constexpr auto kCancelWait = std::chrono::seconds(10);
+
+// An upper estimate of the particles a scene creates: explicit ones plus
+// the chute's count (or, when 0, its volume filled with median spheres).
+double EstimateParticles(const v1::Scene& scene) {
+  double n = scene.particles_size();
+  if (!scene.has_chute()) return n;
+  const v1::Chute& c = scene.chute();
+  if (c.particle_count() > 0) return n + static_cast<double>(c.particle_count());
+  const double d = c.size_distribution().geometric_mean();
+  const double depth = c.depth() > 0 ? c.depth() : scene.container().depth();
+  if (d <= 0) return n;
+  return n + c.width() * depth * c.height() * c.packing_fraction() /
+                 (std::numbers::pi / 6.0 * d * d * d);
+}
+
+void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.c_str()); }
+
+}  // namespace
+
+JobManager::JobManager(Store* store, EnginePort* engine, CoreOptions options)
+    : store_(store),
+      engine_(engine),
+      options_(std::move(options)),
+      engine_version_(engine->Version()) {}
+
+JobManager::~JobManager() { Shutdown(); }
+
+Status JobManager::Start() {
+  std::error_code ec;
+  for (const char* sub : {"beds", "checkpoints", "tmp"}) {
+    fs::create_directories(options_.data_dir / sub, ec);
+    if (ec) return Internal("cannot create " + (options_.data_dir / sub).string());
+  }
+  int64_t requeued = 0;
+  if (Status s = store_->RequeueRunning(&requeued); !s.ok()) return s;
+  if (requeued > 0) Log(std::to_string(requeued) + " interrupted job(s) back in the queue");
+  for (int k = 0; k < std::max(1, options_.workers); ++k) {
+    workers_.emplace_back([this] { WorkerLoop(); });
+  }
+  return OkStatus();
+}
+
+void JobManager::BeginShutdown() {
+  std::lock_guard lock(mu_);
+  stopping_ = true;
+  for (auto& [id, live] : live_) live->checkpoint_request = true;
+  Bump();
+  work_.notify_all();
+}
+
+void JobManager::Shutdown() {
+  BeginShutdown();
+  for (auto& t : workers_) {
+    if (t.joinable()) t.join();
+  }
+  workers_.clear();
+}
+
+void JobManager::Bump() {
+  ++version_;
+  changed_.notify_all();
+}
+
+fs::path JobManager::CheckpointPath(int64_t id) const {
+  return options_.data_dir / "checkpoints" / ("job-" + std::to_string(id) + ".ckpt");
+}
+
+std::vector<FieldError> JobManager::CheckRequest(const v1::SubmitJobRequest& request,
+                                                 const std::string& prefix) {
+  std::vector<FieldError> issues;
+  auto add = [&](const std::string& field, const std::string& reason) {
+    issues.push_back({prefix + field, reason});
+  };
+  if (!request.has_scene()) {
+    add("scene", "required");
+    return issues;
+  }
+  const v1::Scene& scene = request.scene();
+  if (!scene.particles_csv().empty()) {
+    add("scene.particles_csv",
+        "files are not read by the service; send the particles inline (segfill submit does)");
+  }
+  for (const FieldError& e : engine_->Validate(scene)) add("scene." + e.field, e.reason);
+  const Limits& lim = options_.limits;
+  if (scene.numerics().end().max_time() > lim.max_simulated_time) {
+    add("scene.numerics.end.max_time",
+        std::to_string(scene.numerics().end().max_time()) + " s exceeds the server's limit of " +
+            std::to_string(lim.max_simulated_time) + " s of simulated time per job");
+  }
+  if (const double n = EstimateParticles(scene); n > static_cast<double>(lim.max_particles)) {
+    add("scene.particles", "about " + std::to_string(static_cast<int64_t>(std::min(n, 1e18))) +
+                               " particles exceed the server's limit of " +
+                               std::to_string(lim.max_particles));
+  }
+  for (const auto& [key, value] : request.labels()) {
+    if (key.empty()) add("labels", "a label key must not be empty");
+  }
+  if (request.name().size() > 256) add("name", "longer than 256 characters");
+  return issues;
+}
+
+Status JobManager::Submit(const std::vector<v1::SubmitJobRequest>& requests, bool batch,
+                          const Caller& caller, std::vector<v1::SubmitJobResponse>* out) {
+  if (stopping_) return {ErrorCode::kUnavailable, "segfilld is shutting down"};
+  if (requests.empty()) return InvalidArgument("jobs: no jobs given", {{"jobs", "empty"}});
+  if (static_cast<int64_t>(requests.size()) > options_.limits.max_batch_jobs) {
+    return InvalidArgument("too many jobs in one call",
+                           {{"jobs", std::to_string(requests.size()) + " exceed the limit of " +
+                                         std::to_string(options_.limits.max_batch_jobs)}});
+  }
+  std::vector<FieldError> issues;
+  for (size_t k = 0; k < requests.size(); ++k) {
+    auto more = CheckRequest(requests[k], batch ? "jobs[" + std::to_string(k) + "]." : "");
+    issues.insert(issues.end(), more.begin(), more.end());
+  }
+  if (!issues.empty()) {
+    return InvalidArgument(batch ? "invalid jobs" : "invalid scene", std::move(issues));
+  }
+  std::vector<NewJob> jobs;
+  for (const auto& r : requests) {
+    NewJob& j = jobs.emplace_back();
+    j.scene = r.scene();
+    j.canonical_scene_json = engine_->CanonicalJson(r.scene());
+    j.scene_sha256 = Sha256Hex(j.canonical_scene_json);
+    j.engine_version = engine_version_;
+    j.cache_key = Sha256Hex(j.canonical_scene_json + "\n" + engine_version_);
+    j.name = !r.name().empty() ? r.name() : !r.scene().name().empty() ? r.scene().name() : "job";
+    j.owner = caller.user;
+    j.labels.insert(r.labels().begin(), r.labels().end());
+    j.priority = r.priority();
+    j.client_request_id = r.client_request_id();
+    j.force = r.force();
+  }
+  std::vector<SubmitOutcome> outcomes;
+  if (Status s = store_->Submit(jobs, &outcomes); !s.ok()) return s;
+  {
+    std::lock_guard lock(mu_);
+    ++submitted_;
+    Bump();
+  }
+  work_.notify_all();
+  out->clear();
+  for (auto& o : outcomes) {
+    v1::SubmitJobResponse& r = out->emplace_back();
+    *r.mutable_job() = std::move(o.job);
+    r.set_cached(o.cached);
+    r.set_duplicate_request(o.duplicate_request);
+  }
+  return OkStatus();
+}
+
+Status JobManager::GetJob(int64_t id, v1::Job* job) {
+  if (Status s = store_->GetJob(id, job); !s.ok()) return s;
+  std::lock_guard lock(mu_);
+  if (auto it = live_.find(id); it != live_.end()) {
+    *job->mutable_progress() = it->second->progress;
+    job->mutable_progress()->set_state(job->state());
+  }
+  return OkStatus();
+}
+
+Status JobManager::ListJobs(const v1::ListJobsRequest& request, v1::ListJobsResponse* out) {
+  ListFilter f;
+  for (int s : request.states()) f.states.push_back(static_cast<v1::JobState>(s));
+  f.labels.insert(request.labels().begin(), request.labels().end());
+  f.name = request.name();
+  f.owner = request.owner();
+  if (request.page_size() < 0) {
+    return InvalidArgument("bad page size", {{"page_size", "must be >= 0"}});
+  }
+  f.page_size =
+      request.page_size() == 0 ? kDefaultPageSize : std::min(request.page_size(), kMaxPageSize);
+  if (!request.page_token().empty()) {
+    char* end = nullptr;
+    f.before_id = std::strtoll(request.page_token().c_str(), &end, 10);
+    if (*end != '\0' || f.before_id <= 0) {
+      return InvalidArgument("bad page token", {{"page_token", "not from ListJobs"}});
+    }
+  }
+  std::vector<v1::Job> jobs;
+  int64_t next = 0;
+  if (Status s = store_->ListJobs(f, &jobs, &next); !s.ok()) return s;
+  out->Clear();
+  std::lock_guard lock(mu_);
+  for (auto& j : jobs) {
+    if (auto it = live_.find(j.id()); it != live_.end()) {
+      *j.mutable_progress() = it->second->progress;
+      j.mutable_progress()->set_state(j.state());
+    }
+    *out->add_jobs() = std::move(j);
+  }
+  if (next > 0) out->set_next_page_token(std::to_string(next));
+  return OkStatus();
+}
+
+Status JobManager::Cancel(int64_t id, const Caller& caller, v1::Job* job) {
+  if (Status s = store_->GetJob(id, job); !s.ok()) return s;
+  if (!MayModify(caller, job->owner())) {
+    return {ErrorCode::kPermissionDenied, "job " + std::to_string(id) + " belongs to " +
+                                              job->owner() +
+                                              "; only they or an admin may cancel it"};
+  }
+  auto finished = [&] {
+    return FailedPrecondition("job " + std::to_string(id) + " already " + StateName(job->state()) +
+                              "; only queued or running jobs cancel");
+  };
+  if (IsFinal(job->state())) return finished();
+  {
+    std::unique_lock lock(mu_);
+    bool cancelled = false;
+    if (Status s = store_->CancelIfQueued(id, &cancelled); !s.ok()) return s;
+    if (cancelled) {
+      Bump();
+    } else if (auto it = live_.find(id); it != live_.end()) {
+      it->second->cancel = true;
+      // the runner polls at least every 0.5 s; the worker then records it
+      changed_.wait_for(lock, kCancelWait, [&] { return live_.count(id) == 0; });
+    }
+  }
+  if (Status s = GetJob(id, job); !s.ok()) return s;
+  if (job->state() == v1::JOB_STATE_COMPLETED || job->state() == v1::JOB_STATE_FAILED) {
+    return finished();
+  }
+  return OkStatus();
+}
+
+Status JobManager::GetResult(int64_t id, v1::Result* result) {
+  return store_->GetResult(id, result);
+}
+
+Status JobManager::Info(const Caller& caller, v1::ServerInfo* info) {
+  std::map<v1::JobState, int64_t> counts;
+  if (Status s = store_->CountByState(&counts); !s.ok()) return s;
+  info->Clear();
+  info->set_version(SEGFILL_VERSION);
+  info->set_engine_version(engine_version_);
+  info->set_workers(std::max(1, options_.workers));
+  info->set_threads_per_job(options_.threads_per_job);
+  info->set_queued(counts[v1::JOB_STATE_QUEUED]);
+  info->set_running(counts[v1::JOB_STATE_RUNNING]);
+  info->set_completed(counts[v1::JOB_STATE_COMPLETED]);
+  info->set_failed(counts[v1::JOB_STATE_FAILED]);
+  info->set_cancelled(counts[v1::JOB_STATE_CANCELLED]);
+  auto* lim = info->mutable_limits();
+  lim->set_max_particles(options_.limits.max_particles);
+  lim->set_max_simulated_time(options_.limits.max_simulated_time);
+  lim->set_max_message_bytes(options_.limits.max_message_bytes);
+  lim->set_max_batch_jobs(options_.limits.max_batch_jobs);
+  info->set_user(caller.user);
+  info->set_role(caller.admin ? "admin" : "user");
+  return OkStatus();
+}
+
+Status JobManager::WaitProgress(int64_t id, uint64_t* version, std::chrono::milliseconds timeout,
+                                v1::JobProgress* progress) {
+  {
+    std::unique_lock lock(mu_);
+    changed_.wait_for(lock, timeout, [&] { return version_ != *version || stopping_; });
+    *version = version_;
+    if (auto it = live_.find(id); it != live_.end()) {
+      *progress = it->second->progress;
+      progress->set_job_id(id);
+      progress->set_state(v1::JOB_STATE_RUNNING);
+      return OkStatus();
+    }
+  }
+  v1::Job job;
+  if (Status s = store_->GetJob(id, &job); !s.ok()) return s;
+  *progress = job.progress();
+  return OkStatus();
+}
+
+void JobManager::WorkerLoop() {
+  while (true) {
+    std::optional<ClaimedJob> claimed;
+    std::shared_ptr<Live> live;
+    uint64_t seen = 0;
+    {
+      // claim and register under mu_, so Cancel sees the job either queued or live
+      std::lock_guard lock(mu_);
+      if (stopping_) return;
+      seen = submitted_;
+      if (Status s = store_->ClaimNext(&claimed); !s.ok()) Log("claim: " + s.message());
+      if (claimed) {
+        live = std::make_shared<Live>();
+        live->progress = claimed->job.progress();
+        live->progress.set_state(v1::JOB_STATE_RUNNING);
+        live_[claimed->job.id()] = live;
+        Bump();
+      }
+    }
+    if (!claimed) {
+      std::unique_lock lock(mu_);
+      work_.wait_for(lock, std::chrono::seconds(1),
+                     [&] { return stopping_ || submitted_ != seen; });
+      continue;
+    }
+    RunJob(*claimed, live);
+  }
+}
+
+void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& live) {
+  const int64_t id = claimed.job.id();
+  RunControl control;
+  control.threads = options_.threads_per_job;
+  control.progress_interval_s = options_.progress_interval_s;
+  control.cancel = &live->cancel;
+  control.checkpoint_path = CheckpointPath(id);
+  control.checkpoint_interval_s = options_.checkpoint_interval_s;
+  control.checkpoint_request = &live->checkpoint_request;
+  control.stop_after_checkpoint_request = true;  // only shutdown requests one
+  control.on_progress = [&](const Progress& p) {
+    std::lock_guard lock(mu_);
+    v1::JobProgress& out = live->progress;
+    out.set_job_id(id);
+    out.set_state(v1::JOB_STATE_RUNNING);
+    out.set_fraction(p.fraction);
+    out.set_simulated_time(p.simulated_time);
+    out.set_step(p.step);
+    out.set_particles_released(p.particles_released);
+    out.set_particles_total(p.particles_total);
+    out.set_steps_per_second(p.steps_per_second);
+    out.set_eta_seconds(p.eta_seconds);
+    Bump();
+  };
+  if (stopping_) live->checkpoint_request = true;
+
+  RunOutcome outcome;
+  try {
+    outcome = engine_->Run(claimed.scene, control);
+  } catch (const std::exception& e) {
+    outcome = RunOutcome();
+    outcome.status = RunStatus::kFailed;
+    outcome.error.set_code("internal");
+    outcome.error.set_message(e.what());
+    outcome.error.set_particle(-1);
+  }
+  double fraction = 0;
+  {
+    std::lock_guard lock(mu_);
+    fraction = live->progress.fraction();
+  }
+  Status s;
+  bool final = true;
+  switch (outcome.status) {
+    case RunStatus::kCompleted:
+      s = StoreCompleted(id, outcome);
+      if (!s.ok()) {
+        v1::RunError error;
+        error.set_code("io");
+        error.set_message(s.message());
+        error.set_particle(-1);
+        s = store_->FinishFailed(id, error, fraction);
+      }
+      break;
+    case RunStatus::kCancelled:
+      if (live->cancel) {
+        s = store_->FinishCancelled(id, fraction);
+      } else {
+        final = false;  // stopped for shutdown: resumes from its checkpoint
+        s = store_->Requeue(id, fraction);
+      }
+      break;
+    case RunStatus::kFailed:
+      s = store_->FinishFailed(id, outcome.error, fraction);
+      break;
+  }
+  if (!s.ok()) Log("job " + std::to_string(id) + ": " + s.message());
+  if (final && s.ok()) {
+    std::error_code ec;
+    fs::remove(CheckpointPath(id), ec);
+  }
+  std::lock_guard lock(mu_);
+  live_.erase(id);
+  Bump();
+}
+
+Status JobManager::StoreCompleted(int64_t id, const RunOutcome& outcome) {
+  const fs::path tmp = options_.data_dir / "tmp" / ("job-" + std::to_string(id));
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  fs::create_directories(tmp, ec);
+  if (ec) return Internal("cannot create " + tmp.string() + ": " + ec.message());
+  try {
+    engine_->WriteOutputs(tmp, outcome);
+  } catch (const std::exception& e) {
+    return Internal(std::string("writing the run's files: ") + e.what());
+  }
+  const auto hash = Sha256FileHex(tmp / "bed.csv");
+  if (!hash) return Internal("no bed.csv in " + tmp.string());
+  CompletedRun run;
+  run.summary = outcome.summary;
+  run.segregation = outcome.segregation;
+  run.bed_sha256 = *hash;
+  run.bed_file = "beds/" + *hash + ".csv";
+  run.bed_particles = static_cast<int64_t>(outcome.bed.size());
+  const fs::path dest = options_.data_dir / run.bed_file;
+  if (!fs::exists(dest)) {
+    fs::rename(tmp / "bed.csv", dest, ec);
+    if (ec) return Internal("cannot move the bed to " + dest.string() + ": " + ec.message());
+  }
+  fs::remove_all(tmp, ec);
+  return store_->FinishCompleted(id, run);
+}
+
+}  // namespace segfill::server

@@ -1,0 +1,105 @@
+// The core of segfilld: the queue (priority, then age), the worker pool that
+// runs jobs through the engine's runner, cancellation, checkpoints and the
+// progress every watcher reads. Knows nothing of gRPC.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "segfill/v1/service.pb.h"
+#include "server/auth.h"
+#include "server/engine_port.h"
+#include "server/status.h"
+#include "server/store.h"
+
+namespace segfill::server {
+
+// Refusals per job, configurable (segfilld serve --max-...).
+struct Limits {
+  int64_t max_particles = 2'000'000;
+  double max_simulated_time = 3600.0;  // s of simulated time
+  int64_t max_message_bytes = 64 << 20;
+  int32_t max_batch_jobs = 10'000;
+};
+
+struct CoreOptions {
+  std::filesystem::path data_dir;  // beds/, checkpoints/, tmp/
+  int workers = 1;
+  int threads_per_job = 0;              // 0 = the scene's numerics.threads, then all cores
+  double checkpoint_interval_s = 30.0;  // wall s
+  double progress_interval_s = 0.5;     // wall s
+  Limits limits;
+};
+
+class JobManager {
+ public:
+  JobManager(Store* store, EnginePort* engine, CoreOptions options);
+  ~JobManager();
+  JobManager(const JobManager&) = delete;
+  JobManager& operator=(const JobManager&) = delete;
+
+  // Requeues jobs a previous process left running, then starts the workers.
+  Status Start();
+  // Stops taking jobs, asks running ones for a checkpoint, wakes watchers.
+  void BeginShutdown();
+  // BeginShutdown, then waits for the workers: checkpointed jobs are queued
+  // again for the next start.
+  void Shutdown();
+  bool stopping() const { return stopping_.load(); }
+
+  // All or none; with batch, field paths start with "jobs[k].".
+  Status Submit(const std::vector<v1::SubmitJobRequest>& requests, bool batch, const Caller& caller,
+                std::vector<v1::SubmitJobResponse>* out);
+  Status GetJob(int64_t id, v1::Job* job);
+  Status ListJobs(const v1::ListJobsRequest& request, v1::ListJobsResponse* out);
+  // A running job stops within about a second; returns the job afterwards.
+  Status Cancel(int64_t id, const Caller& caller, v1::Job* job);
+  Status GetResult(int64_t id, v1::Result* result);
+  Status Info(const Caller& caller, v1::ServerInfo* info);
+
+  // Waits until anything changed since *version (or timeout, or shutdown),
+  // then returns the job's progress and the new version.
+  Status WaitProgress(int64_t id, uint64_t* version, std::chrono::milliseconds timeout,
+                      v1::JobProgress* progress);
+
+  // The checks of one request, paths prefixed; empty when it may run.
+  std::vector<FieldError> CheckRequest(const v1::SubmitJobRequest& request,
+                                       const std::string& prefix);
+
+ private:
+  struct Live {
+    std::atomic<bool> cancel{false};
+    std::atomic<bool> checkpoint_request{false};
+    v1::JobProgress progress;  // under mu_
+  };
+
+  void WorkerLoop();
+  void RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& live);
+  Status StoreCompleted(int64_t id, const RunOutcome& outcome);
+  std::filesystem::path CheckpointPath(int64_t id) const;
+  void Bump();  // under mu_: version_ + 1 and wake every waiter
+
+  Store* store_;
+  EnginePort* engine_;
+  CoreOptions options_;
+  std::string engine_version_;
+
+  std::mutex mu_;
+  std::condition_variable changed_;  // version_ moved
+  std::condition_variable work_;     // submitted_ moved or stopping
+  uint64_t version_ = 1;
+  uint64_t submitted_ = 0;
+  std::map<int64_t, std::shared_ptr<Live>> live_;
+  std::atomic<bool> stopping_{false};
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace segfill::server

@@ -1,0 +1,172 @@
+#include "server/serve.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <signal.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "server/config.h"
+#include "server/service.h"
+
+namespace segfill::server {
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+constexpr auto kShutdownGrace = std::chrono::seconds(5);
+
+bool ReadFile(const std::string& path, std::string* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream s;
+  s << in.rdbuf();
+  *out = s.str();
+  return true;
+}
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "segfilld: %s\n", message.c_str());
+  return kExitFailure;
+}
+
+// TLS when a certificate is given (required off loopback), else plaintext.
+Status Credentials(const ServeConfig& cfg, std::shared_ptr<grpc::ServerCredentials>* creds) {
+  if (cfg.tls_cert.empty() && cfg.tls_key.empty()) {
+    *creds = grpc::InsecureServerCredentials();
+    return OkStatus();
+  }
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  if (!ReadFile(cfg.tls_key, &pair.private_key)) {
+    return FailedPrecondition("cannot read --tls-key " + cfg.tls_key);
+  }
+  if (!ReadFile(cfg.tls_cert, &pair.cert_chain)) {
+    return FailedPrecondition("cannot read --tls-cert " + cfg.tls_cert);
+  }
+  grpc::SslServerCredentialsOptions options;
+  options.pem_key_cert_pairs.push_back(pair);
+  *creds = grpc::SslServerCredentials(options);
+  return OkStatus();
+}
+
+}  // namespace
+
+int ServeMain(int argc, char** argv) {
+  for (int k = 0; k < argc; ++k) {
+    if (std::string(argv[k]) == "--help" || std::string(argv[k]) == "-h") {
+      std::fputs(ServeUsage(), stdout);
+      return kExitOk;
+    }
+  }
+  ServeConfig cfg;
+  if (Status s = ParseServeArgs(argc, argv, &cfg); !s.ok()) {
+    std::fprintf(stderr, "segfilld serve: %s\n(see segfilld serve --help)\n", s.message().c_str());
+    return kExitUsage;
+  }
+  if (!IsLoopbackAddress(cfg.listen) &&
+      (cfg.tls_cert.empty() || cfg.tls_key.empty() || cfg.tokens.empty())) {
+    return Fail("listening on " + cfg.listen +
+                " (not loopback) needs --tls-cert, --tls-key and --tokens");
+  }
+
+  // every thread started from here on inherits the blocked signals; the
+  // main thread takes them with sigwait
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  std::error_code ec;
+  std::filesystem::create_directories(cfg.data_dir, ec);
+  if (ec) return Fail("cannot create data dir " + cfg.data_dir + ": " + ec.message());
+  Authenticator auth;
+  if (!cfg.tokens.empty()) {
+    if (Status s = Authenticator::FromTokensFile(cfg.tokens, &auth); !s.ok()) {
+      return Fail(s.message());
+    }
+  }
+  std::shared_ptr<grpc::ServerCredentials> creds;
+  if (Status s = Credentials(cfg, &creds); !s.ok()) return Fail(s.message());
+  std::unique_ptr<Store> store;
+  if (Status s = Store::Open(cfg.db, &store); !s.ok()) return Fail(s.message());
+  std::unique_ptr<EnginePort> engine = MakeEngine();
+  JobManager core(store.get(), engine.get(), cfg.core);
+  if (Status s = core.Start(); !s.ok()) return Fail(s.message());
+  FillingServiceImpl service(&core, &auth);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(cfg.listen, creds, &port);
+  builder.RegisterService(&service);
+  const int max_bytes = static_cast<int>(
+      std::min<int64_t>(cfg.core.limits.max_message_bytes, std::numeric_limits<int>::max()));
+  builder.SetMaxReceiveMessageSize(max_bytes);
+  builder.SetMaxSendMessageSize(max_bytes);
+  // long watch streams: let clients ping every 10 s without a GOAWAY
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || port == 0) {
+    core.Shutdown();
+    return Fail("cannot listen on " + cfg.listen);
+  }
+  if (!cfg.port_file.empty()) {
+    const std::string tmp = cfg.port_file + ".tmp";
+    std::ofstream(tmp) << port << "\n";
+    std::filesystem::rename(tmp, cfg.port_file, ec);
+  }
+  std::fprintf(stderr, "segfilld: serving on %s (port %d), database %s, %d worker(s)%s\n",
+               cfg.listen.c_str(), port, cfg.db.c_str(), std::max(1, cfg.core.workers),
+               auth.requires_tokens() ? ", tokens required" : "");
+
+  int sig = 0;
+  sigwait(&signals, &sig);
+  std::fprintf(stderr, "segfilld: %s: checkpointing running jobs and stopping\n",
+               sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  server->GetHealthCheckService()->SetServingStatus(false);
+  core.BeginShutdown();  // watch streams see it within a second
+  server->Shutdown(std::chrono::system_clock::now() + kShutdownGrace);
+  core.Shutdown();
+  std::fprintf(stderr, "segfilld: stopped\n");
+  return kExitOk;
+}
+
+int BackupMain(int argc, char** argv) {
+  std::string db, out;
+  for (int k = 0; k < argc; ++k) {
+    const std::string arg = argv[k];
+    if (arg == "--help" || arg == "-h") {
+      std::puts(
+          "usage: segfilld backup --db PATH OUT.db\n\n"
+          "Writes a consistent copy of the (live) database with VACUUM INTO.");
+      return kExitOk;
+    }
+    if (arg == "--db" && k + 1 < argc) {
+      db = argv[++k];
+    } else if (out.empty() && !arg.starts_with("--")) {
+      out = arg;
+    } else {
+      std::fprintf(stderr, "segfilld backup: unexpected argument %s\n", arg.c_str());
+      return kExitUsage;
+    }
+  }
+  if (db.empty() || out.empty()) {
+    std::fputs("usage: segfilld backup --db PATH OUT.db\n", stderr);
+    return kExitUsage;
+  }
+  std::unique_ptr<Store> store;
+  if (Status s = Store::Open(db, &store); !s.ok()) return Fail(s.message());
+  if (Status s = store->Backup(out); !s.ok()) return Fail(s.message());
+  std::fprintf(stderr, "segfilld: %s backed up to %s\n", db.c_str(), out.c_str());
+  return kExitOk;
+}
+
+}  // namespace segfill::server

@@ -1,0 +1,114 @@
+#include "server/service.h"
+
+#include <google/protobuf/util/message_differencer.h>
+
+#include "server/grpc_status.h"
+
+namespace segfill::server {
+namespace {
+
+std::optional<std::string> Header(grpc::ServerContext* ctx, const std::string& key) {
+  const auto& md = ctx->client_metadata();
+  const auto it = md.find(key);
+  if (it == md.end()) return std::nullopt;
+  return std::string(it->second.data(), it->second.size());
+}
+
+}  // namespace
+
+Status FillingServiceImpl::Authenticate(grpc::ServerContext* ctx, Caller* caller) const {
+  return auth_->Authenticate(Header(ctx, "authorization"), Header(ctx, "x-segfill-user"), caller);
+}
+
+grpc::Status FillingServiceImpl::SubmitJob(grpc::ServerContext* ctx,
+                                           const v1::SubmitJobRequest* req,
+                                           v1::SubmitJobResponse* resp) {
+  Caller caller;
+  Status s = Authenticate(ctx, &caller);
+  std::vector<v1::SubmitJobResponse> out;
+  if (s.ok()) s = core_->Submit({*req}, false, caller, &out);
+  if (s.ok()) *resp = std::move(out.front());
+  return ToGrpcStatus(s);
+}
+
+grpc::Status FillingServiceImpl::SubmitJobs(grpc::ServerContext* ctx,
+                                            const v1::SubmitJobsRequest* req,
+                                            v1::SubmitJobsResponse* resp) {
+  Caller caller;
+  Status s = Authenticate(ctx, &caller);
+  std::vector<v1::SubmitJobResponse> out;
+  if (s.ok()) s = core_->Submit({req->jobs().begin(), req->jobs().end()}, true, caller, &out);
+  for (auto& r : out) *resp->add_jobs() = std::move(r);
+  return ToGrpcStatus(s);
+}
+
+grpc::Status FillingServiceImpl::GetJob(grpc::ServerContext* ctx, const v1::GetJobRequest* req,
+                                        v1::Job* resp) {
+  Caller caller;
+  Status s = Authenticate(ctx, &caller);
+  if (s.ok()) s = core_->GetJob(req->job_id(), resp);
+  return ToGrpcStatus(s);
+}
+
+grpc::Status FillingServiceImpl::ListJobs(grpc::ServerContext* ctx, const v1::ListJobsRequest* req,
+                                          v1::ListJobsResponse* resp) {
+  Caller caller;
+  Status s = Authenticate(ctx, &caller);
+  if (s.ok()) s = core_->ListJobs(*req, resp);
+  return ToGrpcStatus(s);
+}
+
+grpc::Status FillingServiceImpl::WatchJob(grpc::ServerContext* ctx, const v1::WatchJobRequest* req,
+                                          grpc::ServerWriter<v1::JobProgress>* writer) {
+  Caller caller;
+  if (Status s = Authenticate(ctx, &caller); !s.ok()) return ToGrpcStatus(s);
+  uint64_t version = 0;
+  v1::JobProgress last;
+  bool first = true;
+  while (true) {
+    v1::JobProgress now;
+    // a short first wait answers at once; later ones wake on any change
+    const auto wait = first ? std::chrono::milliseconds(0) : std::chrono::milliseconds(1000);
+    if (Status s = core_->WaitProgress(req->job_id(), &version, wait, &now); !s.ok()) {
+      return ToGrpcStatus(s);
+    }
+    if (ctx->IsCancelled()) return grpc::Status::CANCELLED;
+    if (first || !google::protobuf::util::MessageDifferencer::Equals(now, last)) {
+      if (!writer->Write(now)) return grpc::Status::CANCELLED;
+      last = now;
+      first = false;
+    }
+    if (IsFinal(now.state())) return grpc::Status::OK;
+    if (core_->stopping()) {
+      return grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                          "segfilld is shutting down; the job resumes when it restarts");
+    }
+  }
+}
+
+grpc::Status FillingServiceImpl::CancelJob(grpc::ServerContext* ctx,
+                                           const v1::CancelJobRequest* req, v1::Job* resp) {
+  Caller caller;
+  Status s = Authenticate(ctx, &caller);
+  if (s.ok()) s = core_->Cancel(req->job_id(), caller, resp);
+  return ToGrpcStatus(s);
+}
+
+grpc::Status FillingServiceImpl::GetResult(grpc::ServerContext* ctx,
+                                           const v1::GetResultRequest* req, v1::Result* resp) {
+  Caller caller;
+  Status s = Authenticate(ctx, &caller);
+  if (s.ok()) s = core_->GetResult(req->job_id(), resp);
+  return ToGrpcStatus(s);
+}
+
+grpc::Status FillingServiceImpl::GetServerInfo(grpc::ServerContext* ctx,
+                                               const v1::GetServerInfoRequest*,
+                                               v1::ServerInfo* resp) {
+  Caller caller;
+  Status s = Authenticate(ctx, &caller);
+  if (s.ok()) s = core_->Info(caller, resp);
+  return ToGrpcStatus(s);
+}
+
+}  // namespace segfill::server

@@ -1,0 +1,133 @@
+// The result database: one SQLite file the lab can read with plain sqlite3
+// (schema in docs/database.md). WAL journal, busy timeout, foreign keys on,
+// schema versioned with PRAGMA user_version and migrated at open. Every write
+// is one BEGIN IMMEDIATE transaction on the single writer connection; reads
+// use a second connection and never wait for a writer.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "segfill/v1/result.pb.h"
+#include "segfill/v1/scene.pb.h"
+#include "segfill/v1/service.pb.h"
+#include "server/status.h"
+
+struct sqlite3;
+
+namespace segfill::server {
+
+// The schema version this build writes; older files are migrated at open.
+int StoreSchemaVersion();
+
+// Job states as stored in jobs.state (for people: 'queued', 'running', ...).
+std::string StateName(v1::JobState state);
+v1::JobState StateFromName(const std::string& name);
+bool IsFinal(v1::JobState state);
+
+// A job to insert, already validated.
+struct NewJob {
+  v1::Scene scene;
+  std::string canonical_scene_json;
+  std::string scene_sha256;
+  std::string cache_key;
+  std::string engine_version;
+  std::string name;
+  std::string owner;
+  std::map<std::string, std::string> labels;
+  int32_t priority = 0;
+  std::string client_request_id;
+  bool force = false;
+};
+
+struct SubmitOutcome {
+  v1::Job job;
+  bool cached = false;             // an existing job with the same cache key
+  bool duplicate_request = false;  // (owner, client_request_id) seen before
+};
+
+struct ListFilter {
+  std::vector<v1::JobState> states;
+  std::map<std::string, std::string> labels;
+  std::string name;
+  std::string owner;
+  int page_size = 100;
+  int64_t before_id = 0;  // 0 = from the newest
+};
+
+// A job a worker took from the queue.
+struct ClaimedJob {
+  v1::Job job;
+  v1::Scene scene;
+};
+
+// What a completed run stores.
+struct CompletedRun {
+  v1::RunSummary summary;
+  v1::Segregation segregation;
+  std::string bed_sha256;
+  std::string bed_file;  // relative to the data dir
+  int64_t bed_particles = 0;
+};
+
+class Store {
+ public:
+  // Opens (creating if needed) and migrates the database.
+  static Status Open(const std::filesystem::path& path, std::unique_ptr<Store>* out);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  // Inserts the jobs in one transaction, in order. For each: a known
+  // (owner, client_request_id) returns that job; unless force, a queued,
+  // running or completed job with the same cache key is returned as cached.
+  Status Submit(const std::vector<NewJob>& jobs, std::vector<SubmitOutcome>* out);
+
+  Status GetJob(int64_t id, v1::Job* job);
+  Status GetScene(int64_t job_id, v1::Scene* scene);
+  // Newest first; *next_before_id is 0 on the last page.
+  Status ListJobs(const ListFilter& filter, std::vector<v1::Job>* jobs, int64_t* next_before_id);
+  Status CountByState(std::map<v1::JobState, int64_t>* counts);
+
+  // Takes the queued job of highest priority, then oldest, and marks it
+  // running (attempts + 1). nullopt when the queue is empty.
+  Status ClaimNext(std::optional<ClaimedJob>* claimed);
+  // Running jobs of a previous process go back to the queue (at start).
+  Status RequeueRunning(int64_t* requeued);
+  // A running job that stopped for shutdown goes back to the queue.
+  Status Requeue(int64_t id, double fraction);
+
+  // Cancels a queued job; false when it was not queued.
+  Status CancelIfQueued(int64_t id, bool* cancelled);
+  Status FinishCompleted(int64_t id, const CompletedRun& run);
+  Status FinishFailed(int64_t id, const v1::RunError& error, double fraction);
+  Status FinishCancelled(int64_t id, double fraction);
+
+  // FAILED_PRECONDITION unless the job completed.
+  Status GetResult(int64_t job_id, v1::Result* result);
+
+  // "ok" when PRAGMA integrity_check passes, else its first message.
+  Status IntegrityCheck(std::string* report);
+  // A consistent copy of the live database (VACUUM INTO).
+  Status Backup(const std::filesystem::path& target);
+
+ private:
+  Store() = default;
+  Status Write(const std::function<Status()>& body);
+  Status ReadJobRow(sqlite3* db, int64_t id, v1::Job* job);
+  Status SubmitOne(const NewJob& job, SubmitOutcome* out);
+
+  std::mutex write_mu_;
+  sqlite3* writer_ = nullptr;
+  std::mutex read_mu_;
+  sqlite3* reader_ = nullptr;
+};
+
+}  // namespace segfill::server
