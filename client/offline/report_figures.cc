@@ -187,7 +187,7 @@ std::string ConcentrationSvg(std::span<const Material> ms, std::span<const int> 
   const double pw = 330;
   const double ph = 240;
   const double cell_w = 80 + pw + 16;
-  Canvas c(std::max<size_t>(shown.size(), 1) * cell_w + 190, 40 + 30 + ph + 56);
+  Canvas c(std::max<size_t>(shown.size(), 1) * cell_w + 230, 40 + 30 + ph + 56);
   c.Text(12, 24, "Mean concentration over the rows against position (cf. Fig. 4)", 15, "start", 0,
          "#222", true);
   double y_max = 100.0 / std::max(nx, 1);
@@ -208,8 +208,6 @@ std::string ConcentrationSvg(std::span<const Material> ms, std::span<const int> 
                    "position x_n (1 = left end)", "mean concentration (%)");
     const double level = 100.0 / nx;
     c.Line(f.left, f.Y(level), f.left + pw, f.Y(level), "#555", 1.2, "6,4");
-    c.Text(f.left + pw - 4, f.Y(level) - 5, "no segregation " + Fixed(level, 1) + " %", 10, "end",
-           0, "#555");
     for (size_t s = 0; s < ms.size(); ++s) {
       const std::string color = svg::SeriesColor(static_cast<int>(s));
       std::vector<std::pair<double, double>> pts;
@@ -222,7 +220,11 @@ std::string ConcentrationSvg(std::span<const Material> ms, std::span<const int> 
       if (pts.empty()) c.Text(f.left + pw / 2, f.top + ph / 2, "no particles", 12, "middle");
     }
   }
-  svg::DrawLegend(c, shown.size() * cell_w + 4, 70, MaterialLegend(ms, false));
+  auto legend = MaterialLegend(ms, false);
+  legend.push_back(
+      {"no segregation, 100/" + std::to_string(nx) + " = " + Fixed(100.0 / nx, 1) + " %", "#555",
+       -2, "6,4"});
+  svg::DrawLegend(c, shown.size() * cell_w + 4, 70, legend);
   return c.Finish();
 }
 
@@ -310,7 +312,7 @@ std::string LogRatioSvg(std::span<const Material> ms, int i, int j) {
     std::string label = ms[s].label + ":";
     for (size_t r = 0; r < ranges.size(); ++r) {
       const auto* p = FindIndex(ms[s].seg, i, j, ranges[r].first, ranges[r].second);
-      label.append(" ").append(RangeSymbol(r)).append(" = ");
+      label.append(r == 0 ? " " : ", ").append(RangeSymbol(r)).append(" = ");
       label.append(p && p->has_a() ? Fixed(p->a(), 3) : std::string("–"));
     }
     legend.push_back({label, svg::SeriesColor(static_cast<int>(s)), static_cast<int>(s), "-"});

@@ -173,7 +173,9 @@ double DrawLegend(Canvas& c, double x, double y, const std::vector<LegendItem>& 
   for (size_t k = 0; k < items.size(); ++k) {
     const LegendItem& it = items[k];
     const double cy = y + 4 + row * (static_cast<double>(k) + 0.5);
-    if (it.marker < 0) {
+    if (it.marker == -2) {
+      c.Line(x + 5, cy, x + 25, cy, it.color, 1.4, it.dash);
+    } else if (it.marker < 0) {
       c.Rect(x + 7, cy - 5, 16, 10, it.color, "#222", 0.6);
     } else {
       if (!it.dash.empty())

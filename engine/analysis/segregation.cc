@@ -19,7 +19,7 @@ std::string RangeText(int first, int last) {
 // goes to the last section.
 int SectionOf(double v, double lo, double hi, int n) {
   if (hi <= lo) return 0;
-  const int k = static_cast<int>(std::floor((v - lo) / (hi - lo) * n));
+  const int k = static_cast<int>(std::floor((v - lo) * n / (hi - lo)));
   return std::clamp(k, 0, n - 1);
 }
 

@@ -1,0 +1,149 @@
+// The real `segfill` binary: analyze on a small CSV, exit codes, report.
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "analysis/segregation.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class SegfillCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("segfill_cli_test_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // class 1 all in column 4, class 3 one per column, in every row
+    std::ofstream csv(dir_ / "bed.csv");
+    csv << "id,x,y,z,d,material\n";
+    int id = 0;
+    for (int z = 0; z < 8; ++z) {
+      csv << id++ << "," << 0.35 << ",0.05," << 0.1 * z << ",0.002,glass\n";
+      for (int x = 0; x < 9; ++x) {
+        csv << id++ << "," << 0.05 + 0.1 * x << ",0.05," << 0.1 * z << ",0.010,glass\n";
+      }
+    }
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  Result Run(const std::string& args) {
+    const fs::path out = dir_ / "stdout.txt";
+    const fs::path err = dir_ / "stderr.txt";
+    const std::string cmd =
+        std::string(SEGFILL_BIN) + " " + args + " >" + out.string() + " 2>" + err.string();
+    const int status = std::system(cmd.c_str());
+    Result r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = Slurp(out);
+    r.err = Slurp(err);
+    return r;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(SegfillCli, AnalyzeJsonOnACsv) {
+  const Result r = Run("analyze " + (dir_ / "bed.csv").string() + " --x-range 0,0.9 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  google::protobuf::Struct j;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(r.out, &j).ok()) << r.out;
+  const auto& iseg = j.fields().at("segregation_index").list_value();
+  ASSERT_EQ(iseg.values_size(), 5);
+  EXPECT_NEAR(iseg.values(0).number_value(), 2.0 * (100.0 - 100.0 / 9.0) / 9.0, 1e-9);
+  EXPECT_TRUE(iseg.values(1).has_null_value());
+  EXPECT_NEAR(iseg.values(2).number_value(), 0.0, 1e-9);
+  EXPECT_NEAR(j.fields().at("z_top").number_value(), 0.7, 1e-12);
+}
+
+TEST_F(SegfillCli, AnalyzeTable) {
+  const Result r = Run("analyze " + (dir_ / "bed.csv").string() +
+                       " --x-range 0,0.9 --classes-mm 0,4,8,12 --ranges 1-9");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("80 analysed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("19.75"), std::string::npos) << r.out;  // I_seg of Dp1
+  EXPECT_NE(r.out.find("Dp3"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("Dp4"), std::string::npos) << r.out;
+}
+
+TEST_F(SegfillCli, ExitCodes) {
+  EXPECT_EQ(Run("--help").code, 0);
+  EXPECT_EQ(Run("").code, 2);
+  EXPECT_EQ(Run("no-such-command").code, 2);
+  const Result help = Run("analyze --help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("--x-range"), std::string::npos);
+  EXPECT_EQ(Run("report --help").code, 0);
+  const Result no_range = Run("analyze " + (dir_ / "bed.csv").string());
+  EXPECT_EQ(no_range.code, 2);
+  EXPECT_NE(no_range.err.find("--x-range"), std::string::npos) << no_range.err;
+  EXPECT_EQ(Run("analyze " + (dir_ / "bed.csv").string() + " --x-range 0,0.9 --bogus").code, 2);
+  EXPECT_EQ(Run("analyze " + (dir_ / "bed.csv").string() + " --x-range 0,0.9 --ranges 0-12").code,
+            2);
+  EXPECT_EQ(Run("analyze " + (dir_ / "missing.csv").string() + " --x-range 0,0.9").code, 1);
+}
+
+TEST_F(SegfillCli, ReportFromResultDirAndCsv) {
+  // a result directory as the runner writes it
+  const fs::path run = dir_ / "run1";
+  fs::create_directories(run);
+  std::vector<segfill::analysis::BedParticle> bed;
+  for (int x = 0; x < 9; ++x) {
+    for (int k = 0; k <= x; ++k) bed.push_back({0.05 + 0.1 * x, 0.01 * k, 0.018});
+    for (int k = 0; k < 9 - x; ++k) bed.push_back({0.05 + 0.1 * x, 0.01 * k, 0.002});
+  }
+  const auto seg = segfill::analysis::Analyze(bed, segfill::analysis::DefaultSettings(0, 0.9, 0));
+  std::string seg_json;
+  google::protobuf::util::JsonPrintOptions options;
+  options.preserve_proto_field_names = true;
+  ASSERT_TRUE(google::protobuf::util::MessageToJsonString(seg, &seg_json, options).ok());
+  std::ofstream(run / "summary.json")
+      << "{\"summary\": {\"particles\": \"90\"}, \"segregation\": " << seg_json << "}";
+  std::ofstream(run / "scene.json") << "{\"name\": \"glass beads\"}";
+  const fs::path out = dir_ / "report";
+  const Result r = Run("report " + run.string() + " " + (dir_ / "bed.csv").string() +
+                       " --x-range 0,0.9 --label glass --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string html = Slurp(out / "index.html");
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_NE(html.find(">glass<"), std::string::npos);  // the label given
+  EXPECT_NE(html.find(">bed<"), std::string::npos);    // the CSV's default label
+  for (const char* f : {"fig3_counts_1.svg", "fig3_counts_2.svg", "fig4_concentration.svg",
+                        "fig5_segregation_index.svg", "fig6_log_ratio_1_2.svg",
+                        "fig6_log_ratio_4_5.svg", "fig8_percolation.svg"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+    EXPECT_EQ(Slurp(out / f).rfind("<svg", 0), 0u) << f;
+  }
+  // the scene's name labels a result directory when no --label is given
+  EXPECT_EQ(Run("report " + run.string() + " --out " + out.string()).code, 0);
+  EXPECT_NE(Slurp(out / "index.html").find(">glass beads<"), std::string::npos);
+  // too many labels, and a CSV without --x-range, are usage errors
+  EXPECT_EQ(Run("report " + run.string() + " --label a --label b").code, 2);
+  EXPECT_EQ(Run("report " + (dir_ / "bed.csv").string()).code, 2);
+  EXPECT_EQ(Run("report " + (dir_ / "nothing").string() + " --x-range 0,1").code, 1);
+}
+
+}  // namespace
