@@ -4,7 +4,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "analysis/bed_readers.h"
 #include "offline/analysis_options.h"
@@ -38,30 +37,21 @@ CommandSpec ReportSpec() {
   return spec;
 }
 
-bool ReadText(const fs::path& path, std::string* text, std::string* error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    *error = path.string() + ": cannot open";
-    return false;
-  }
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  *text = buffer.str();
-  return true;
+// json (a protobuf JSON mapping) into *message; *error names where on failure
+bool ParseJson(const std::string& json, google::protobuf::Message* message,
+               const std::string& where, std::string* error) {
+  google::protobuf::util::JsonParseOptions options;
+  options.ignore_unknown_fields = true;
+  const auto status = google::protobuf::util::JsonStringToMessage(json, message, options);
+  if (!status.ok()) *error = where + ": " + std::string(status.message());
+  return status.ok();
 }
 
 // the top-level object of a JSON file
 bool ReadJsonObject(const fs::path& path, google::protobuf::Struct* object, std::string* error) {
   std::string text;
-  if (!ReadText(path, &text, error)) return false;
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = true;
-  const auto status = google::protobuf::util::JsonStringToMessage(text, object, options);
-  if (!status.ok()) {
-    *error = path.string() + ": " + std::string(status.message());
-    return false;
-  }
-  return true;
+  return analysis::ReadTextFile(path, &text, error) &&
+         ParseJson(text, object, path.string(), error);
 }
 
 // A runner's result directory: summary.json's segregation field; the label
@@ -76,11 +66,7 @@ bool LoadResultDir(const fs::path& dir, Material* m, std::string* error) {
   }
   std::string json;
   (void)google::protobuf::util::MessageToJsonString(it->second.struct_value(), &json);
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = true;
-  const auto status = google::protobuf::util::JsonStringToMessage(json, &m->seg, options);
-  if (!status.ok()) {
-    *error = (dir / "summary.json").string() + ": segregation: " + std::string(status.message());
+  if (!ParseJson(json, &m->seg, (dir / "summary.json").string() + ": segregation", error)) {
     return false;
   }
   google::protobuf::Struct scene;

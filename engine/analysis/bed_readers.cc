@@ -196,8 +196,7 @@ bool ParseLammpsDump(std::string_view text, std::vector<BedParticle>* out, std::
                    atoms_count, out, error);
 }
 
-bool ReadBedFile(const std::filesystem::path& path, std::vector<BedParticle>* out,
-                 std::string* error) {
+bool ReadTextFile(const std::filesystem::path& path, std::string* text, std::string* error) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     *error = path.string() + ": cannot open";
@@ -205,7 +204,14 @@ bool ReadBedFile(const std::filesystem::path& path, std::vector<BedParticle>* ou
   }
   std::ostringstream buffer;
   buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  *text = buffer.str();
+  return true;
+}
+
+bool ReadBedFile(const std::filesystem::path& path, std::vector<BedParticle>* out,
+                 std::string* error) {
+  std::string text;
+  if (!ReadTextFile(path, &text, error)) return false;
   const size_t first = text.find_first_not_of(" \t\r\n");
   const bool dump =
       first != std::string::npos && std::string_view(text).substr(first).starts_with("ITEM:");

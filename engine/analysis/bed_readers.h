@@ -22,6 +22,9 @@ bool ParseBedCsv(std::string_view text, std::vector<BedParticle>* out, std::stri
 // and radius or diameter, taken as SI (units si). Appends to *out.
 bool ParseLammpsDump(std::string_view text, std::vector<BedParticle>* out, std::string* error);
 
+// The whole file as text; false with *error "PATH: cannot open".
+bool ReadTextFile(const std::filesystem::path& path, std::string* text, std::string* error);
+
 // Reads a bed file, telling the formats apart by content: a first non-blank
 // line starting with "ITEM:" is a dump, anything else a CSV. *error names
 // the file on failure.
