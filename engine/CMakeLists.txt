@@ -1,0 +1,21 @@
+# The DEM engine and the segregation analysis: no gRPC, no SQLite.
+add_subdirectory(analysis)
+
+add_library(segfill_engine STATIC
+    chute_packing.cc
+    checkpoint.cc
+    model.cc
+    neighbor_search.cc
+    output.cc
+    restitution.cc
+    runner.cc
+    scene_io.cc
+    size_distribution.cc
+    step.cc
+    time_step.cc
+    validate.cc)
+target_include_directories(segfill_engine PUBLIC ${PROJECT_SOURCE_DIR}/engine ${PROJECT_SOURCE_DIR})
+target_link_libraries(segfill_engine
+    PUBLIC segfill_proto segfill_analysis Eigen3::Eigen OpenMP::OpenMP_CXX
+    PRIVATE segfill_warnings)
+target_compile_definitions(segfill_engine PRIVATE SEGFILL_ENGINE_VERSION="${SEGFILL_ENGINE_VERSION}")

@@ -1,0 +1,174 @@
+#include "checkpoint.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <fstream>
+#include <type_traits>
+
+#include "runner.h"
+#include "scene_io.h"
+
+namespace segfill {
+
+namespace {
+
+constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '1'};
+
+class Writer {
+ public:
+  template <typename T>
+  void Put(const T& value) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* bytes = reinterpret_cast<const char*>(&value);
+    data_.append(bytes, sizeof(T));
+  }
+  template <typename T>
+  void PutVector(const std::vector<T>& values) {
+    Put<uint64_t>(values.size());
+    const auto* bytes = reinterpret_cast<const char*>(values.data());
+    data_.append(bytes, values.size() * sizeof(T));
+  }
+  void PutString(const std::string& s) {
+    Put<uint64_t>(s.size());
+    data_.append(s);
+  }
+  const std::string& data() const { return data_; }
+
+ private:
+  std::string data_;
+};
+
+class Reader {
+ public:
+  explicit Reader(std::string data) : data_(std::move(data)) {}
+  template <typename T>
+  bool Get(T* value) {
+    if (pos_ + sizeof(T) > data_.size()) return false;
+    std::memcpy(value, data_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return true;
+  }
+  template <typename T>
+  bool GetVector(std::vector<T>* values) {
+    uint64_t n = 0;
+    if (!Get(&n) || n > (data_.size() - pos_) / sizeof(T)) return false;
+    values->resize(n);
+    std::memcpy(static_cast<void*>(values->data()), data_.data() + pos_, n * sizeof(T));
+    pos_ += n * sizeof(T);
+    return true;
+  }
+  bool GetString(std::string* s) {
+    uint64_t n = 0;
+    if (!Get(&n) || n > data_.size() - pos_) return false;
+    s->assign(data_.data() + pos_, n);
+    pos_ += n;
+    return true;
+  }
+  bool AtEnd() const { return pos_ == data_.size(); }
+
+ private:
+  std::string data_;
+  size_t pos_ = 0;
+};
+
+// FNV-1a, 64 bit: a fingerprint, not a security hash.
+uint64_t Fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+template <typename Visitor>
+void VisitState(State& s, Visitor&& v) {
+  v(s.x), v(s.v), v(s.w), v(s.force), v(s.torque), v(s.radius), v(s.mass), v(s.inv_mass);
+  v(s.inv_inertia), v(s.material), v(s.id), v(s.x_at_build);
+  auto& c = s.contacts;
+  v(c.row), v(c.partner), v(c.tangential), v(c.rolling), v(c.partner_row), v(c.partner_pair);
+  v(c.wall_row), v(c.wall), v(c.wall_tangential), v(c.wall_rolling);
+}
+
+}  // namespace
+
+std::string SceneFingerprint(const Model& model) {
+  return std::to_string(Fnv1a(CanonicalSceneJson(model.scene) + EngineVersion()));
+}
+
+bool WriteCheckpoint(const std::filesystem::path& path, const Model& model, const State& state,
+                     std::string* error) {
+  Writer w;
+  w.Put(kMagic);
+  w.PutString(SceneFingerprint(model));
+  State& s = const_cast<State&>(state);
+  VisitState(s, [&](auto& vec) { w.PutVector(vec); });
+  w.Put(s.step), w.Put(s.time), w.Put(s.next_feed), w.Put(s.rest_since), w.Put(s.max_overlap_ratio);
+  w.Put(s.neighbor_rebuilds), w.Put(s.next_snapshot_time), w.Put(s.snapshot_index), w.Put(s.energy);
+
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) {
+    *error = tmp.string() + ": " + std::strerror(errno);
+    return false;
+  }
+  const std::string& data = w.data();
+  size_t written = 0;
+  while (written < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + written, data.size() - written);
+    if (n <= 0) {
+      *error = tmp.string() + ": write failed: " + std::strerror(errno);
+      ::close(fd);
+      return false;
+    }
+    written += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    *error = tmp.string() + ": fsync failed";
+    return false;
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    *error = path.string() + ": " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State* state,
+                    std::string* error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    *error = path.string() + ": cannot open checkpoint";
+    return false;
+  }
+  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  Reader r(std::move(data));
+  char magic[8];
+  std::string fingerprint;
+  if (!r.Get(&magic) || std::memcmp(magic, kMagic, 8) != 0 || !r.GetString(&fingerprint)) {
+    *error = path.string() + ": not a segfill checkpoint";
+    return false;
+  }
+  if (fingerprint != SceneFingerprint(model)) {
+    *error = path.string() + ": checkpoint belongs to another scene or engine version";
+    return false;
+  }
+  State s;
+  bool ok = true;
+  VisitState(s, [&](auto& vec) { ok = ok && r.GetVector(&vec); });
+  ok = ok && r.Get(&s.step) && r.Get(&s.time) && r.Get(&s.next_feed) && r.Get(&s.rest_since) &&
+       r.Get(&s.max_overlap_ratio) && r.Get(&s.neighbor_rebuilds) && r.Get(&s.next_snapshot_time) &&
+       r.Get(&s.snapshot_index) && r.Get(&s.energy) && r.AtEnd();
+  if (!ok) {
+    *error = path.string() + ": checkpoint is truncated or corrupt";
+    return false;
+  }
+  *state = std::move(s);
+  return true;
+}
+
+}  // namespace segfill

@@ -1,0 +1,56 @@
+#include "restitution.h"
+
+#include <cmath>
+
+namespace segfill::contact {
+
+namespace {
+
+// Dimensionless impact with m* = 1, (4/3) E* sqrt(R*) = 1 and v0 = 1, so that
+// F = delta^(3/2) and eta = c0 sqrt(S_n) = c0 sqrt(1.5) delta^(1/4).
+double Acceleration(double prefactor, double overlap, double rate) {
+  if (overlap <= 0.0) return 0.0;
+  const double force =
+      overlap * std::sqrt(overlap) + prefactor * std::sqrt(1.5) * std::sqrt(std::sqrt(overlap)) * rate;
+  return force > 0.0 ? -force : 0.0;
+}
+
+}  // namespace
+
+double RestitutionForPrefactor(double prefactor) {
+  // the undamped contact lasts ~3.2 time units; 1e-4 resolves it finely
+  constexpr double kStep = 1e-4;
+  double overlap = 0.0;
+  double rate = 1.0;
+  for (int i = 0; i < 1000000; ++i) {
+    const double k1x = rate, k1v = Acceleration(prefactor, overlap, rate);
+    const double k2x = rate + 0.5 * kStep * k1v;
+    const double k2v = Acceleration(prefactor, overlap + 0.5 * kStep * k1x, k2x);
+    const double k3x = rate + 0.5 * kStep * k2v;
+    const double k3v = Acceleration(prefactor, overlap + 0.5 * kStep * k2x, k3x);
+    const double k4x = rate + kStep * k3v;
+    const double k4v = Acceleration(prefactor, overlap + kStep * k3x, k4x);
+    const double next_overlap = overlap + kStep / 6.0 * (k1x + 2 * k2x + 2 * k3x + k4x);
+    const double next_rate = rate + kStep / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    if (next_overlap <= 0.0 && i > 0) {
+      // separation: interpolate the rate at delta = 0 (force is ~0 there)
+      return -next_rate;
+    }
+    overlap = next_overlap;
+    rate = next_rate;
+  }
+  return 0.0;
+}
+
+double PrefactorForRestitution(double restitution) {
+  if (restitution >= 1.0) return 0.0;
+  double low = 0.0, high = 1.0;
+  while (RestitutionForPrefactor(high) > restitution && high < 1e3) high *= 2.0;
+  for (int i = 0; i < 48; ++i) {
+    const double mid = 0.5 * (low + high);
+    (RestitutionForPrefactor(mid) > restitution ? low : high) = mid;
+  }
+  return 0.5 * (low + high);
+}
+
+}  // namespace segfill::contact

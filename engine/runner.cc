@@ -1,0 +1,242 @@
+#include "runner.h"
+
+#include <google/protobuf/util/json_util.h>
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "analysis/segregation.h"
+#include "checkpoint.h"
+#include "output.h"
+#include "scene_io.h"
+#include "step.h"
+
+#ifndef SEGFILL_ENGINE_VERSION
+#define SEGFILL_ENGINE_VERSION "dev"
+#endif
+
+namespace segfill {
+
+std::string EngineVersion() { return SEGFILL_ENGINE_VERSION; }
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+RunOutcome Failure(std::string code, std::string message, int64_t step = 0, int64_t particle = -1,
+                   std::string quantity = "") {
+  RunOutcome out;
+  out.status = RunStatus::kFailed;
+  out.error.set_code(std::move(code));
+  out.error.set_message(std::move(message));
+  out.error.set_step(step);
+  out.error.set_particle(particle);
+  out.error.set_quantity(std::move(quantity));
+  return out;
+}
+
+// Expected simulated time of the run, s: the feed plus a settling allowance.
+double ExpectedDuration(const Model& model) {
+  if (!model.feeder.active) return model.numerics.max_time;
+  const double feed = model.feeder.release_time.empty() ? 0.0 : model.feeder.release_time.back();
+  const double fall = std::sqrt(2.0 * model.feeder.exit_height / std::max(model.gravity.norm(), 1e-9));
+  return std::min(model.numerics.max_time, feed + fall + 0.5);
+}
+
+v1::Segregation AnalyzeState(const Model& model, const State& s) {
+  std::vector<analysis::BedParticle> bed(s.size());
+  for (size_t i = 0; i < s.size(); ++i) bed[i] = {s.x[i].x(), s.x[i].z(), 2.0 * s.radius[i]};
+  const auto& an = model.scene.analysis();
+  analysis::Settings settings =
+      analysis::SettingsFromScene(an, model.container_width, model.floor_height);
+  return analysis::Analyze(bed, settings);
+}
+
+}  // namespace
+
+RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
+  Model model;
+  std::vector<SceneIssue> issues;
+  if (!CompileModel(scene, control.scene_dir, &model, &issues)) {
+    RunOutcome out = Failure("invalid_scene", FormatIssues(issues));
+    out.normalized_scene = NormalizeScene(scene);
+    return out;
+  }
+  const int threads = control.threads > 0            ? control.threads
+                      : model.numerics.threads > 0   ? model.numerics.threads
+                                                     : omp_get_num_procs();
+  State state;
+  Workspace ws;
+  ws.threads = threads;
+  bool resumed = false;
+  if (!control.checkpoint_path.empty() && std::filesystem::exists(control.checkpoint_path)) {
+    std::string error;
+    if (!ReadCheckpoint(control.checkpoint_path, model, &state, &error)) {
+      return Failure("io", error);
+    }
+    resumed = true;
+  } else {
+    InitializeState(model, &state, &ws);
+  }
+
+  const auto start = Clock::now();
+  auto last_poll = start, last_progress = start, last_checkpoint = start;
+  int64_t steps_at_progress = state.step;
+  const int64_t start_step = state.step;
+  const double dt = model.numerics.time_step;
+  const double expected = ExpectedDuration(model);
+  const auto check_every = std::max<int64_t>(1, static_cast<int64_t>(std::llround(1e-3 / dt)));
+  std::vector<std::pair<double, std::string>> snapshots;
+  std::string end_reason;
+  const auto class_edges = std::vector<double>(model.scene.analysis().class_edges().begin(),
+                                               model.scene.analysis().class_edges().end());
+
+  auto write_checkpoint = [&]() -> bool {
+    if (control.checkpoint_path.empty()) return true;
+    std::string error;
+    return WriteCheckpoint(control.checkpoint_path, model, state, &error);
+  };
+  auto progress = [&](double rate) {
+    Progress p;
+    p.simulated_time = state.time;
+    p.step = state.step;
+    p.fraction = std::min(0.999, state.time / std::max(expected, 1e-12));
+    p.particles_released = state.next_feed;
+    p.particles_total = static_cast<int64_t>(model.feeder.column.size());
+    p.steps_per_second = rate;
+    p.eta_seconds = rate > 0.0 ? std::max(0.0, expected - state.time) / dt / rate : 0.0;
+    control.on_progress(p);
+  };
+
+  while (true) {
+    if (auto error = Step(model, &state, &ws)) {
+      return Failure(error->code, error->message, error->step, error->particle, error->quantity);
+    }
+    // snapshots on the simulated-time grid
+    if (model.numerics.snapshot_interval > 0.0 && !control.snapshot_dir.empty() &&
+        state.time >= state.next_snapshot_time) {
+      std::filesystem::create_directories(control.snapshot_dir);
+      char name[64];
+      std::snprintf(name, sizeof name, "snapshot_%04d.vtp", state.snapshot_index);
+      WriteFileAtomically(control.snapshot_dir / name, StateVtp(model, state, class_edges));
+      snapshots.emplace_back(state.time, name);
+      WriteFileAtomically(control.snapshot_dir / "snapshots.pvd", PvdCollection(snapshots));
+      ++state.snapshot_index;
+      state.next_snapshot_time += model.numerics.snapshot_interval;
+    }
+    // end condition on the simulated-time grid, so resumed runs match
+    if (state.step % check_every == 0) {
+      const bool all_released = state.next_feed == static_cast<int64_t>(model.feeder.column.size());
+      if (all_released && MeanKineticEnergy(state) < model.numerics.rest_kinetic_energy) {
+        if (state.rest_since < 0.0) state.rest_since = state.time;
+        if (state.time - state.rest_since >= model.numerics.hold_time) {
+          end_reason = "at_rest";
+          break;
+        }
+      } else {
+        state.rest_since = -1.0;
+      }
+    }
+    if (state.time >= model.numerics.max_time) {
+      end_reason = "max_time";
+      break;
+    }
+    // wall-clock duties: progress, cancellation, checkpoints
+    if ((state.step & 63) != 0) continue;
+    const auto now = Clock::now();
+    if (Seconds(now - last_poll) < 0.05) continue;
+    last_poll = now;
+    if (control.on_progress && Seconds(now - last_progress) >= control.progress_interval_s) {
+      const double rate = static_cast<double>(state.step - steps_at_progress) / Seconds(now - last_progress);
+      progress(rate);
+      last_progress = now;
+      steps_at_progress = state.step;
+    }
+    const bool requested = control.checkpoint_request && control.checkpoint_request->load();
+    const bool periodic = control.checkpoint_interval_s > 0.0 &&
+                          Seconds(now - last_checkpoint) >= control.checkpoint_interval_s;
+    if (requested || periodic) {
+      if (!write_checkpoint()) return Failure("io", "cannot write checkpoint " + control.checkpoint_path.string());
+      last_checkpoint = now;
+      if (requested) {
+        control.checkpoint_request->store(false);
+        if (control.stop_after_checkpoint_request) {
+          RunOutcome out;
+          out.status = RunStatus::kCancelled;
+          return out;
+        }
+      }
+    }
+    if (control.cancel && control.cancel->load()) {
+      write_checkpoint();
+      RunOutcome out;
+      out.status = RunStatus::kCancelled;
+      return out;
+    }
+  }
+
+  const double wall = Seconds(Clock::now() - start);
+  RunOutcome out;
+  out.status = RunStatus::kCompleted;
+  out.resumed = resumed;
+  out.normalized_scene = model.scene;
+  out.bed = BedRecords(model, state);
+  out.segregation = AnalyzeState(model, state);
+  if (model.numerics.write_vtk) out.final_vtp = StateVtp(model, state, class_edges);
+
+  v1::RunSummary& sum = out.summary;
+  sum.set_engine_version(EngineVersion());
+  sum.set_particles(static_cast<int64_t>(state.size()));
+  sum.set_steps(state.step);
+  sum.set_time_step(dt);
+  sum.set_simulated_time(state.time);
+  sum.set_wall_time(wall);
+  sum.set_particle_steps_per_second(
+      wall > 0.0 ? static_cast<double>(state.size()) * static_cast<double>(state.step - start_step) / wall : 0.0);
+  sum.set_threads(threads);
+  sum.set_end_reason(end_reason);
+  sum.set_max_overlap_ratio(state.max_overlap_ratio);
+  sum.set_neighbor_rebuilds(state.neighbor_rebuilds);
+  sum.set_rayleigh_time(model.numerics.rayleigh_time);
+  const EnergySnapshot e = MeasureEnergy(model, state);
+  auto* balance = sum.mutable_energy();
+  balance->set_kinetic(e.kinetic);
+  balance->set_potential(e.potential);
+  balance->set_elastic(e.elastic);
+  balance->set_dissipated_damping(state.energy.dissipated_damping);
+  balance->set_dissipated_friction(state.energy.dissipated_friction);
+  balance->set_dissipated_rolling(state.energy.dissipated_rolling);
+  balance->set_injected(state.energy.injected);
+  balance->set_initial(state.energy.initial);
+  const double input = state.energy.initial + state.energy.injected;
+  const double now_total = e.kinetic + e.potential + e.elastic + state.energy.dissipated_damping +
+                           state.energy.dissipated_friction + state.energy.dissipated_rolling;
+  // relative to the energy that could be dissipated: input minus the final potential minimum
+  const double scale = std::max(std::abs(input - e.potential), std::abs(input) * 1e-12);
+  balance->set_relative_error(scale > 0.0 ? std::abs(now_total - input) / scale : 0.0);
+  if (!control.checkpoint_path.empty()) std::filesystem::remove(control.checkpoint_path);
+  return out;
+}
+
+void WriteRunOutputs(const std::filesystem::path& dir, const RunOutcome& outcome) {
+  if (outcome.status != RunStatus::kCompleted) return;
+  std::filesystem::create_directories(dir);
+  WriteFileAtomically(dir / "bed.csv", BedCsv(outcome.bed));
+  WriteFileAtomically(dir / "scene.json", SceneToJson(outcome.normalized_scene));
+  v1::RunReport report;
+  *report.mutable_summary() = outcome.summary;
+  *report.mutable_segregation() = outcome.segregation;
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = true;
+  options.preserve_proto_field_names = true;
+  options.always_print_primitive_fields = true;
+  std::string json;
+  (void)google::protobuf::util::MessageToJsonString(report, &json, options);
+  WriteFileAtomically(dir / "summary.json", json);
+  if (!outcome.final_vtp.empty()) WriteFileAtomically(dir / "bed.vtp", outcome.final_vtp);
+}
+
+}  // namespace segfill

@@ -1,0 +1,65 @@
+// The mutable state of a run: particles (structure of arrays), the contact
+// list with its per-contact history, the feeder cursor, time and energy
+// accounts. It is the only thing a checkpoint saves.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "model.h"
+
+namespace segfill {
+
+// Candidate contacts within the Verlet skin, as a half list in CSR form: the
+// partners of particle i are partner[row[i] .. row[i+1]) in ascending order.
+// Wall candidates likewise, one entry per (particle, wall) pair.
+struct ContactList {
+  std::vector<int32_t> row;       // size n + 1
+  std::vector<int32_t> partner;   // particle j > i
+  std::vector<Vec3> tangential;   // Mindlin spring displacement, m (friction)
+  std::vector<Vec3> rolling;      // EPSD spring moment, N m (EPSD only)
+  // transposed index: the pairs in which particle j is the partner, in
+  // ascending pair order, so forces gather in a fixed order
+  std::vector<int32_t> partner_row;
+  std::vector<int32_t> partner_pair;
+  // wall candidates
+  std::vector<int32_t> wall_row;
+  std::vector<int32_t> wall;
+  std::vector<Vec3> wall_tangential;
+  std::vector<Vec3> wall_rolling;
+};
+
+// Energy accounts, J, integrated over the run.
+struct EnergyAccounts {
+  double dissipated_damping = 0.0;
+  double dissipated_friction = 0.0;
+  double dissipated_rolling = 0.0;
+  double injected = 0.0;  // kinetic + potential of particles at release
+  double initial = 0.0;   // mechanical energy of the explicit particles at t = 0
+};
+
+struct State {
+  // particles, in the order they became free
+  std::vector<Vec3> x, v, w;  // m, m/s, rad/s
+  std::vector<Vec3> force, torque;  // N, N m, from the last force computation
+  std::vector<double> radius, mass, inv_mass, inv_inertia;  // m, kg, 1/kg, 1/(kg m^2)
+  std::vector<int32_t> material;
+  std::vector<int64_t> id;
+
+  ContactList contacts;
+  std::vector<Vec3> x_at_build;  // positions when the contact list was built
+
+  int64_t step = 0;
+  double time = 0.0;               // s
+  int64_t next_feed = 0;           // index into Model::feeder.column
+  double rest_since = -1.0;        // s, start of the current at-rest period (-1: moving)
+  double max_overlap_ratio = 0.0;  // largest overlap / smaller diameter seen
+  int64_t neighbor_rebuilds = 0;
+  double next_snapshot_time = 0.0;  // s
+  int32_t snapshot_index = 0;
+  EnergyAccounts energy;
+
+  size_t size() const { return x.size(); }
+};
+
+}  // namespace segfill

@@ -1,0 +1,304 @@
+#include "validate.h"
+
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+#include "size_distribution.h"
+
+namespace segfill {
+
+namespace {
+
+std::string Number(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+std::string Index(const std::string& list, int i) { return list + "[" + std::to_string(i) + "]"; }
+
+class Checker {
+ public:
+  explicit Checker(std::vector<SceneIssue>* issues) : issues_(issues) {}
+  void Add(const std::string& field, const std::string& reason) { issues_->push_back({field, reason}); }
+  bool Finite(const std::string& field, double v) {
+    if (std::isfinite(v)) return true;
+    Add(field, "must be a finite number");
+    return false;
+  }
+  void Positive(const std::string& field, double v) {
+    if (Finite(field, v) && !(v > 0.0)) Add(field, "must be > 0 (got " + Number(v) + ")");
+  }
+  void NonNegative(const std::string& field, double v) {
+    if (Finite(field, v) && v < 0.0) Add(field, "must be >= 0 (got " + Number(v) + ")");
+  }
+  void InRange(const std::string& field, double v, double lo, double hi, bool lo_open, bool hi_open) {
+    if (!Finite(field, v)) return;
+    const bool ok = (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+    if (!ok) {
+      Add(field, std::string("must be in ") + (lo_open ? "(" : "[") + Number(lo) + ", " + Number(hi) +
+                     (hi_open ? ")" : "]") + " (got " + Number(v) + ")");
+    }
+  }
+  void Vector(const std::string& field, const v1::Vec3& v) {
+    Finite(field + ".x", v.x());
+    Finite(field + ".y", v.y());
+    Finite(field + ".z", v.z());
+  }
+
+ private:
+  std::vector<SceneIssue>* issues_;
+};
+
+void CheckRestitutionAndFriction(Checker& check, const std::string& field, double restitution,
+                                 double friction) {
+  check.InRange(field + ".restitution", restitution, 0.0, 1.0, true, false);
+  check.NonNegative(field + ".sliding_friction", friction);
+}
+
+}  // namespace
+
+std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
+  std::vector<SceneIssue> issues;
+  Checker check(&issues);
+
+  // materials
+  std::set<std::string> names;
+  for (int i = 0; i < scene.materials_size(); ++i) {
+    const auto& m = scene.materials(i);
+    const std::string f = Index("materials", i);
+    if (m.name().empty()) check.Add(f + ".name", "must not be empty");
+    if (!names.insert(m.name()).second && !m.name().empty()) {
+      check.Add(f + ".name", "'" + m.name() + "' is defined twice");
+    }
+    check.Positive(f + ".density", m.density());
+    check.Positive(f + ".youngs_modulus", m.youngs_modulus());
+    check.InRange(f + ".poisson_ratio", m.poisson_ratio(), -1.0, 0.5, true, true);
+    check.NonNegative(f + ".alpha", m.alpha());
+    check.NonNegative(f + ".epsd_rolling_friction", m.epsd_rolling_friction());
+  }
+  auto known = [&](const std::string& field, const std::string& name) {
+    if (name.empty()) {
+      check.Add(field, "must name a material");
+    } else if (!names.count(name)) {
+      check.Add(field, "unknown material '" + name + "'");
+    }
+  };
+
+  // which pairs the scene will need
+  std::set<std::string> particle_materials, wall_materials;
+  if (scene.has_chute()) particle_materials.insert(scene.chute().material());
+  for (const auto& p : scene.particles()) particle_materials.insert(p.material());
+  if (scene.has_container()) wall_materials.insert(scene.container().wall_material());
+  for (const auto& w : scene.walls()) wall_materials.insert(w.material());
+
+  std::set<std::pair<std::string, std::string>> pairs_seen;
+  for (int i = 0; i < scene.pairs_size(); ++i) {
+    const auto& p = scene.pairs(i);
+    const std::string f = Index("pairs", i);
+    known(f + ".material_a", p.material_a());
+    known(f + ".material_b", p.material_b());
+    CheckRestitutionAndFriction(check, f, p.restitution(), p.sliding_friction());
+    const auto key = std::minmax(p.material_a(), p.material_b());
+    if (!pairs_seen.insert(key).second) {
+      check.Add(f, "pair '" + key.first + "'-'" + key.second + "' is defined twice");
+    }
+  }
+  std::set<std::pair<std::string, std::string>> wall_pairs_seen;
+  for (int i = 0; i < scene.wall_pairs_size(); ++i) {
+    const auto& p = scene.wall_pairs(i);
+    const std::string f = Index("wall_pairs", i);
+    known(f + ".particle_material", p.particle_material());
+    known(f + ".wall_material", p.wall_material());
+    CheckRestitutionAndFriction(check, f, p.restitution(), p.sliding_friction());
+    if (!wall_pairs_seen.insert({p.particle_material(), p.wall_material()}).second) {
+      check.Add(f, "pair '" + p.particle_material() + "'-'" + p.wall_material() + "' is defined twice");
+    }
+  }
+  for (const auto& a : particle_materials) {
+    if (!names.count(a)) continue;
+    for (const auto& b : particle_materials) {
+      if (names.count(b) && !pairs_seen.count(std::minmax(a, b)) && a <= b) {
+        check.Add("pairs", "no entry for particle materials '" + a + "' and '" + b + "'");
+      }
+    }
+    for (const auto& w : wall_materials) {
+      if (names.count(w) && !wall_pairs_seen.count({a, w})) {
+        check.Add("wall_pairs", "no entry for particle material '" + a + "' on wall material '" + w + "'");
+      }
+    }
+  }
+
+  if (scene.has_gravity()) check.Vector("gravity", scene.gravity());
+
+  // container and chute
+  if (scene.has_container()) {
+    const auto& c = scene.container();
+    check.Positive("container.width", c.width());
+    check.Positive("container.depth", c.depth());
+    check.Positive("container.height", c.height());
+    known("container.wall_material", c.wall_material());
+  }
+  if (scene.has_chute()) {
+    const auto& ch = scene.chute();
+    if (!scene.has_container()) check.Add("chute", "a chute needs a container to fill");
+    check.Positive("chute.width", ch.width());
+    check.NonNegative("chute.depth", ch.depth());
+    check.Positive("chute.height", ch.height());
+    check.NonNegative("chute.x_offset", ch.x_offset());
+    check.Positive("chute.feed_velocity", ch.feed_velocity());
+    check.InRange("chute.packing_fraction", ch.packing_fraction(), 0.0, 0.45, true, false);
+    if (ch.particle_count() < 0) check.Add("chute.particle_count", "must be >= 0");
+    known("chute.material", ch.material());
+    const auto& sd = ch.size_distribution();
+    check.Positive("chute.size_distribution.geometric_mean", sd.geometric_mean());
+    if (check.Finite("chute.size_distribution.geometric_std", sd.geometric_std()) && sd.geometric_std() < 1.0) {
+      check.Add("chute.size_distribution.geometric_std", "must be >= 1 (got " + Number(sd.geometric_std()) + ")");
+    }
+    check.Positive("chute.size_distribution.d_min", sd.d_min());
+    check.Positive("chute.size_distribution.d_max", sd.d_max());
+    if (sd.d_min() > sd.d_max()) {
+      check.Add("chute.size_distribution.d_max", "must be >= d_min (" + Number(sd.d_min()) + " m)");
+    }
+    if (scene.has_container()) {
+      const auto& c = scene.container();
+      const double depth = ch.depth() > 0.0 ? ch.depth() : c.depth();
+      if (ch.x_offset() + ch.width() > c.width() + 1e-12) {
+        check.Add("chute.x_offset", "chute spans x up to " + Number(ch.x_offset() + ch.width()) +
+                                        " m, beyond the container width " + Number(c.width()) + " m");
+      }
+      if (depth > c.depth() + 1e-12) {
+        check.Add("chute.depth", "must not exceed the container depth " + Number(c.depth()) + " m");
+      }
+      if (sd.d_max() > 0.0 && (sd.d_max() >= ch.width() || sd.d_max() >= depth)) {
+        check.Add("chute.size_distribution.d_max", "a " + Number(sd.d_max()) +
+                                                       " m sphere does not fit the chute cross-section " +
+                                                       Number(ch.width()) + " x " + Number(depth) + " m");
+      }
+      if (ch.has_exit_height() && ch.exit_height() <= 0.0) {
+        check.Add("chute.exit_height", "must be > 0 (above the container floor)");
+      }
+      // physical consistency: chute capacity and the container's
+      const bool sizes_ok = sd.geometric_mean() > 0 && sd.geometric_std() >= 1 && sd.d_min() > 0 &&
+                            sd.d_min() <= sd.d_max() && ch.packing_fraction() > 0;
+      if (sizes_ok && ch.width() > 0 && ch.height() > 0 && depth > 0) {
+        const LogNormalSizes sizes{sd.geometric_mean(), sd.geometric_std(), sd.d_min(), sd.d_max()};
+        const double mean_volume = MeanSphereVolume(sizes);
+        const double chute_solid = ch.packing_fraction() * ch.width() * depth * ch.height();
+        const double solid = ch.particle_count() > 0
+                                 ? static_cast<double>(ch.particle_count()) * mean_volume
+                                 : chute_solid;
+        if (ch.particle_count() > 0 && solid > chute_solid * 1.0001) {
+          check.Add("chute.particle_count",
+                    std::to_string(ch.particle_count()) + " particles of this size distribution are about " +
+                        Number(solid) + " m^3 of solid, but the chute (" + Number(ch.height()) + " x " +
+                        Number(ch.width()) + " x " + Number(depth) + " m) at " +
+                        Number(100 * ch.packing_fraction()) + " % packing holds " + Number(chute_solid) +
+                        " m^3 (about " + std::to_string(static_cast<int64_t>(chute_solid / mean_volume)) +
+                        " particles)");
+        }
+        const double exit = ch.has_exit_height() ? ch.exit_height() : c.height();
+        const double capacity = 0.6 * c.width() * c.depth() * std::min(exit, c.height());
+        if (c.width() > 0 && c.depth() > 0 && solid > capacity) {
+          check.Add("chute", "the fed solid, " + Number(solid) + " m^3, exceeds what the container holds below the "
+                             "chute exit at 60 % packing, " + Number(capacity) + " m^3");
+        }
+      }
+    }
+  }
+
+  // explicit particles and walls
+  for (int i = 0; i < scene.particles_size(); ++i) {
+    const auto& p = scene.particles(i);
+    const std::string f = Index("particles", i);
+    check.Vector(f + ".position", p.position());
+    check.Vector(f + ".velocity", p.velocity());
+    check.Vector(f + ".angular_velocity", p.angular_velocity());
+    check.Positive(f + ".diameter", p.diameter());
+    known(f + ".material", p.material());
+  }
+  for (int i = 0; i < scene.walls_size(); ++i) {
+    const auto& w = scene.walls(i);
+    const std::string f = Index("walls", i);
+    known(f + ".material", w.material());
+    if (w.has_plane()) {
+      check.Vector(f + ".plane.point", w.plane().point());
+      check.Vector(f + ".plane.normal", w.plane().normal());
+      const auto& n = w.plane().normal();
+      if (n.x() == 0 && n.y() == 0 && n.z() == 0) check.Add(f + ".plane.normal", "must not be zero");
+    } else if (w.has_box()) {
+      const auto& b = w.box();
+      check.Vector(f + ".box.min", b.min());
+      check.Vector(f + ".box.max", b.max());
+      if (!(b.min().x() < b.max().x() && b.min().y() < b.max().y() && b.min().z() < b.max().z())) {
+        check.Add(f + ".box", "min must be below max on every axis");
+      }
+    } else {
+      check.Add(f, "needs a plane or a box");
+    }
+  }
+  if (!scene.has_chute() && scene.particles_size() == 0 && scene.particles_csv().empty()) {
+    check.Add("particles", "the scene has no particles: give a chute, particles or particles_csv");
+  }
+
+  // rolling and numerics
+  if (!v1::RollingModel_IsValid(scene.rolling().model())) check.Add("rolling.model", "unknown rolling model");
+  check.InRange("rolling.epsd_damping_ratio", scene.rolling().epsd_damping_ratio(), 0.0, 1.0, false, false);
+  const auto& num = scene.numerics();
+  if (num.has_time_step()) check.Positive("numerics.time_step", num.time_step());
+  if (num.has_rayleigh_fraction()) {
+    check.InRange("numerics.rayleigh_fraction", num.rayleigh_fraction(), 0.0, 1.0, true, false);
+  }
+  if (num.has_stiffness_scale()) check.InRange("numerics.stiffness_scale", num.stiffness_scale(), 0.0, 1.0, true, false);
+  if (num.has_neighbor_skin()) check.Positive("numerics.neighbor_skin", num.neighbor_skin());
+  if (num.threads() < 0) check.Add("numerics.threads", "must be >= 0 (0 = all cores)");
+  if (num.has_max_impact_speed()) check.Positive("numerics.max_impact_speed", num.max_impact_speed());
+  if (num.has_max_initial_overlap()) {
+    check.InRange("numerics.max_initial_overlap", num.max_initial_overlap(), 0.0, 0.1, false, false);
+  }
+  check.NonNegative("numerics.end.max_time", num.end().max_time());
+  if (num.end().max_time() == 0.0 && !scene.has_chute()) {
+    check.Add("numerics.end.max_time", "must be > 0 for a scene without a chute");
+  }
+  if (num.end().has_rest_kinetic_energy()) {
+    check.NonNegative("numerics.end.rest_kinetic_energy", num.end().rest_kinetic_energy());
+  }
+  if (num.end().has_hold_time()) check.NonNegative("numerics.end.hold_time", num.end().hold_time());
+  check.NonNegative("output.snapshot_interval", scene.output().snapshot_interval());
+
+  // analysis
+  const auto& an = scene.analysis();
+  for (int i = 0; i < an.class_edges_size(); ++i) {
+    check.NonNegative(Index("analysis.class_edges", i), an.class_edges(i));
+    if (i > 0 && !(an.class_edges(i) > an.class_edges(i - 1))) {
+      check.Add(Index("analysis.class_edges", i), "edges must be strictly ascending");
+    }
+  }
+  if (an.class_edges_size() == 1) check.Add("analysis.class_edges", "need at least two edges");
+  if (an.x_sections() < 0) check.Add("analysis.x_sections", "must be > 0");
+  if (an.z_sections() < 0) check.Add("analysis.z_sections", "must be > 0");
+  const int x_sections = an.x_sections() > 0 ? an.x_sections() : 9;
+  for (int i = 0; i < an.ranges_size(); ++i) {
+    const auto& r = an.ranges(i);
+    const std::string f = Index("analysis.ranges", i);
+    if (r.first() < 1 || r.last() > x_sections || r.first() >= r.last()) {
+      check.Add(f, "must satisfy 1 <= first < last <= x_sections (" + std::to_string(x_sections) + "), got " +
+                       std::to_string(r.first()) + "-" + std::to_string(r.last()));
+    }
+  }
+  if (an.has_x_min() && an.has_x_max() && !(an.x_min() < an.x_max())) {
+    check.Add("analysis.x_max", "must be > analysis.x_min");
+  }
+  return issues;
+}
+
+std::string FormatIssues(const std::vector<SceneIssue>& issues) {
+  std::string text;
+  for (const auto& issue : issues) text += issue.ToString() + "\n";
+  return text;
+}
+
+}  // namespace segfill
