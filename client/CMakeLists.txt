@@ -7,3 +7,6 @@ endif()
 
 add_executable(segfill main.cc)
 target_link_libraries(segfill PRIVATE segfill_cli_offline segfill_warnings)
+if(TARGET segfill_cli_service)
+  target_link_libraries(segfill PRIVATE segfill_cli_service)
+endif()

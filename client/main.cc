@@ -7,6 +7,7 @@
 
 #include "offline/cli.h"
 #include "offline/commands.h"
+#include "service/commands.h"
 
 namespace {
 
@@ -22,6 +23,13 @@ constexpr Command kCommands[] = {
     {"analyze", "segregation analysis of a particle file (CSV or LAMMPS dump)",
      &segfill::cli::RunAnalyze},
     {"report", "SVG figures and an HTML page for one or several results", &segfill::cli::RunReport},
+    {"submit", "queue scenes on segfilld [--wait for the result]", &segfill::cli::RunSubmit},
+    {"watch", "follow a job's progress", &segfill::cli::RunWatch},
+    {"status", "the server, or one job", &segfill::cli::RunStatus},
+    {"list", "jobs, filtered by state, label, name, owner", &segfill::cli::RunList},
+    {"result", "a job's segregation result [--json|--csv]", &segfill::cli::RunResult},
+    {"cancel", "cancel queued or running jobs", &segfill::cli::RunCancel},
+    {"sweep", "a parameter grid over a scene: submit, wait, tabulate", &segfill::cli::RunSweep},
 };
 
 void PrintUsage(std::ostream& os) {

@@ -151,7 +151,7 @@ SQLite result database. Every option may also be set in the config file as
   --data-dir DIR             beds, checkpoints (default .segfill)
   --listen ADDR              default 127.0.0.1:50051; port 0 picks a free one
   --workers N                jobs run at once (default 1)
-  --threads-per-job T        engine threads per job (0 = scene's, then all cores)
+  --threads-per-job T        engine threads per job (default 0 = cores / workers)
   --checkpoint-interval S    wall seconds between checkpoints (default 30)
   --progress-interval S      wall seconds between progress updates (default 0.5)
   --tls-cert FILE            PEM certificate chain; required off loopback

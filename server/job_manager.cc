@@ -318,7 +318,11 @@ void JobManager::WorkerLoop() {
 void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& live) {
   const int64_t id = claimed.job.id();
   RunControl control;
-  control.threads = options_.threads_per_job;
+  // workers x threads stays within the cores: oversubscribed OpenMP teams crawl
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  control.threads = options_.threads_per_job > 0
+                        ? options_.threads_per_job
+                        : std::max(1, cores / std::max(1, options_.workers));
   control.progress_interval_s = options_.progress_interval_s;
   control.cancel = &live->cancel;
   control.checkpoint_path = CheckpointPath(id);

@@ -1,0 +1,13 @@
+# The service commands of segfill (submit, watch, status, list, result,
+# cancel, sweep): a thin gRPC client of segfilld. client/main.cc dispatches.
+add_library(segfill_cli_service STATIC
+    connection.cc
+    jobs.cc
+    present.cc
+    scene_input.cc
+    submit.cc
+    sweep.cc)
+target_include_directories(segfill_cli_service PUBLIC ${PROJECT_SOURCE_DIR}/client ${PROJECT_SOURCE_DIR})
+target_link_libraries(segfill_cli_service
+    PUBLIC segfill_cli_offline segfill_grpc
+    PRIVATE segfill_engine segfill_warnings)

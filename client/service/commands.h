@@ -1,0 +1,24 @@
+// The service commands of segfill: they talk to a segfilld (see connection.h
+// for where the address and token come from).
+#pragma once
+
+#include "offline/cli.h"
+
+namespace segfill::cli {
+
+// segfill submit SCENE.json... [--wait] [--name N] [--label K=V]... [--force]
+int RunSubmit(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill watch JOB
+int RunWatch(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill status [JOB]
+int RunStatus(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill list [--state S]... [--label K=V]... [--name N] [--owner U]
+int RunList(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill result JOB [--json|--csv]
+int RunResult(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill cancel JOB...
+int RunCancel(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill sweep SWEEP.json [--json]
+int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+
+}  // namespace segfill::cli

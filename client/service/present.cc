@@ -1,0 +1,195 @@
+#include "service/present.h"
+
+#include <google/protobuf/util/json_util.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <sstream>
+
+namespace segfill::cli {
+namespace {
+
+std::string Fixed(double v, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+std::string Duration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "?";
+  const long s = std::lround(seconds);
+  if (s < 60) return std::to_string(s) + " s";
+  if (s < 3600) return std::to_string(s / 60) + " min " + std::to_string(s % 60) + " s";
+  return std::to_string(s / 3600) + " h " + std::to_string(s / 60 % 60) + " min";
+}
+
+std::string ProgressText(const v1::JobProgress& p) {
+  std::ostringstream s;
+  s << Fixed(100.0 * p.fraction(), 1) << " %  t = " << Fixed(p.simulated_time(), 4) << " s";
+  if (p.particles_total() > 0) {
+    s << "  " << p.particles_released() << "/" << p.particles_total() << " released";
+  }
+  if (p.steps_per_second() > 0) {
+    s << "  " << Fixed(p.steps_per_second(), 0) << " steps/s  " << Duration(p.eta_seconds())
+      << " left";
+  }
+  return s.str();
+}
+
+std::string Bar(double fraction) {
+  constexpr int kWidth = 30;
+  const int full = std::clamp(static_cast<int>(fraction * kWidth + 0.5), 0, kWidth);
+  std::string bar(kWidth + 2, '.');
+  bar.front() = '[';
+  bar.back() = ']';
+  std::fill_n(bar.begin() + 1, full, '#');
+  return bar;
+}
+
+}  // namespace
+
+std::string StateText(v1::JobState state) {
+  switch (state) {
+    case v1::JOB_STATE_QUEUED:
+      return "queued";
+    case v1::JOB_STATE_RUNNING:
+      return "running";
+    case v1::JOB_STATE_COMPLETED:
+      return "completed";
+    case v1::JOB_STATE_FAILED:
+      return "failed";
+    case v1::JOB_STATE_CANCELLED:
+      return "cancelled";
+    default:
+      return "unknown";
+  }
+}
+
+bool IsFinalState(v1::JobState state) {
+  return state == v1::JOB_STATE_COMPLETED || state == v1::JOB_STATE_FAILED ||
+         state == v1::JOB_STATE_CANCELLED;
+}
+
+int ExitForState(v1::JobState state) {
+  if (state == v1::JOB_STATE_COMPLETED) return kExitOk;
+  if (state == v1::JOB_STATE_UNSPECIFIED) return kExitRuntime;
+  return kExitJobFailed;
+}
+
+void PrintJobLine(const v1::Job& job, std::ostream& out) {
+  out << "job " << job.id() << " " << StateText(job.state()) << "  " << job.name() << "\n";
+}
+
+void PrintJobDetails(const v1::Job& job, std::ostream& out) {
+  out << "job:        " << job.id() << "\n"
+      << "name:       " << job.name() << "\n"
+      << "state:      " << StateText(job.state()) << "\n"
+      << "owner:      " << job.owner() << "\n"
+      << "priority:   " << job.priority() << "\n";
+  for (const auto& [key, value] : job.labels())
+    out << "label:      " << key << "=" << value << "\n";
+  out << "progress:   " << ProgressText(job.progress()) << "\n"
+      << "attempts:   " << job.attempts() << "\n"
+      << "scene:      " << job.scene_sha256() << "\n"
+      << "engine:     " << job.engine_version() << "\n";
+  if (job.state() == v1::JOB_STATE_FAILED) {
+    const v1::RunError& e = job.error();
+    out << "error:      " << e.code() << ": " << e.message() << "\n";
+    if (e.step() > 0) out << "  at step " << e.step();
+    if (e.particle() >= 0 && !e.quantity().empty()) {
+      out << " particle " << e.particle() << " (" << e.quantity() << ")";
+    }
+    if (e.step() > 0) out << "\n";
+  }
+}
+
+void PrintResult(const v1::Result& result, std::ostream& out) {
+  const v1::RunSummary& s = result.summary();
+  const v1::Segregation& g = result.segregation();
+  out << "job " << result.job_id() << ": " << s.particles() << " particles, " << s.steps()
+      << " steps of " << s.time_step() << " s, " << Fixed(s.simulated_time(), 4)
+      << " s simulated in " << Fixed(s.wall_time(), 1) << " s (" << s.end_reason() << ")\n";
+  out << "bed: " << result.bed_file() << " (" << result.bed_particles() << " particles)\n\n";
+  out << "class  d [mm]          count    I_seg [%]\n";
+  for (int c = 0; c < g.classes_size(); ++c) {
+    const v1::SizeClass& k = g.classes(c);
+    std::ostringstream range;
+    range << Fixed(k.d_low() * 1e3, 2) << "-" << Fixed(k.d_high() * 1e3, 2);
+    out << "Dp" << std::left << std::setw(4) << c + 1 << std::setw(14) << range.str() << std::right
+        << std::setw(7) << k.count() << "  " << std::setw(11)
+        << (k.has_segregation_index() ? Fixed(k.segregation_index(), 3) : "-") << "\n";
+  }
+  if (g.percolation_size() > 0) {
+    out << "\npercolation  positions        a      points\n";
+    for (const auto& p : g.percolation()) {
+      std::ostringstream name, pos;
+      name << "a" << p.i() << p.j();
+      pos << p.first() << "-" << p.last();
+      out << std::left << std::setw(13) << name.str() << std::setw(10) << pos.str() << std::right
+          << std::setw(10) << (p.has_a() ? Fixed(p.a(), 4) : "-") << std::setw(8) << p.points();
+      if (!p.has_a() && !p.reason().empty()) out << "  " << p.reason();
+      out << "\n";
+    }
+  }
+}
+
+void PrintResultCsv(const v1::Result& result, std::ostream& out) {
+  out << std::setprecision(17);
+  out << "quantity,i,j,first,last,d_low,d_high,count,value\n";
+  for (int c = 0; c < result.segregation().classes_size(); ++c) {
+    const auto& k = result.segregation().classes(c);
+    out << "I_seg," << c + 1 << ",,,," << k.d_low() << "," << k.d_high() << "," << k.count() << ",";
+    if (k.has_segregation_index()) out << k.segregation_index();
+    out << "\n";
+  }
+  for (const auto& p : result.segregation().percolation()) {
+    out << "a," << p.i() << "," << p.j() << "," << p.first() << "," << p.last() << ",,,"
+        << p.points() << ",";
+    if (p.has_a()) out << p.a();
+    out << "\n";
+  }
+}
+
+std::string ToJson(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = true;
+  options.preserve_proto_field_names = true;
+  std::string json;
+  (void)google::protobuf::util::MessageToJsonString(message, &json, options);
+  return json;
+}
+
+v1::JobState WatchUntilDone(const Connection& conn, int64_t job_id, bool quiet, std::ostream& out,
+                            std::ostream& err) {
+  const bool tty = !quiet && isatty(STDOUT_FILENO);
+  grpc::ClientContext ctx;
+  conn.Prepare(&ctx, 0);
+  v1::WatchJobRequest request;
+  request.set_job_id(job_id);
+  auto reader = conn.stub()->WatchJob(&ctx, request);
+  v1::JobProgress p;
+  v1::JobState last_state = v1::JOB_STATE_UNSPECIFIED;
+  while (reader->Read(&p)) {
+    last_state = p.state();
+    if (quiet) continue;
+    if (tty) {
+      out << "\r\033[Kjob " << job_id << " " << StateText(p.state()) << " " << Bar(p.fraction())
+          << " " << ProgressText(p) << std::flush;
+    } else if (!IsFinalState(p.state())) {
+      out << "job " << job_id << " " << StateText(p.state()) << " " << ProgressText(p) << "\n";
+    }
+  }
+  if (tty) out << "\n";
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) {
+    ReportRpcError(conn, status, err);
+    return v1::JOB_STATE_UNSPECIFIED;
+  }
+  if (!quiet) out << "job " << job_id << " " << StateText(last_state) << "\n";
+  return last_state;
+}
+
+}  // namespace segfill::cli

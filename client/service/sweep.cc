@@ -1,0 +1,382 @@
+// segfill sweep: a parameter grid or list over scene fields, submitted as one
+// batch, waited for, and summarised as one table of I_seg and a_ij.
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include "engine/scene_io.h"
+#include "service/commands.h"
+#include "service/connection.h"
+#include "service/present.h"
+#include "service/scene_input.h"
+
+namespace segfill::cli {
+namespace {
+
+using google::protobuf::Value;
+namespace fs = std::filesystem;
+
+constexpr auto kPollInterval = std::chrono::milliseconds(500);
+
+const char* const kDescription =
+    "Runs a scene over a parameter grid or list and prints one table of I_seg\n"
+    "per size class and a_ij per variant. SWEEP.json:\n"
+    "  {\"name\": \"velocity-study\",\n"
+    "   \"scene\": \"base.json\",            (a file next to SWEEP.json, or an object)\n"
+    "   \"grid\": {\"chute.material\": [\"alumina\", \"glass\"],\n"
+    "            \"chute.feed_velocity\": [0.5, 1.0, 2.0]},\n"
+    "   \"list\": [{\"numerics.seed\": 1}, {\"numerics.seed\": 2}]}\n"
+    "Paths use the scene's field names (snake_case) and [k] for list entries;\n"
+    "every list entry is combined with every grid point. Each job gets the\n"
+    "labels sweep=NAME and PATH=VALUE.";
+
+struct Variant {
+  std::vector<std::pair<std::string, Value>> values;  // path -> value
+  v1::Scene scene;
+};
+
+std::string JsonOf(const google::protobuf::Message& m) {
+  std::string json;
+  (void)google::protobuf::util::MessageToJsonString(m, &json);
+  return json;
+}
+
+// a label value: strings bare, anything else as JSON
+std::string ValueText(const Value& v) {
+  return v.kind_case() == Value::kStringValue ? v.string_value() : JsonOf(v);
+}
+
+bool ParseJson(const std::string& text, Value* value, std::string* error) {
+  const auto status = google::protobuf::util::JsonStringToMessage(text, value);
+  if (!status.ok()) *error = std::string(status.message());
+  return status.ok();
+}
+
+// Sets root.PATH = value; PATH like "chute.feed_velocity" or "materials[1].density".
+bool SetPath(Value* root, const std::string& path, const Value& value, std::string* error) {
+  Value* cur = root;
+  size_t pos = 0;
+  while (pos < path.size()) {
+    if (path[pos] == '[') {
+      const size_t close = path.find(']', pos);
+      int index = -1;
+      if (close == std::string::npos || !ParseInt(path.substr(pos + 1, close - pos - 1), &index)) {
+        *error = path + ": bad index";
+        return false;
+      }
+      if (cur->kind_case() != Value::kListValue || index < 0 ||
+          index >= cur->list_value().values_size()) {
+        *error = path + ": no entry [" + std::to_string(index) + "] in the base scene";
+        return false;
+      }
+      cur = cur->mutable_list_value()->mutable_values(index);
+      pos = close + 1;
+      if (pos < path.size() && path[pos] == '.') ++pos;
+      continue;
+    }
+    const size_t end = path.find_first_of(".[", pos);
+    const std::string name = path.substr(pos, end == std::string::npos ? end : end - pos);
+    if (name.empty()) {
+      *error = path + ": empty field name";
+      return false;
+    }
+    if (cur->kind_case() != Value::kStructValue) cur->mutable_struct_value();
+    cur = &(*cur->mutable_struct_value()->mutable_fields())[name];
+    pos = end == std::string::npos ? path.size() : end + (path[end] == '.' ? 1 : 0);
+  }
+  *cur = value;
+  return true;
+}
+
+// The variants of the sweep file, scenes built; false with *error.
+bool ExpandSweep(const fs::path& file, std::string* name, std::vector<Variant>* variants,
+                 std::string* error) {
+  std::ifstream in(file);
+  if (!in) {
+    *error = file.string() + ": cannot open sweep file";
+    return false;
+  }
+  std::stringstream text;
+  text << in.rdbuf();
+  Value sweep;
+  if (!ParseJson(text.str(), &sweep, error) || sweep.kind_case() != Value::kStructValue) {
+    *error = file.string() + ": not a JSON object" + (error->empty() ? "" : ": " + *error);
+    return false;
+  }
+  const auto& top = sweep.struct_value().fields();
+  for (const auto& [key, v] : top) {
+    if (key != "name" && key != "scene" && key != "grid" && key != "list") {
+      *error = file.string() + ": unknown key \"" + key + "\" (name, scene, grid, list)";
+      return false;
+    }
+  }
+  *name = top.contains("name") ? top.at("name").string_value() : file.stem().string();
+  fs::path scene_dir = file.parent_path();
+  Value base;
+  if (!top.contains("scene")) {
+    *error = file.string() + ": \"scene\" is required";
+    return false;
+  }
+  if (top.at("scene").kind_case() == Value::kStringValue) {
+    const fs::path scene_file = scene_dir / top.at("scene").string_value();
+    v1::Scene scene;
+    if (!LoadSceneFile(scene_file, &scene, error)) return false;
+    scene_dir = scene_file.parent_path();
+    if (!ParseJson(SceneToJson(scene), &base, error)) return false;
+  } else {
+    base = top.at("scene");
+  }
+  // list entries (or one empty entry) times the grid, keys in sorted order
+  std::vector<std::vector<std::pair<std::string, Value>>> points(1);
+  if (top.contains("list")) {
+    points.clear();
+    for (const Value& entry : top.at("list").list_value().values()) {
+      auto& p = points.emplace_back();
+      for (const auto& [path, v] : entry.struct_value().fields()) p.emplace_back(path, v);
+      std::sort(p.begin(), p.end(), [](auto& a, auto& b) { return a.first < b.first; });
+    }
+  }
+  if (top.contains("grid")) {
+    std::vector<std::string> keys;
+    for (const auto& [path, v] : top.at("grid").struct_value().fields()) keys.push_back(path);
+    std::sort(keys.begin(), keys.end());
+    for (const std::string& path : keys) {
+      const Value& axis = top.at("grid").struct_value().fields().at(path);
+      if (axis.kind_case() != Value::kListValue || axis.list_value().values_size() == 0) {
+        *error = file.string() + ": grid." + path + " must be a non-empty list";
+        return false;
+      }
+      std::vector<std::vector<std::pair<std::string, Value>>> next;
+      for (const auto& p : points) {
+        for (const Value& v : axis.list_value().values()) {
+          next.push_back(p);
+          next.back().emplace_back(path, v);
+        }
+      }
+      points = std::move(next);
+    }
+  }
+  for (size_t k = 0; k < points.size(); ++k) {
+    Variant& variant = variants->emplace_back();
+    variant.values = points[k];
+    Value scene = base;
+    for (const auto& [path, v] : points[k]) {
+      if (!SetPath(&scene, path, v, error)) return false;
+    }
+    if (!ParseSceneJson(JsonOf(scene), &variant.scene, error) ||
+        !InlineParticles(scene_dir, &variant.scene, error)) {
+      *error = "variant " + std::to_string(k + 1) + ": " + *error;
+      return false;
+    }
+  }
+  return true;
+}
+
+std::string Number(double v, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+}  // namespace
+
+int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream& err) {
+  CommandSpec spec{"sweep",
+                   "SWEEP.json [options]",
+                   kDescription,
+                   {{"json", "", "print the table as JSON (for scripts)"},
+                    {"force", "", "run even scenes computed before"},
+                    {"priority", "P", "priority of every job (default 0)"},
+                    {"no-wait", "", "submit and print the job numbers only"}},
+                   1,
+                   1};
+  for (auto& o : ConnectionOptions()) spec.options.push_back(o);
+  ParsedArgs parsed;
+  int exit = kExitOk;
+  if (!ParseOrExit(args, spec, out, err, &parsed, &exit)) return exit;
+  int priority = 0;
+  if (parsed.Has("priority") && !ParseInt(parsed.Get("priority"), &priority)) {
+    err << "segfill sweep: --priority must be an integer\n";
+    return kExitUsage;
+  }
+  std::string name, error;
+  std::vector<Variant> variants;
+  if (!ExpandSweep(parsed.positional[0], &name, &variants, &error)) {
+    err << "segfill sweep: " << error << "\n";
+    return kExitUsage;
+  }
+  Connection conn;
+  if (!conn.Open(parsed, &error)) {
+    err << "segfill sweep: " << error << "\n";
+    return kExitUsage;
+  }
+  v1::SubmitJobsRequest batch;
+  for (size_t k = 0; k < variants.size(); ++k) {
+    v1::SubmitJobRequest& r = *batch.add_jobs();
+    *r.mutable_scene() = variants[k].scene;
+    r.set_name(name + "[" + std::to_string(k + 1) + "]");
+    (*r.mutable_labels())["sweep"] = name;
+    for (const auto& [path, v] : variants[k].values) (*r.mutable_labels())[path] = ValueText(v);
+    r.set_priority(priority);
+    r.set_force(parsed.Has("force"));
+  }
+  v1::SubmitJobsResponse submitted;
+  {
+    grpc::ClientContext ctx;
+    conn.Prepare(&ctx, 120);
+    const grpc::Status s = conn.stub()->SubmitJobs(&ctx, batch, &submitted);
+    if (!s.ok()) return ReportRpcError(conn, s, err);
+  }
+  if (parsed.Has("no-wait")) {
+    for (const auto& r : submitted.jobs()) PrintJobLine(r.job(), out);
+    return kExitOk;
+  }
+  // wait for every job
+  const bool tty = isatty(STDERR_FILENO) && !parsed.Has("json");
+  std::vector<v1::Job> jobs;
+  for (const auto& r : submitted.jobs()) jobs.push_back(r.job());
+  while (true) {
+    size_t done = 0;
+    for (v1::Job& job : jobs) {
+      if (!IsFinalState(job.state())) {
+        grpc::ClientContext ctx;
+        conn.Prepare(&ctx);
+        v1::GetJobRequest req;
+        req.set_job_id(job.id());
+        const grpc::Status s = conn.stub()->GetJob(&ctx, req, &job);
+        if (!s.ok()) return ReportRpcError(conn, s, err);
+      }
+      done += IsFinalState(job.state()) ? 1 : 0;
+    }
+    if (tty) err << "\r\033[Ksweep " << name << ": " << done << "/" << jobs.size() << " done";
+    if (done == jobs.size()) break;
+    std::this_thread::sleep_for(kPollInterval);
+  }
+  if (tty) err << "\n";
+  std::vector<std::optional<v1::Result>> results(jobs.size());
+  for (size_t k = 0; k < jobs.size(); ++k) {
+    if (jobs[k].state() != v1::JOB_STATE_COMPLETED) {
+      exit = kExitJobFailed;
+      continue;
+    }
+    grpc::ClientContext ctx;
+    conn.Prepare(&ctx);
+    v1::GetResultRequest req;
+    req.set_job_id(jobs[k].id());
+    v1::Result result;
+    const grpc::Status s = conn.stub()->GetResult(&ctx, req, &result);
+    if (!s.ok()) return ReportRpcError(conn, s, err);
+    results[k] = std::move(result);
+  }
+
+  if (parsed.Has("json")) {
+    Value table;
+    auto* rows = table.mutable_list_value();
+    for (size_t k = 0; k < jobs.size(); ++k) {
+      auto& row = *rows->add_values()->mutable_struct_value()->mutable_fields();
+      row["variant"].set_number_value(static_cast<double>(k + 1));
+      row["job_id"].set_number_value(static_cast<double>(jobs[k].id()));
+      row["state"].set_string_value(StateText(jobs[k].state()));
+      row["cached"].set_bool_value(submitted.jobs(static_cast<int>(k)).cached());
+      auto& values = *row["values"].mutable_struct_value()->mutable_fields();
+      for (const auto& [path, v] : variants[k].values) values[path] = v;
+      auto* iseg = row["segregation_index"].mutable_list_value();
+      auto* perc = row["percolation"].mutable_list_value();
+      if (!results[k]) {
+        if (jobs[k].state() == v1::JOB_STATE_FAILED) {
+          row["error"].set_string_value(jobs[k].error().code() + ": " + jobs[k].error().message());
+        }
+        continue;
+      }
+      for (const auto& c : results[k]->segregation().classes()) {
+        Value* v = iseg->add_values();
+        if (c.has_segregation_index()) {
+          v->set_number_value(c.segregation_index());
+        } else {
+          v->set_null_value({});
+        }
+      }
+      for (const auto& p : results[k]->segregation().percolation()) {
+        auto& f = *perc->add_values()->mutable_struct_value()->mutable_fields();
+        f["i"].set_number_value(p.i());
+        f["j"].set_number_value(p.j());
+        f["first"].set_number_value(p.first());
+        f["last"].set_number_value(p.last());
+        if (p.has_a()) {
+          f["a"].set_number_value(p.a());
+        } else {
+          f["a"].set_null_value({});
+        }
+      }
+    }
+    out << JsonOf(table) << "\n";
+    return exit;
+  }
+
+  // the table: variant values, job, state, I_seg per class, a_ij per range
+  std::vector<std::string> header = {"#"};
+  for (const auto& [path, v] : variants.front().values) header.push_back(path);
+  header.insert(header.end(), {"job", "state"});
+  const v1::Result* first = nullptr;
+  for (const auto& r : results) {
+    if (r) first = &*r;
+    if (first) break;
+  }
+  if (first) {
+    for (int c = 0; c < first->segregation().classes_size(); ++c) {
+      header.push_back("I_seg" + std::to_string(c + 1));
+    }
+    for (const auto& p : first->segregation().percolation()) {
+      header.push_back("a" + std::to_string(p.i()) + std::to_string(p.j()) + "[" +
+                       std::to_string(p.first()) + "-" + std::to_string(p.last()) + "]");
+    }
+  }
+  std::vector<std::vector<std::string>> cells;
+  for (size_t k = 0; k < jobs.size(); ++k) {
+    auto& row = cells.emplace_back();
+    row.push_back(std::to_string(k + 1));
+    for (const auto& [path, v] : variants[k].values) row.push_back(ValueText(v));
+    row.push_back(std::to_string(jobs[k].id()));
+    row.push_back(StateText(jobs[k].state()));
+    if (!results[k]) continue;
+    for (const auto& c : results[k]->segregation().classes()) {
+      row.push_back(c.has_segregation_index() ? Number(c.segregation_index(), 2) : "-");
+    }
+    for (const auto& p : results[k]->segregation().percolation()) {
+      row.push_back(p.has_a() ? Number(p.a(), 4) : "-");
+    }
+  }
+  std::vector<size_t> width(header.size());
+  for (size_t c = 0; c < header.size(); ++c) width[c] = header[c].size();
+  for (const auto& row : cells) {
+    for (size_t c = 0; c < row.size() && c < width.size(); ++c) {
+      width[c] = std::max(width[c], row[c].size());
+    }
+  }
+  auto print_row = [&](const std::vector<std::string>& row) {
+    for (size_t c = 0; c < row.size() && c < width.size(); ++c) {
+      out << std::left << std::setw(static_cast<int>(width[c]) + 2) << row[c];
+    }
+    out << "\n";
+  };
+  out << "sweep " << name << ": " << jobs.size() << " variants\n";
+  print_row(header);
+  for (const auto& row : cells) print_row(row);
+  for (size_t k = 0; k < jobs.size(); ++k) {
+    if (jobs[k].state() == v1::JOB_STATE_FAILED) {
+      err << "segfill: variant " << k + 1 << " (job " << jobs[k].id()
+          << ") failed: " << jobs[k].error().code() << ": " << jobs[k].error().message() << "\n";
+    }
+  }
+  return exit;
+}
+
+}  // namespace segfill::cli
