@@ -62,7 +62,7 @@ const std::map<std::string, Setter>& Options() {
       {"tls-key", Text(&ServeConfig::tls_key)},
       {"tokens", Text(&ServeConfig::tokens)},
       {"port-file", Text(&ServeConfig::port_file)},
-      {"workers", Number(&CoreOptions::workers, 1)},
+      {"workers", Number(&CoreOptions::workers, 0)},
       {"threads-per-job", Number(&CoreOptions::threads_per_job, 0)},
       {"checkpoint-interval", Number(&CoreOptions::checkpoint_interval_s, 0.0)},
       {"progress-interval", Number(&CoreOptions::progress_interval_s, 0.01)},
@@ -150,7 +150,7 @@ SQLite result database. Every option may also be set in the config file as
   --db PATH                  result database (default DATA_DIR/segfill.db)
   --data-dir DIR             beds, checkpoints (default .segfill)
   --listen ADDR              default 127.0.0.1:50051; port 0 picks a free one
-  --workers N                jobs run at once (default 1)
+  --workers N                jobs run at once (default 1; 0 = queue only)
   --threads-per-job T        engine threads per job (default 0 = cores / workers)
   --checkpoint-interval S    wall seconds between checkpoints (default 30)
   --progress-interval S      wall seconds between progress updates (default 0.5)

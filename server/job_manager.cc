@@ -50,7 +50,7 @@ Status JobManager::Start() {
   int64_t requeued = 0;
   if (Status s = store_->RequeueRunning(&requeued); !s.ok()) return s;
   if (requeued > 0) Log(std::to_string(requeued) + " interrupted job(s) back in the queue");
-  for (int k = 0; k < std::max(1, options_.workers); ++k) {
+  for (int k = 0; k < options_.workers; ++k) {
     workers_.emplace_back([this] { WorkerLoop(); });
   }
   return OkStatus();
@@ -250,7 +250,7 @@ Status JobManager::Info(const Caller& caller, v1::ServerInfo* info) {
   info->Clear();
   info->set_version(SEGFILL_VERSION);
   info->set_engine_version(engine_version_);
-  info->set_workers(std::max(1, options_.workers));
+  info->set_workers(options_.workers);
   info->set_threads_per_job(options_.threads_per_job);
   info->set_queued(counts[v1::JOB_STATE_QUEUED]);
   info->set_running(counts[v1::JOB_STATE_RUNNING]);

@@ -31,8 +31,8 @@ struct Limits {
 };
 
 struct CoreOptions {
-  std::filesystem::path data_dir;  // beds/, checkpoints/, tmp/
-  int workers = 1;
+  std::filesystem::path data_dir;       // beds/, checkpoints/, tmp/
+  int workers = 1;                      // 0 = queue only: accept and store jobs, run none
   int threads_per_job = 0;              // 0 = the scene's numerics.threads, then all cores
   double checkpoint_interval_s = 30.0;  // wall s
   double progress_interval_s = 0.5;     // wall s

@@ -124,7 +124,7 @@ int ServeMain(int argc, char** argv) {
     std::filesystem::rename(tmp, cfg.port_file, ec);
   }
   std::fprintf(stderr, "segfilld: serving on %s (port %d), database %s, %d worker(s)%s\n",
-               cfg.listen.c_str(), port, cfg.db.c_str(), std::max(1, cfg.core.workers),
+               cfg.listen.c_str(), port, cfg.db.c_str(), cfg.core.workers,
                auth.requires_tokens() ? ", tokens required" : "");
 
   int sig = 0;

@@ -148,7 +148,8 @@ Status OpenConnection(const std::filesystem::path& path, sqlite3** db) {
     return s;
   }
   sqlite3_busy_timeout(*db, kBusyTimeoutMs);
-  return Exec(*db, "PRAGMA foreign_keys = ON;");
+  // durable commits: a job accepted survives a crash and a power loss
+  return Exec(*db, "PRAGMA foreign_keys = ON; PRAGMA synchronous = FULL;");
 }
 
 Status Migrate(sqlite3* db) {
@@ -645,6 +646,13 @@ Status Store::IntegrityCheck(std::string* report) {
   std::lock_guard lock(read_mu_);
   Stmt q(reader_, "PRAGMA integrity_check;");
   if (q.Step()) *report = q.Text(0);
+  return q.status();
+}
+
+Status Store::ReadPragma(const std::string& name, std::string* value) {
+  std::lock_guard lock(write_mu_);
+  Stmt q(writer_, "PRAGMA " + name + ";");
+  if (q.Step()) *value = q.Text(0);
   return q.status();
 }
 

@@ -115,6 +115,8 @@ class Store {
 
   // "ok" when PRAGMA integrity_check passes, else its first message.
   Status IntegrityCheck(std::string* report);
+  // A PRAGMA's value on the writer connection (diagnostics, tests).
+  Status ReadPragma(const std::string& name, std::string* value);
   // A consistent copy of the live database (VACUUM INTO).
   Status Backup(const std::filesystem::path& target);
 

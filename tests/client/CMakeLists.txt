@@ -1,0 +1,6 @@
+# The segfill CLI's service commands against a real segfilld (harness in
+# tests/server).
+add_executable(segfill_cli_service_tests cli_test.cc)
+target_link_libraries(segfill_cli_service_tests PRIVATE segfill_test_daemon GTest::gtest_main
+                      segfill_warnings)
+gtest_discover_tests(segfill_cli_service_tests PROPERTIES TIMEOUT 180)
