@@ -131,11 +131,17 @@ int ServeMain(int argc, char** argv) {
   sigwait(&signals, &sig);
   std::fprintf(stderr, "segfilld: %s: checkpointing running jobs and stopping\n",
                sig == SIGTERM ? "SIGTERM" : "SIGINT");
-  server->GetHealthCheckService()->SetServingStatus(false);
+  const auto t0 = std::chrono::steady_clock::now();
+  if (auto* health = server->GetHealthCheckService()) health->SetServingStatus(false);
   core.BeginShutdown();  // watch streams see it within a second
-  server->Shutdown(std::chrono::system_clock::now() + kShutdownGrace);
+  if (!service.WaitIdle(kShutdownGrace)) std::fprintf(stderr, "segfilld: cancelling calls\n");
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(100));
+  const auto t1 = std::chrono::steady_clock::now();
   core.Shutdown();
-  std::fprintf(stderr, "segfilld: stopped\n");
+  const auto t2 = std::chrono::steady_clock::now();
+  std::fprintf(stderr, "segfilld: stopped (rpcs %.2f s, workers %.2f s)\n",
+               std::chrono::duration<double>(t1 - t0).count(),
+               std::chrono::duration<double>(t2 - t1).count());
   return kExitOk;
 }
 

@@ -16,6 +16,21 @@ std::optional<std::string> Header(grpc::ServerContext* ctx, const std::string& k
 
 }  // namespace
 
+FillingServiceImpl::InFlight::InFlight(FillingServiceImpl* s) : s_(s) {
+  std::lock_guard lock(s_->mu_);
+  ++s_->in_flight_;
+}
+
+FillingServiceImpl::InFlight::~InFlight() {
+  std::lock_guard lock(s_->mu_);
+  if (--s_->in_flight_ == 0) s_->idle_.notify_all();
+}
+
+bool FillingServiceImpl::WaitIdle(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mu_);
+  return idle_.wait_for(lock, timeout, [&] { return in_flight_ == 0; });
+}
+
 Status FillingServiceImpl::Authenticate(grpc::ServerContext* ctx, Caller* caller) const {
   return auth_->Authenticate(Header(ctx, "authorization"), Header(ctx, "x-segfill-user"), caller);
 }
@@ -23,6 +38,7 @@ Status FillingServiceImpl::Authenticate(grpc::ServerContext* ctx, Caller* caller
 grpc::Status FillingServiceImpl::SubmitJob(grpc::ServerContext* ctx,
                                            const v1::SubmitJobRequest* req,
                                            v1::SubmitJobResponse* resp) {
+  const InFlight counted(this);
   Caller caller;
   Status s = Authenticate(ctx, &caller);
   std::vector<v1::SubmitJobResponse> out;
@@ -34,6 +50,7 @@ grpc::Status FillingServiceImpl::SubmitJob(grpc::ServerContext* ctx,
 grpc::Status FillingServiceImpl::SubmitJobs(grpc::ServerContext* ctx,
                                             const v1::SubmitJobsRequest* req,
                                             v1::SubmitJobsResponse* resp) {
+  const InFlight counted(this);
   Caller caller;
   Status s = Authenticate(ctx, &caller);
   std::vector<v1::SubmitJobResponse> out;
@@ -44,6 +61,7 @@ grpc::Status FillingServiceImpl::SubmitJobs(grpc::ServerContext* ctx,
 
 grpc::Status FillingServiceImpl::GetJob(grpc::ServerContext* ctx, const v1::GetJobRequest* req,
                                         v1::Job* resp) {
+  const InFlight counted(this);
   Caller caller;
   Status s = Authenticate(ctx, &caller);
   if (s.ok()) s = core_->GetJob(req->job_id(), resp);
@@ -52,6 +70,7 @@ grpc::Status FillingServiceImpl::GetJob(grpc::ServerContext* ctx, const v1::GetJ
 
 grpc::Status FillingServiceImpl::ListJobs(grpc::ServerContext* ctx, const v1::ListJobsRequest* req,
                                           v1::ListJobsResponse* resp) {
+  const InFlight counted(this);
   Caller caller;
   Status s = Authenticate(ctx, &caller);
   if (s.ok()) s = core_->ListJobs(*req, resp);
@@ -60,6 +79,7 @@ grpc::Status FillingServiceImpl::ListJobs(grpc::ServerContext* ctx, const v1::Li
 
 grpc::Status FillingServiceImpl::WatchJob(grpc::ServerContext* ctx, const v1::WatchJobRequest* req,
                                           grpc::ServerWriter<v1::JobProgress>* writer) {
+  const InFlight counted(this);
   Caller caller;
   if (Status s = Authenticate(ctx, &caller); !s.ok()) return ToGrpcStatus(s);
   uint64_t version = 0;
@@ -88,6 +108,7 @@ grpc::Status FillingServiceImpl::WatchJob(grpc::ServerContext* ctx, const v1::Wa
 
 grpc::Status FillingServiceImpl::CancelJob(grpc::ServerContext* ctx,
                                            const v1::CancelJobRequest* req, v1::Job* resp) {
+  const InFlight counted(this);
   Caller caller;
   Status s = Authenticate(ctx, &caller);
   if (s.ok()) s = core_->Cancel(req->job_id(), caller, resp);
@@ -96,6 +117,7 @@ grpc::Status FillingServiceImpl::CancelJob(grpc::ServerContext* ctx,
 
 grpc::Status FillingServiceImpl::GetResult(grpc::ServerContext* ctx,
                                            const v1::GetResultRequest* req, v1::Result* resp) {
+  const InFlight counted(this);
   Caller caller;
   Status s = Authenticate(ctx, &caller);
   if (s.ok()) s = core_->GetResult(req->job_id(), resp);
@@ -105,6 +127,7 @@ grpc::Status FillingServiceImpl::GetResult(grpc::ServerContext* ctx,
 grpc::Status FillingServiceImpl::GetServerInfo(grpc::ServerContext* ctx,
                                                const v1::GetServerInfoRequest*,
                                                v1::ServerInfo* resp) {
+  const InFlight counted(this);
   Caller caller;
   Status s = Authenticate(ctx, &caller);
   if (s.ok()) s = core_->Info(caller, resp);

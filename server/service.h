@@ -3,6 +3,10 @@
 // the job does, the client leaves or the server shuts down.
 #pragma once
 
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+
 #include "segfill/v1/service.grpc.pb.h"
 #include "server/auth.h"
 #include "server/job_manager.h"
@@ -30,11 +34,31 @@ class FillingServiceImpl final : public v1::FillingService::Service {
   grpc::Status GetServerInfo(grpc::ServerContext* ctx, const v1::GetServerInfoRequest* req,
                              v1::ServerInfo* resp) override;
 
+  // Waits until no handler runs (after JobManager::BeginShutdown they all
+  // end within about a second); false on timeout. grpc::Server::Shutdown
+  // then need not wait out its deadline for idle client connections.
+  bool WaitIdle(std::chrono::milliseconds timeout);
+
  private:
+  // counts a handler while it runs
+  class InFlight {
+   public:
+    explicit InFlight(FillingServiceImpl* s);
+    ~InFlight();
+    InFlight(const InFlight&) = delete;
+    InFlight& operator=(const InFlight&) = delete;
+
+   private:
+    FillingServiceImpl* s_;
+  };
+
   Status Authenticate(grpc::ServerContext* ctx, Caller* caller) const;
 
   JobManager* core_;
   const Authenticator* auth_;
+  std::mutex mu_;
+  std::condition_variable idle_;
+  int in_flight_ = 0;
 };
 
 }  // namespace segfill::server
