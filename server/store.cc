@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -231,29 +232,19 @@ double Concentration(const v1::Segregation& seg, const v1::SizeClass& cls, int x
 
 int StoreSchemaVersion() { return static_cast<int>(Migrations().size()); }
 
+// the enum's own names, lowercase and without the prefix
 std::string StateName(v1::JobState state) {
-  switch (state) {
-    case v1::JOB_STATE_QUEUED:
-      return "queued";
-    case v1::JOB_STATE_RUNNING:
-      return "running";
-    case v1::JOB_STATE_COMPLETED:
-      return "completed";
-    case v1::JOB_STATE_FAILED:
-      return "failed";
-    case v1::JOB_STATE_CANCELLED:
-      return "cancelled";
-    default:
-      return "unspecified";
-  }
+  if (state == v1::JOB_STATE_UNSPECIFIED || !v1::JobState_IsValid(state)) return "unspecified";
+  std::string name = v1::JobState_Name(state).substr(std::string_view("JOB_STATE_").size());
+  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return name;
 }
 
 v1::JobState StateFromName(const std::string& name) {
-  for (auto s : {v1::JOB_STATE_QUEUED, v1::JOB_STATE_RUNNING, v1::JOB_STATE_COMPLETED,
-                 v1::JOB_STATE_FAILED, v1::JOB_STATE_CANCELLED}) {
-    if (StateName(s) == name) return s;
-  }
-  return v1::JOB_STATE_UNSPECIFIED;
+  std::string upper = "JOB_STATE_" + name;
+  for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  v1::JobState state = v1::JOB_STATE_UNSPECIFIED;
+  return v1::JobState_Parse(upper, &state) ? state : v1::JOB_STATE_UNSPECIFIED;
 }
 
 bool IsFinal(v1::JobState state) {

@@ -49,12 +49,29 @@ std::string Setting(const ParsedArgs& args, const std::string& flag, const char*
 
 }  // namespace
 
-std::vector<OptionSpec> ConnectionOptions() {
-  return {
-      {"server", "HOST:PORT", "segfilld address (else $SEGFILL_SERVER, config, localhost:50051)"},
-      {"token", "TOKEN", "bearer token (else $SEGFILL_TOKEN, config file)"},
-      {"ca", "FILE", "PEM root certificate: use TLS (else $SEGFILL_CA, config file)"},
-  };
+CommandSpec WithConnection(CommandSpec spec) {
+  spec.options.insert(
+      spec.options.end(),
+      {
+          {"server", "HOST:PORT",
+           "segfilld address (else $SEGFILL_SERVER, config, localhost:50051)"},
+          {"token", "TOKEN", "bearer token (else $SEGFILL_TOKEN, config file)"},
+          {"ca", "FILE", "PEM root certificate: use TLS (else $SEGFILL_CA, config file)"},
+      });
+  return spec;
+}
+
+bool ParseLabels(const std::vector<std::string>& values, const std::string& command,
+                 std::ostream& err, std::map<std::string, std::string>* labels) {
+  for (const auto& kv : values) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      err << "segfill " << command << ": --label wants KEY=VALUE, not " << kv << "\n";
+      return false;
+    }
+    (*labels)[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
+  return true;
 }
 
 bool Connection::Open(const ParsedArgs& args, std::string* error) {

@@ -6,6 +6,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <map>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -16,8 +17,12 @@
 
 namespace segfill::cli {
 
-// --server, --token, --ca: appended to every service command's options.
-std::vector<OptionSpec> ConnectionOptions();
+// spec with --server, --token and --ca appended (every service command).
+CommandSpec WithConnection(CommandSpec spec);
+
+// "--label KEY=VALUE" values into *labels; false after printing the error.
+bool ParseLabels(const std::vector<std::string>& values, const std::string& command,
+                 std::ostream& err, std::map<std::string, std::string>* labels);
 
 class Connection {
  public:

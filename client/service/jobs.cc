@@ -11,11 +11,6 @@
 namespace segfill::cli {
 namespace {
 
-CommandSpec WithConnection(CommandSpec spec) {
-  for (auto& o : ConnectionOptions()) spec.options.push_back(o);
-  return spec;
-}
-
 // Parses args, opens the connection; false with *exit set when it cannot.
 bool Begin(std::span<const std::string> args, const CommandSpec& spec, std::ostream& out,
            std::ostream& err, ParsedArgs* parsed, Connection* conn, int* exit) {
@@ -126,14 +121,9 @@ int RunList(std::span<const std::string> args, std::ostream& out, std::ostream& 
     }
     req.add_states(state);
   }
-  for (const auto& kv : parsed.values["label"]) {
-    const auto eq = kv.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      err << "segfill list: --label wants KEY=VALUE, not " << kv << "\n";
-      return kExitUsage;
-    }
-    (*req.mutable_labels())[kv.substr(0, eq)] = kv.substr(eq + 1);
-  }
+  std::map<std::string, std::string> labels;
+  if (!ParseLabels(parsed.values["label"], "list", err, &labels)) return kExitUsage;
+  req.mutable_labels()->insert(labels.begin(), labels.end());
   req.set_name(parsed.Get("name"));
   req.set_owner(parsed.Get("owner"));
   int limit = 50;

@@ -24,8 +24,7 @@ CommandSpec SubmitSpec() {
                     {"json", "", "print the responses as JSON"}},
                    1,
                    -1};
-  for (auto& o : ConnectionOptions()) spec.options.push_back(o);
-  return spec;
+  return WithConnection(spec);
 }
 
 CommandSpec WatchSpec() {
@@ -37,8 +36,7 @@ CommandSpec WatchSpec() {
                    {},
                    1,
                    1};
-  for (auto& o : ConnectionOptions()) spec.options.push_back(o);
-  return spec;
+  return WithConnection(spec);
 }
 
 // Follows a job and prints how it ended: the result (with print_result), or
@@ -85,14 +83,7 @@ int RunSubmit(std::span<const std::string> args, std::ostream& out, std::ostream
     return kExitUsage;
   }
   std::map<std::string, std::string> labels;
-  for (const auto& kv : parsed.values["label"]) {
-    const auto eq = kv.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      err << "segfill submit: --label wants KEY=VALUE, not " << kv << "\n";
-      return kExitUsage;
-    }
-    labels[kv.substr(0, eq)] = kv.substr(eq + 1);
-  }
+  if (!ParseLabels(parsed.values["label"], "submit", err, &labels)) return kExitUsage;
   for (size_t k = 0; k < parsed.positional.size(); ++k) {
     v1::SubmitJobRequest& r = *batch.add_jobs();
     std::string error;

@@ -198,7 +198,7 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
                     {"no-wait", "", "submit and print the job numbers only"}},
                    1,
                    1};
-  for (auto& o : ConnectionOptions()) spec.options.push_back(o);
+  spec = WithConnection(spec);
   ParsedArgs parsed;
   int exit = kExitOk;
   if (!ParseOrExit(args, spec, out, err, &parsed, &exit)) return exit;
