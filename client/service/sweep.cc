@@ -36,7 +36,8 @@ const char* const kDescription =
     "   \"list\": [{\"numerics.seed\": 1}, {\"numerics.seed\": 2}]}\n"
     "Paths use the scene's field names (snake_case) and [k] for list entries;\n"
     "every list entry is combined with every grid point. Each job gets the\n"
-    "labels sweep=NAME and PATH=VALUE.";
+    "labels sweep=NAME and PATH=VALUE. The table leaves out indices without a\n"
+    "value in any variant (empty classes); --json has them all.";
 
 struct Variant {
   std::vector<std::pair<std::string, Value>> values;  // path -> value
@@ -352,6 +353,18 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
     }
     for (const auto& p : results[k]->segregation().percolation()) {
       row.push_back(p.has_a() ? Number(p.a(), 4) : "-");
+    }
+  }
+  // leave out index columns without a single value (empty classes)
+  const size_t fixed = 3 + variants.front().values.size();
+  for (size_t c = header.size(); c-- > fixed;) {
+    const bool empty = std::all_of(cells.begin(), cells.end(), [&](const auto& row) {
+      return c >= row.size() || row[c] == "-";
+    });
+    if (!empty) continue;
+    header.erase(header.begin() + static_cast<std::ptrdiff_t>(c));
+    for (auto& row : cells) {
+      if (c < row.size()) row.erase(row.begin() + static_cast<std::ptrdiff_t>(c));
     }
   }
   std::vector<size_t> width(header.size());

@@ -206,8 +206,8 @@ TEST_F(CliTest, SweepTabulatesAGrid) {
   }
   r = Run({"sweep", sweep.string()});  // cached now: the table at once
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("I_seg1"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("a12[1-7]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("I_seg2"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("I_seg1"), std::string::npos) << "an empty class is left out: " << r.out;
   r = Run({"list", "--label", "sweep=seeds", "--json"});
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n') > 0, true);
   // a bad path in the sweep file is a usage error
