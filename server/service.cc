@@ -35,46 +35,45 @@ Status FillingServiceImpl::Authenticate(grpc::ServerContext* ctx, Caller* caller
   return auth_->Authenticate(Header(ctx, "authorization"), Header(ctx, "x-segfill-user"), caller);
 }
 
-grpc::Status FillingServiceImpl::SubmitJob(grpc::ServerContext* ctx,
-                                           const v1::SubmitJobRequest* req,
-                                           v1::SubmitJobResponse* resp) {
+template <typename Body>
+grpc::Status FillingServiceImpl::Handle(grpc::ServerContext* ctx, Body&& body) {
   const InFlight counted(this);
   Caller caller;
   Status s = Authenticate(ctx, &caller);
-  std::vector<v1::SubmitJobResponse> out;
-  if (s.ok()) s = core_->Submit({*req}, false, caller, &out);
-  if (s.ok()) *resp = std::move(out.front());
+  if (s.ok()) s = body(caller);
   return ToGrpcStatus(s);
+}
+
+grpc::Status FillingServiceImpl::SubmitJob(grpc::ServerContext* ctx,
+                                           const v1::SubmitJobRequest* req,
+                                           v1::SubmitJobResponse* resp) {
+  return Handle(ctx, [&](const Caller& caller) {
+    std::vector<v1::SubmitJobResponse> out;
+    Status s = core_->Submit({*req}, false, caller, &out);
+    if (s.ok()) *resp = std::move(out.front());
+    return s;
+  });
 }
 
 grpc::Status FillingServiceImpl::SubmitJobs(grpc::ServerContext* ctx,
                                             const v1::SubmitJobsRequest* req,
                                             v1::SubmitJobsResponse* resp) {
-  const InFlight counted(this);
-  Caller caller;
-  Status s = Authenticate(ctx, &caller);
-  std::vector<v1::SubmitJobResponse> out;
-  if (s.ok()) s = core_->Submit({req->jobs().begin(), req->jobs().end()}, true, caller, &out);
-  for (auto& r : out) *resp->add_jobs() = std::move(r);
-  return ToGrpcStatus(s);
+  return Handle(ctx, [&](const Caller& caller) {
+    std::vector<v1::SubmitJobResponse> out;
+    Status s = core_->Submit({req->jobs().begin(), req->jobs().end()}, true, caller, &out);
+    for (auto& r : out) *resp->add_jobs() = std::move(r);
+    return s;
+  });
 }
 
 grpc::Status FillingServiceImpl::GetJob(grpc::ServerContext* ctx, const v1::GetJobRequest* req,
                                         v1::Job* resp) {
-  const InFlight counted(this);
-  Caller caller;
-  Status s = Authenticate(ctx, &caller);
-  if (s.ok()) s = core_->GetJob(req->job_id(), resp);
-  return ToGrpcStatus(s);
+  return Handle(ctx, [&](const Caller&) { return core_->GetJob(req->job_id(), resp); });
 }
 
 grpc::Status FillingServiceImpl::ListJobs(grpc::ServerContext* ctx, const v1::ListJobsRequest* req,
                                           v1::ListJobsResponse* resp) {
-  const InFlight counted(this);
-  Caller caller;
-  Status s = Authenticate(ctx, &caller);
-  if (s.ok()) s = core_->ListJobs(*req, resp);
-  return ToGrpcStatus(s);
+  return Handle(ctx, [&](const Caller&) { return core_->ListJobs(*req, resp); });
 }
 
 grpc::Status FillingServiceImpl::WatchJob(grpc::ServerContext* ctx, const v1::WatchJobRequest* req,
@@ -108,30 +107,19 @@ grpc::Status FillingServiceImpl::WatchJob(grpc::ServerContext* ctx, const v1::Wa
 
 grpc::Status FillingServiceImpl::CancelJob(grpc::ServerContext* ctx,
                                            const v1::CancelJobRequest* req, v1::Job* resp) {
-  const InFlight counted(this);
-  Caller caller;
-  Status s = Authenticate(ctx, &caller);
-  if (s.ok()) s = core_->Cancel(req->job_id(), caller, resp);
-  return ToGrpcStatus(s);
+  return Handle(ctx,
+                [&](const Caller& caller) { return core_->Cancel(req->job_id(), caller, resp); });
 }
 
 grpc::Status FillingServiceImpl::GetResult(grpc::ServerContext* ctx,
                                            const v1::GetResultRequest* req, v1::Result* resp) {
-  const InFlight counted(this);
-  Caller caller;
-  Status s = Authenticate(ctx, &caller);
-  if (s.ok()) s = core_->GetResult(req->job_id(), resp);
-  return ToGrpcStatus(s);
+  return Handle(ctx, [&](const Caller&) { return core_->GetResult(req->job_id(), resp); });
 }
 
 grpc::Status FillingServiceImpl::GetServerInfo(grpc::ServerContext* ctx,
                                                const v1::GetServerInfoRequest*,
                                                v1::ServerInfo* resp) {
-  const InFlight counted(this);
-  Caller caller;
-  Status s = Authenticate(ctx, &caller);
-  if (s.ok()) s = core_->Info(caller, resp);
-  return ToGrpcStatus(s);
+  return Handle(ctx, [&](const Caller& caller) { return core_->Info(caller, resp); });
 }
 
 }  // namespace segfill::server

@@ -53,6 +53,9 @@ class FillingServiceImpl final : public v1::FillingService::Service {
   };
 
   Status Authenticate(grpc::ServerContext* ctx, Caller* caller) const;
+  // counted, authenticated, body(caller), status mapped
+  template <typename Body>
+  grpc::Status Handle(grpc::ServerContext* ctx, Body&& body);
 
   JobManager* core_;
   const Authenticator* auth_;
