@@ -89,7 +89,7 @@ void VisitState(State& s, Visitor&& v) {
   v(s.inv_inertia), v(s.material), v(s.id), v(s.x_at_build);
   auto& c = s.contacts;
   v(c.row), v(c.partner), v(c.tangential), v(c.rolling), v(c.partner_row), v(c.partner_pair);
-  v(c.wall_row), v(c.wall), v(c.wall_tangential), v(c.wall_rolling);
+  v(c.wall_row), v(c.wall), v(c.wall_tangential), v(c.wall_rolling), v(c.degree);
 }
 
 }  // namespace
@@ -106,7 +106,7 @@ bool WriteCheckpoint(const std::filesystem::path& path, const Model& model, cons
   State& s = const_cast<State&>(state);
   VisitState(s, [&](auto& vec) { w.PutVector(vec); });
   w.Put(s.step), w.Put(s.time), w.Put(s.next_feed), w.Put(s.rest_since), w.Put(s.max_overlap_ratio);
-  w.Put(s.neighbor_rebuilds), w.Put(s.next_snapshot_time), w.Put(s.snapshot_index), w.Put(s.energy);
+  w.Put(s.neighbor_rebuilds), w.Put(s.particle_steps), w.Put(s.next_snapshot_time), w.Put(s.snapshot_index), w.Put(s.energy);
 
   const std::filesystem::path tmp = path.string() + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -161,7 +161,7 @@ bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State
   bool ok = true;
   VisitState(s, [&](auto& vec) { ok = ok && r.GetVector(&vec); });
   ok = ok && r.Get(&s.step) && r.Get(&s.time) && r.Get(&s.next_feed) && r.Get(&s.rest_since) &&
-       r.Get(&s.max_overlap_ratio) && r.Get(&s.neighbor_rebuilds) && r.Get(&s.next_snapshot_time) &&
+       r.Get(&s.max_overlap_ratio) && r.Get(&s.neighbor_rebuilds) && r.Get(&s.particle_steps) && r.Get(&s.next_snapshot_time) &&
        r.Get(&s.snapshot_index) && r.Get(&s.energy) && r.AtEnd();
   if (!ok) {
     *error = path.string() + ": checkpoint is truncated or corrupt";

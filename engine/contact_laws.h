@@ -49,9 +49,9 @@ inline double HertzPeakOverlap(double m_star, double e_star, double r_star, doub
 }
 
 // Duration of an undamped Hertz impact at normal speed v, s:
-// t_c = 2.9432 (m*^2 / (R* E*^2 v))^(1/5)  (2.9432 = 2 * 1.4716, Johnson 1985).
+// t_c = 2.9432 delta_max / v = 2.8683 (m*^2 / (R* E*^2 v))^(1/5) (Johnson 1985).
 inline double HertzContactDuration(double m_star, double e_star, double r_star, double v) {
-  return 2.943 * std::pow(m_star * m_star / (r_star * e_star * e_star * v), 0.2);
+  return 2.8683 * std::pow(m_star * m_star / (r_star * e_star * e_star * v), 0.2);
 }
 
 // Rayleigh time of a sphere of radius r, s: pi r sqrt(rho/G) / (0.1631 v + 0.8766).

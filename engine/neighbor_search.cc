@@ -58,6 +58,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   list->wall_row.assign(n + 1, 0);
   list->wall.clear();
   if (n == 0) {
+    list->degree.clear();
     list->partner_row.assign(1, 0);
     list->partner_pair.clear();
     ZeroHistory(kinds, list);
@@ -92,7 +93,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     if (level_count[ul] == 0) continue;
     g.cell = 2.0 * level_r_max[ul] + skin;
     // coarsen the grid when the particles span a huge box (a stray particle)
-    const int64_t cap = std::max<int64_t>(kMaxCellsPerLevel / 4, 8 * level_count[ul]);
+    const int64_t cap = std::min<int64_t>(kMaxCellsPerLevel, std::max<int64_t>(64, 8 * level_count[ul]));
     const double volume_cells = extent.x() * extent.y() * extent.z() / std::pow(g.cell, 3);
     if (volume_cells > static_cast<double>(cap)) g.cell *= std::cbrt(volume_cells / static_cast<double>(cap)) * 1.01;
     for (int a = 0; a < 3; ++a) {
@@ -183,6 +184,11 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     }
   }
   ToCsr(n, wall_found, &list->wall_row, &list->wall);
+  list->degree.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    list->degree[i] = (list->row[i + 1] - list->row[i]) + (list->partner_row[i + 1] - list->partner_row[i]) +
+                      (list->wall_row[i + 1] - list->wall_row[i]);
+  }
   ZeroHistory(kinds, list);
 }
 

@@ -85,7 +85,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   const auto start = Clock::now();
   auto last_poll = start, last_progress = start, last_checkpoint = start;
   int64_t steps_at_progress = state.step;
-  const int64_t start_step = state.step;
+  const double start_particle_steps = state.particle_steps;
   const double dt = model.numerics.time_step;
   const double expected = ExpectedDuration(model);
   const auto check_every = std::max<int64_t>(1, static_cast<int64_t>(std::llround(1e-3 / dt)));
@@ -195,7 +195,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   sum.set_simulated_time(state.time);
   sum.set_wall_time(wall);
   sum.set_particle_steps_per_second(
-      wall > 0.0 ? static_cast<double>(state.size()) * static_cast<double>(state.step - start_step) / wall : 0.0);
+      wall > 0.0 ? (state.particle_steps - start_particle_steps) / wall : 0.0);
   sum.set_threads(threads);
   sum.set_end_reason(end_reason);
   sum.set_max_overlap_ratio(state.max_overlap_ratio);

@@ -27,6 +27,9 @@ struct ContactList {
   std::vector<int32_t> wall;
   std::vector<Vec3> wall_tangential;
   std::vector<Vec3> wall_rolling;
+  // candidates per particle (pairs as either side, and walls): the rolling
+  // limiter shares one step's stopping moment among them
+  std::vector<int32_t> degree;
 };
 
 // Energy accounts, J, integrated over the run.
@@ -55,6 +58,7 @@ struct State {
   double rest_since = -1.0;        // s, start of the current at-rest period (-1: moving)
   double max_overlap_ratio = 0.0;  // largest overlap / smaller diameter seen
   int64_t neighbor_rebuilds = 0;
+  double particle_steps = 0.0;     // sum over steps of the free particles
   double next_snapshot_time = 0.0;  // s
   int32_t snapshot_index = 0;
   EnergyAccounts energy;

@@ -34,12 +34,15 @@ struct Dissipation {
 struct ContactInput {
   Vec3 normal;            // unit, from i towards j (or the wall)
   double overlap;         // m, > 0
-  Vec3 v_rel;             // velocity of i's contact point minus j's, m/s
+  Vec3 v_rel;             // v_i - v_j (centres), m/s
+  Vec3 v_spin;            // tangential contact-point velocity from spin, m/s (friction)
   Vec3 w_rel;             // w_i - w_j, rad/s
   double r_star;          // m
   double m_star;          // kg
   double r_roll;          // m, arm of the paper's rolling moment
   double inv_inertia_sum;  // 1/I_i + 1/I_j, 1/(kg m^2)
+  double limit_share;      // 1 / contacts of the busier body: the limiter's share
+  double arm_inertia;      // r_i / I_i - r_j / I_j: spin change per unit n x F_t, 1/(kg m)
   double rolling_inertia;  // EPSD: [1/(I_i + m_i r_i^2) + 1/(I_j + m_j r_j^2)]^-1
 };
 
@@ -68,7 +71,7 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
   lost.damping += (f_n - f_elastic) * v_n * dt;
 
   if constexpr (kFriction) {
-    const Vec3 v_t = in.v_rel - v_n * n;
+    const Vec3 v_t = in.v_rel - v_n * n + in.v_spin;
     // keep the spring in the tangent plane, at its length
     const double length2 = spring.squaredNorm();
     if (length2 > 0.0) {
@@ -98,11 +101,18 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
   if constexpr (kRolling != RollingKind::kNone) {
     const Vec3 w_r = in.w_rel - n * n.dot(in.w_rel);  // spin about n removed
     if constexpr (kRolling == RollingKind::kPaper) {
-      // M = alpha |w_r|^2 R |F_n|, capped so that it cannot reverse w_r in one step
+      // M = alpha |w_r|^2 R |F_n|, capped so that it cannot reverse w_r in one
+      // step, even with every other contact of the body pushing the same way
       const double w2 = w_r.squaredNorm();
       if (w2 > 0.0) {
         const double w_len = std::sqrt(w2);
-        const double limit = w_len / (dt * in.inv_inertia_sum);
+        // the rate at which |w_r| may fall, rad/s^2, less what friction already takes
+        double allowed = in.limit_share * w_len / dt;
+        if constexpr (kFriction) {
+          const double slowing = -in.arm_inertia * out.tangent.dot(w_r) / w_len;
+          allowed = std::max(0.0, allowed - std::max(0.0, slowing));
+        }
+        const double limit = allowed / in.inv_inertia_sum;
         const double moment = std::min(c.alpha * w2 * in.r_roll * f_n, limit);
         out.rolling = -(moment / w_len) * w_r;
         lost.rolling += moment * w_len * dt;
@@ -185,12 +195,14 @@ void ComputeForces(const Model& model, State& s, Workspace& ws, Dissipation* ste
           in.overlap = reach - dist;
           in.v_rel = s.v[i] - s.v[j];
           if constexpr (kFriction) {
-            in.v_rel += (s.radius[i] * s.w[i] + s.radius[j] * s.w[j]).cross(in.normal);
+            in.v_spin = (s.radius[i] * s.w[i] + s.radius[j] * s.w[j]).cross(in.normal);
           }
           if constexpr (kRolling != RollingKind::kNone) {
             in.w_rel = s.w[i] - s.w[j];
             in.inv_inertia_sum = s.inv_inertia[i] + s.inv_inertia[j];
             in.r_roll = 2.0 * s.radius[i] * s.radius[j] / reach;
+            in.limit_share = 1.0 / std::max({cl.degree[i], cl.degree[j], 1});
+            in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
           }
           if constexpr (kRolling == RollingKind::kEpsd) {
             const double ri = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
@@ -246,11 +258,13 @@ void ComputeForces(const Model& model, State& s, Workspace& ws, Dissipation* ste
           in.normal = -wall.normal;
           in.overlap = overlap;
           in.v_rel = s.v[i];
-          if constexpr (kFriction) in.v_rel += s.radius[i] * s.w[i].cross(in.normal);
+          if constexpr (kFriction) in.v_spin = s.radius[i] * s.w[i].cross(in.normal);
           if constexpr (kRolling != RollingKind::kNone) {
             in.w_rel = s.w[i];
             in.inv_inertia_sum = s.inv_inertia[i];
             in.r_roll = s.radius[i];
+            in.limit_share = 1.0 / std::max(cl.degree[i], 1);
+            in.arm_inertia = s.radius[i] * s.inv_inertia[i];
           }
           if constexpr (kRolling == RollingKind::kEpsd) {
             in.rolling_inertia = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
@@ -422,6 +436,7 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
     if (!s.v[i].allFinite() || !s.w[i].allFinite()) bad = std::min(bad, static_cast<int64_t>(i));
   }
   ++s.step;
+  s.particle_steps += static_cast<double>(m);
   if (bad != std::numeric_limits<int64_t>::max()) {
     const auto i = static_cast<size_t>(bad);
     return HealthError{"diverged", "particle velocity is not finite", s.step, s.id[i],
@@ -448,7 +463,9 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
         if (overlap > 0.5 * s.radius[i]) {
           return HealthError{"overlap",
                              "particle " + std::to_string(s.id[i]) + " overlaps wall " + wall.label +
-                                 " by " + std::to_string(overlap) + " m, beyond half its radius",
+                                 " by " + std::to_string(overlap) + " m, beyond half its radius (" +
+                                 std::to_string(s.radius[i]) + " m), at t = " + std::to_string(s.time) +
+                                 " s moving at " + std::to_string(s.v[i].norm()) + " m/s",
                              s.step, s.id[i], "overlap"};
         }
       }

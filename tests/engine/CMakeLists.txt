@@ -1,0 +1,16 @@
+# Engine tests, one file per engine source; small scenes are inline JSON.
+set(SEGFILL_ENGINE_TESTS
+    chute_packing_test.cc
+    checkpoint_test.cc
+    contact_laws_test.cc
+    impact_test.cc
+    neighbor_search_test.cc
+    restitution_test.cc
+    runner_test.cc
+    size_distribution_test.cc
+    step_test.cc
+    validate_test.cc)
+add_executable(engine_tests ${SEGFILL_ENGINE_TESTS} test_scenes.cc)
+target_link_libraries(engine_tests PRIVATE segfill_engine segfill_warnings GTest::gtest_main)
+target_compile_definitions(engine_tests PRIVATE SEGFILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS engine)

@@ -1,0 +1,68 @@
+#include "checkpoint.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "test_scenes.h"
+
+namespace segfill {
+namespace {
+
+using testing::AddParticle;
+using testing::CompileOrDie;
+using testing::Simulation;
+
+v1::Scene Bouncing() {
+  v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 1e-5);
+  scene.mutable_gravity()->set_z(-9.81);
+  auto* floor = scene.add_walls();
+  floor->set_material("wall");
+  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  for (int i = 0; i < 10; ++i) {
+    auto* p = AddParticle(&scene, 0.011 * i, 0.0, 0.02 + 0.003 * i, 0.01);
+    p->mutable_velocity()->set_x(0.1 * i);
+    p->mutable_angular_velocity()->set_y(3.0 * i);
+  }
+  return scene;
+}
+
+TEST(Checkpoint, RoundTripContinuesBitwiseIdentically) {
+  const auto path = std::filesystem::temp_directory_path() / ("segfill_state_" + std::to_string(::getpid()));
+  Simulation a(CompileOrDie(Bouncing()));
+  a.Run(3000);
+  std::string error;
+  ASSERT_TRUE(WriteCheckpoint(path, a.model, a.state, &error)) << error;
+  a.Run(3000);
+
+  Simulation b(CompileOrDie(Bouncing()));
+  ASSERT_TRUE(ReadCheckpoint(path, b.model, &b.state, &error)) << error;
+  EXPECT_EQ(b.state.step, 3000);
+  b.Run(3000);
+  ASSERT_EQ(a.state.size(), b.state.size());
+  for (size_t i = 0; i < a.state.size(); ++i) {
+    EXPECT_EQ(a.state.x[i], b.state.x[i]);
+    EXPECT_EQ(a.state.w[i], b.state.w[i]);
+  }
+  EXPECT_EQ(a.state.energy.dissipated_friction, b.state.energy.dissipated_friction);
+  std::filesystem::remove(path);
+}
+
+TEST(Checkpoint, TruncatedFileIsRefused) {
+  const auto path = std::filesystem::temp_directory_path() / ("segfill_trunc_" + std::to_string(::getpid()));
+  Simulation a(CompileOrDie(Bouncing()));
+  std::string error;
+  ASSERT_TRUE(WriteCheckpoint(path, a.model, a.state, &error));
+  std::filesystem::resize_file(path, std::filesystem::file_size(path) / 2);
+  State s;
+  EXPECT_FALSE(ReadCheckpoint(path, a.model, &s, &error));
+  EXPECT_NE(error.find("truncated"), std::string::npos) << error;
+  std::ofstream(path) << "garbage";
+  EXPECT_FALSE(ReadCheckpoint(path, a.model, &s, &error));
+  EXPECT_NE(error.find("not a segfill checkpoint"), std::string::npos) << error;
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace segfill

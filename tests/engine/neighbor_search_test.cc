@@ -1,0 +1,95 @@
+#include "neighbor_search.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <set>
+
+#include "size_distribution.h"
+
+namespace segfill {
+namespace {
+
+struct Cloud {
+  std::vector<Vec3> x;
+  std::vector<double> r;
+};
+
+// n spheres of radius in [r_min, r_max] at random in a box of side L (overlaps allowed).
+Cloud RandomCloud(int n, double r_min, double r_max, double side, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  Cloud c;
+  for (int i = 0; i < n; ++i) {
+    c.x.emplace_back(side * Uniform01(rng), side * Uniform01(rng), side * Uniform01(rng));
+    c.r.push_back(r_min + (r_max - r_min) * Uniform01(rng) * Uniform01(rng));
+  }
+  return c;
+}
+
+std::set<std::pair<int, int>> ListedPairs(const ContactList& list) {
+  std::set<std::pair<int, int>> pairs;
+  for (size_t i = 0; i + 1 < list.row.size(); ++i) {
+    for (int32_t k = list.row[i]; k < list.row[i + 1]; ++k) pairs.emplace(static_cast<int>(i), list.partner[static_cast<size_t>(k)]);
+  }
+  return pairs;
+}
+
+class NeighborSearch : public ::testing::TestWithParam<std::tuple<double, int>> {};
+
+TEST_P(NeighborSearch, FindsExactlyTheBruteForcePairs) {
+  const auto [size_ratio, threads] = GetParam();
+  const Cloud c = RandomCloud(1500, 0.001, 0.001 * size_ratio, 0.12, 42);
+  const double skin = 0.0004;
+  ContactList list;
+  BuildContactList(c.x, c.r, {}, skin, threads, {}, &list);
+  const auto brute = BruteForcePairs(c.x, c.r, skin);
+  const std::set<std::pair<int, int>> expected(brute.begin(), brute.end());
+  EXPECT_EQ(ListedPairs(list), expected);
+  EXPECT_EQ(list.partner.size(), brute.size());  // no duplicates
+  // the transposed index lists each pair once under its partner, in order
+  ASSERT_EQ(list.partner_pair.size(), list.partner.size());
+  for (size_t j = 0; j + 1 < list.partner_row.size(); ++j) {
+    for (int32_t q = list.partner_row[j]; q < list.partner_row[j + 1]; ++q) {
+      EXPECT_EQ(list.partner[static_cast<size_t>(list.partner_pair[static_cast<size_t>(q)])], static_cast<int32_t>(j));
+      if (q > list.partner_row[j]) {
+        EXPECT_LT(list.partner_pair[static_cast<size_t>(q) - 1], list.partner_pair[static_cast<size_t>(q)]);
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SizeRatios, NeighborSearch,
+                         ::testing::Combine(::testing::Values(1.0, 2.0, 5.0, 10.0), ::testing::Values(1, 2)));
+
+TEST(NeighborSearchEdge, StrayParticleFarAwayDoesNotHideNeighbours) {
+  Cloud c = RandomCloud(400, 0.001, 0.01, 0.05, 7);
+  c.x.emplace_back(500.0, -300.0, 1e4);  // a particle thrown far out
+  c.r.push_back(0.005);
+  ContactList list;
+  BuildContactList(c.x, c.r, {}, 0.001, 1, {}, &list);
+  const auto brute = BruteForcePairs(c.x, c.r, 0.001);
+  const std::set<std::pair<int, int>> expected(brute.begin(), brute.end());
+  EXPECT_EQ(ListedPairs(list), expected);
+}
+
+TEST(NeighborSearchEdge, WallCandidatesAndHistoryCarryOver) {
+  Cloud c = RandomCloud(300, 0.001, 0.004, 0.05, 9);
+  WallPlane floor;
+  floor.normal = Vec3::UnitZ();
+  const double skin = 0.0005;
+  ContactList a;
+  BuildContactList(c.x, c.r, {floor}, skin, 1, {}, &a);
+  size_t expected_walls = 0;
+  for (size_t i = 0; i < c.x.size(); ++i) expected_walls += c.x[i].z() < c.r[i] + skin;
+  EXPECT_EQ(a.wall.size(), expected_walls);
+  for (size_t k = 0; k < a.tangential.size(); ++k) a.tangential[k] = Vec3(static_cast<double>(k), 0, 0);
+  for (size_t k = 0; k < a.wall_tangential.size(); ++k) a.wall_tangential[k] = Vec3(0, static_cast<double>(k), 0);
+  ContactList b;
+  BuildContactList(c.x, c.r, {floor}, skin, 2, {}, &b);
+  CarryHistory(a, &b);
+  EXPECT_EQ(a.tangential, b.tangential);
+  EXPECT_EQ(a.wall_tangential, b.wall_tangential);
+}
+
+}  // namespace
+}  // namespace segfill

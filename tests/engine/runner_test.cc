@@ -1,0 +1,179 @@
+#include "runner.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "scene_io.h"
+#include "test_scenes.h"
+
+namespace segfill {
+namespace {
+
+// A small filling: 4-8 mm spheres fed from a 2 x 2 cm chute into a 12 x 2 cm box.
+constexpr const char* kTinyFilling = R"({
+  "name": "tiny-filling",
+  "materials": [
+    {"name": "sand", "density": 2650, "youngs_modulus": 4.9e9, "poisson_ratio": 0.23, "alpha": 4e-5},
+    {"name": "acryl", "density": 1180, "youngs_modulus": 2.94e9, "poisson_ratio": 0.3}],
+  "pairs": [{"material_a": "sand", "material_b": "sand", "restitution": 0.0799, "sliding_friction": 0.351}],
+  "wall_pairs": [{"particle_material": "sand", "wall_material": "acryl", "restitution": 0.182,
+                  "sliding_friction": 0.618}],
+  "container": {"width": 0.12, "depth": 0.02, "height": 0.08, "wall_material": "acryl"},
+  "chute": {"width": 0.02, "height": 0.10, "x_offset": 0.0, "feed_velocity": 0.5,
+            "packing_fraction": 0.3, "material": "sand",
+            "size_distribution": {"geometric_mean": 0.005, "geometric_std": 1.3, "d_min": 0.004,
+                                  "d_max": 0.008}},
+  "numerics": {"stiffness_scale": 0.001, "seed": 4, "end": {"max_time": 0.6}},
+  "analysis": {"class_edges": [0.004, 0.005, 0.006, 0.008], "x_sections": 4, "z_sections": 2,
+               "ranges": [{"first": 1, "last": 4}]}
+})";
+
+v1::Scene TinyFilling() { return testing::SceneFromJson(kTinyFilling); }
+
+void ExpectSameBed(const RunOutcome& a, const RunOutcome& b) {
+  ASSERT_EQ(a.bed.size(), b.bed.size());
+  for (size_t i = 0; i < a.bed.size(); ++i) {
+    ASSERT_EQ(a.bed[i].id, b.bed[i].id);
+    ASSERT_EQ(a.bed[i].x, b.bed[i].x) << "particle " << i;
+    ASSERT_EQ(a.bed[i].z, b.bed[i].z) << "particle " << i;
+    ASSERT_EQ(a.bed[i].vx, b.bed[i].vx) << "particle " << i;
+    ASSERT_EQ(a.bed[i].wy, b.bed[i].wy) << "particle " << i;
+  }
+}
+
+TEST(Runner, FillsTheContainerFromTheChute) {
+  RunControl control;
+  control.threads = 1;
+  const RunOutcome out = RunScene(TinyFilling(), control);
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  ASSERT_GT(out.bed.size(), 20u);
+  for (const BedRecord& p : out.bed) {
+    EXPECT_GT(p.x, 0.0);
+    EXPECT_LT(p.x, 0.12);
+    EXPECT_GT(p.z, 0.0);
+    EXPECT_LT(p.z, 0.08 + 0.10) << "particle " << p.id << " above the chute column";
+  }
+  EXPECT_EQ(out.summary.particles(), static_cast<int64_t>(out.bed.size()));
+  EXPECT_EQ(out.segregation.classes_size(), 3);
+  EXPECT_GT(out.summary.particle_steps_per_second(), 0.0);
+}
+
+TEST(Runner, BitwiseIdenticalOnOneAndTwoThreads) {
+  RunControl one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const RunOutcome a = RunScene(TinyFilling(), one);
+  const RunOutcome b = RunScene(TinyFilling(), two);
+  ASSERT_EQ(a.status, RunStatus::kCompleted);
+  ASSERT_EQ(b.status, RunStatus::kCompleted);
+  ExpectSameBed(a, b);
+  EXPECT_EQ(a.summary.steps(), b.summary.steps());
+  EXPECT_EQ(a.summary.energy().dissipated_damping(), b.summary.energy().dissipated_damping());
+}
+
+TEST(Runner, CheckpointResumeIsBitwiseIdentical) {
+  const auto dir = std::filesystem::temp_directory_path() / ("segfill_ckpt_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  RunControl plain;
+  plain.threads = 2;
+  const RunOutcome reference = RunScene(TinyFilling(), plain);
+  ASSERT_EQ(reference.status, RunStatus::kCompleted);
+
+  // interrupt: request a checkpoint at the first progress report, then stop
+  std::atomic<bool> request{false};
+  RunControl first;
+  first.threads = 2;
+  first.checkpoint_path = dir / "run.ckpt";
+  first.checkpoint_request = &request;
+  first.stop_after_checkpoint_request = true;
+  first.progress_interval_s = 0.0;
+  first.on_progress = [&](const Progress& p) {
+    if (p.simulated_time > 0.05) request.store(true);
+  };
+  const RunOutcome stopped = RunScene(TinyFilling(), first);
+  ASSERT_EQ(stopped.status, RunStatus::kCancelled);
+  ASSERT_TRUE(std::filesystem::exists(first.checkpoint_path));
+
+  RunControl second;
+  second.threads = 1;  // resume on another thread count, too
+  second.checkpoint_path = first.checkpoint_path;
+  const RunOutcome resumed = RunScene(TinyFilling(), second);
+  ASSERT_EQ(resumed.status, RunStatus::kCompleted) << resumed.error.message();
+  EXPECT_TRUE(resumed.resumed);
+  ExpectSameBed(reference, resumed);
+  EXPECT_EQ(reference.summary.steps(), resumed.summary.steps());
+  EXPECT_FALSE(std::filesystem::exists(first.checkpoint_path)) << "finished runs remove their checkpoint";
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Runner, CheckpointOfAnotherSceneIsRefused) {
+  const auto dir = std::filesystem::temp_directory_path() / ("segfill_ckpt2_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::atomic<bool> request{true};
+  RunControl first;
+  first.checkpoint_path = dir / "run.ckpt";
+  first.checkpoint_request = &request;
+  first.stop_after_checkpoint_request = true;
+  ASSERT_EQ(RunScene(TinyFilling(), first).status, RunStatus::kCancelled);
+  v1::Scene other = TinyFilling();
+  other.mutable_numerics()->set_seed(99);
+  RunControl second;
+  second.checkpoint_path = first.checkpoint_path;
+  const RunOutcome out = RunScene(other, second);
+  EXPECT_EQ(out.status, RunStatus::kFailed);
+  EXPECT_NE(out.error.message().find("another scene"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Runner, CancelStopsTheRun) {
+  std::atomic<bool> cancel{true};
+  RunControl control;
+  control.cancel = &cancel;
+  const RunOutcome out = RunScene(TinyFilling(), control);
+  EXPECT_EQ(out.status, RunStatus::kCancelled);
+}
+
+TEST(Runner, InvalidSceneIsAFailureWithEveryProblem) {
+  v1::Scene scene = TinyFilling();
+  scene.mutable_materials(0)->set_density(-1);
+  scene.mutable_chute()->set_feed_velocity(0);
+  const RunOutcome out = RunScene(scene, RunControl());
+  EXPECT_EQ(out.status, RunStatus::kFailed);
+  EXPECT_EQ(out.error.code(), "invalid_scene");
+  EXPECT_NE(out.error.message().find("materials[0].density: must be > 0"), std::string::npos);
+  EXPECT_NE(out.error.message().find("chute.feed_velocity: must be > 0"), std::string::npos);
+}
+
+TEST(Runner, OutputsRoundTripAndRestartFromTheBed) {
+  const auto dir = std::filesystem::temp_directory_path() / ("segfill_out_" + std::to_string(::getpid()));
+  RunControl control;
+  const RunOutcome out = RunScene(TinyFilling(), control);
+  ASSERT_EQ(out.status, RunStatus::kCompleted);
+  WriteRunOutputs(dir, out);
+  for (const char* f : {"bed.csv", "scene.json", "summary.json"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  // the normalised scene parses back
+  v1::Scene again;
+  std::string error;
+  ASSERT_TRUE(LoadSceneFile(dir / "scene.json", &again, &error)) << error;
+  EXPECT_EQ(again.numerics().time_step(), out.summary.time_step());
+  // the settled bed starts a new run: every value read back exactly
+  std::vector<v1::Particle> particles;
+  ASSERT_TRUE(ReadParticlesCsv(dir / "bed.csv", "sand", &particles, &error)) << error;
+  ASSERT_EQ(particles.size(), out.bed.size());
+  for (size_t i = 0; i < particles.size(); ++i) {
+    EXPECT_EQ(particles[i].position().x(), out.bed[i].x);
+    EXPECT_EQ(particles[i].diameter(), out.bed[i].d);
+  }
+  v1::Scene restart = TinyFilling();
+  restart.clear_chute();
+  restart.set_particles_csv((dir / "bed.csv").string());
+  restart.mutable_numerics()->mutable_end()->set_max_time(0.01);
+  const RunOutcome second = RunScene(restart, RunControl());
+  EXPECT_EQ(second.status, RunStatus::kCompleted) << second.error.message();
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace segfill

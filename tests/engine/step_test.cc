@@ -1,0 +1,189 @@
+#include "step.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "chute_packing.h"
+#include "size_distribution.h"
+#include "test_scenes.h"
+
+namespace segfill {
+namespace {
+
+using testing::AddParticle;
+using testing::CompileOrDie;
+using testing::Simulation;
+using testing::TwoMaterialScene;
+
+// n spheres of 3-9 mm packed at random in a 5 cm box with walls, under gravity.
+v1::Scene Pile(int n, double friction, double alpha, v1::RollingModel rolling) {
+  v1::Scene scene = TwoMaterialScene(5e6, 0.3, friction, alpha);
+  scene.mutable_gravity()->set_z(-9.81);
+  scene.mutable_rolling()->set_model(rolling);
+  for (auto& m : *scene.mutable_materials()) m.set_epsd_rolling_friction(rolling == v1::ROLLING_EPSD ? 0.1 : 0.0);
+  auto* box = scene.add_walls();
+  box->set_material("wall");
+  box->mutable_box()->mutable_max()->set_x(0.05);
+  box->mutable_box()->mutable_max()->set_y(0.05);
+  box->mutable_box()->mutable_max()->set_z(0.5);
+  box->mutable_box()->set_open_top(true);
+  std::mt19937_64 rng(17);
+  std::vector<double> d(static_cast<size_t>(n));
+  for (double& di : d) di = 0.003 + 0.006 * Uniform01(rng);
+  const auto packing = PackSpheres(Vec3(0, 0, 0), Vec3(0.05, 0.05, 0.2), d, rng);
+  EXPECT_TRUE(packing.error.empty());
+  for (size_t i = 0; i < packing.centres.size(); ++i) {
+    const Vec3& c = packing.centres[i];
+    auto* p = AddParticle(&scene, c.x(), c.y(), c.z(), packing.diameters[i]);
+    p->mutable_angular_velocity()->set_x(20.0 * (Uniform01(rng) - 0.5));
+  }
+  return scene;
+}
+
+void ExpectSameState(const State& a, const State& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.x[i], b.x[i]) << "particle " << i;
+    ASSERT_EQ(a.v[i], b.v[i]) << "particle " << i;
+    ASSERT_EQ(a.w[i], b.w[i]) << "particle " << i;
+  }
+}
+
+TEST(Step, FreeFallIsExactForConstantGravity) {
+  v1::Scene scene = TwoMaterialScene(1e7, 0.5, 0.0, 0.0);
+  scene.mutable_gravity()->set_z(-9.81);
+  AddParticle(&scene, 0, 0, 10.0, 0.01)->mutable_velocity()->set_x(0.3);
+  scene.mutable_numerics()->set_time_step(1e-4);
+  Simulation sim(CompileOrDie(scene));
+  sim.Run(5000);
+  const double t = 0.5;
+  EXPECT_NEAR(sim.state.time, t, 1e-12);
+  EXPECT_NEAR(sim.state.x[0].z(), 10.0 - 0.5 * 9.81 * t * t, 1e-9);
+  EXPECT_NEAR(sim.state.v[0].z(), -9.81 * t, 1e-9);
+  EXPECT_NEAR(sim.state.x[0].x(), 0.3 * t, 1e-12);
+}
+
+// A sphere resting on a floor, spinning about y at 1000 rad/s.
+v1::Scene SpinningOnFloor(double friction, double alpha) {
+  v1::Scene scene = TwoMaterialScene(4.9e9, 0.0799, friction, alpha);
+  scene.mutable_gravity()->set_z(-9.81);
+  scene.mutable_rolling()->set_model(v1::ROLLING_PAPER);
+  auto* floor = scene.add_walls();
+  floor->set_material("wall");
+  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  AddParticle(&scene, 0, 0, 0.005, 0.01)->mutable_angular_velocity()->set_y(1000.0);
+  return scene;
+}
+
+TEST(RollingFriction, SpinDecaysAsThePapersLawSays) {
+  // frictionless floor: I dw/dt = -alpha w^2 R m g, so w(t) = w0 / (1 + k w0 t),
+  // k = alpha R m g / I = 2.5 alpha g / R (I = 0.4 m R^2); the alumina alpha
+  const double alpha = 8e-5, r = 0.005, w0 = 1000.0;
+  Simulation sim(CompileOrDie(SpinningOnFloor(0.0, alpha)));
+  sim.Run(2000);  // let the contact settle under gravity
+  const double t0 = sim.state.time, w_start = sim.state.w[0].y();
+  sim.Run(20000);
+  const double k = 2.5 * alpha * 9.81 / r;
+  const double t = sim.state.time - t0;
+  EXPECT_NEAR(sim.state.w[0].y(), w_start / (1.0 + k * w_start * t), 0.01 * sim.state.w[0].y());
+  EXPECT_LT(w_start, w0);
+}
+
+// With a huge shape coefficient the moment would flip the spin within one
+// step: the limiter must stop it at zero instead. With friction the Mindlin
+// spring, loaded while the sphere slid, recoils once the spin has stopped:
+// that elastic recoil is the only reversal allowed: at most the spring's
+// energy (mu m g)^2 / (2 S_t) turned into spin, w = mu m g / sqrt(S_t I).
+class RollingLimiter : public ::testing::TestWithParam<double> {};
+
+TEST_P(RollingLimiter, SpinningSphereOnPlaneNeverReverses) {
+  const double friction = GetParam();
+  Simulation sim(CompileOrDie(SpinningOnFloor(friction, 10.0)));
+  const double r = 0.005, mass = 2500 * M_PI / 6 * 1e-6, weight = mass * 9.81;
+  const double e_star = 4.9e9 / (2 * (1 - 0.0625)), g_star = 4.9e9 / (4 * 1.75 * 1.25);
+  const double overlap = std::pow(weight / (4.0 / 3.0 * e_star * std::sqrt(r)), 2.0 / 3.0);
+  const double s_t = 8 * g_star * std::sqrt(r * overlap);
+  const double recoil = friction * weight / std::sqrt(s_t * 0.4 * mass * r * r);
+  double previous = 1000.0;
+  for (int i = 0; i < 5000; ++i) {
+    sim.Run(1);
+    const double w = sim.state.w[0].y();
+    ASSERT_GE(w, -recoil) << "spin reversed at step " << i;
+    if (friction == 0.0) {
+      ASSERT_LE(w, previous) << "spin grew at step " << i;
+    }
+    previous = w;
+  }
+  EXPECT_LT(std::abs(sim.state.w[0].y()), 1e-3);
+  EXPECT_LT(std::abs(sim.state.v[0].x()), 0.05);
+}
+
+INSTANTIATE_TEST_SUITE_P(Friction, RollingLimiter, ::testing::Values(0.0, 0.3));
+
+TEST(Step, SpecialisedStepEqualsGeneralOneWithEffectOff) {
+  // no friction and no shape coefficient: the specialised step skips
+  // tangential history, rolling and rotation; the general step computes them
+  // with zero coefficients. Both must give the same numbers.
+  for (auto rolling : {v1::ROLLING_PAPER, v1::ROLLING_NONE}) {
+    const v1::Scene scene = Pile(120, 0.0, 0.0, rolling);
+    Simulation fast(CompileOrDie(scene), 1, false);
+    Simulation general(CompileOrDie(scene), 1, true);
+    EXPECT_FALSE(fast.model.effects.friction);
+    EXPECT_EQ(fast.model.effects.rolling, RollingKind::kNone);
+    fast.Run(3000);
+    general.Run(3000);
+    ExpectSameState(fast.state, general.state);
+  }
+}
+
+TEST(Step, FrictionWithoutRollingEqualsPaperRollingWithZeroAlpha) {
+  v1::Scene scene = Pile(120, 0.3, 0.0, v1::ROLLING_PAPER);
+  Simulation fast(CompileOrDie(scene), 1, false);
+  Simulation general(CompileOrDie(scene), 1, true);
+  EXPECT_TRUE(fast.model.effects.friction);
+  fast.Run(3000);
+  general.Run(3000);
+  ExpectSameState(fast.state, general.state);
+}
+
+class Determinism : public ::testing::TestWithParam<v1::RollingModel> {};
+
+TEST_P(Determinism, SameResultForAnyThreadCount) {
+  const v1::Scene scene = Pile(400, 0.4, 4e-5, GetParam());
+  Simulation one(CompileOrDie(scene), 1);
+  Simulation two(CompileOrDie(scene), 2);
+  one.Run(2000);
+  two.Run(2000);
+  EXPECT_GT(one.state.neighbor_rebuilds, 0);
+  ExpectSameState(one.state, two.state);
+  EXPECT_EQ(one.state.energy.dissipated_friction, two.state.energy.dissipated_friction);
+}
+
+INSTANTIATE_TEST_SUITE_P(Rolling, Determinism,
+                         ::testing::Values(v1::ROLLING_NONE, v1::ROLLING_PAPER, v1::ROLLING_EPSD));
+
+TEST(Step, HealthCheckStopsAnExplodingRun) {
+  // a sphere driven into a soft floor at 100 m/s while the time step was
+  // chosen for 1 cm/s: the overlap passes half the radius and the step says so
+  v1::Scene scene = TwoMaterialScene(1e5, 0.5, 0.0, 0.0);
+  auto* floor = scene.add_walls();
+  floor->set_material("wall");
+  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  AddParticle(&scene, 0, 0, 0.0051, 0.01)->mutable_velocity()->set_z(-100);
+  scene.mutable_numerics()->set_max_impact_speed(0.01);
+  Model model = CompileOrDie(scene);
+  State state;
+  Workspace ws;
+  InitializeState(model, &state, &ws);
+  std::optional<HealthError> error;
+  for (int i = 0; i < 1000 && !error; ++i) error = Step(model, &state, &ws);
+  ASSERT_TRUE(error.has_value());
+  EXPECT_EQ(error->code, "overlap");
+  EXPECT_EQ(error->quantity, "overlap");
+  EXPECT_GT(error->step, 0);
+}
+
+}  // namespace
+}  // namespace segfill

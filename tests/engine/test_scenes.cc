@@ -1,0 +1,74 @@
+#include "test_scenes.h"
+
+#include <gtest/gtest.h>
+
+#include "scene_io.h"
+
+namespace segfill::testing {
+
+v1::Scene SceneFromJson(const std::string& json) {
+  v1::Scene scene;
+  std::string error;
+  EXPECT_TRUE(ParseSceneJson(json, &scene, &error)) << error;
+  return scene;
+}
+
+Model CompileOrDie(const v1::Scene& scene) {
+  Model model;
+  std::vector<SceneIssue> issues;
+  EXPECT_TRUE(CompileModel(scene, ".", &model, &issues)) << FormatIssues(issues);
+  return model;
+}
+
+v1::Scene TwoMaterialScene(double youngs, double restitution, double friction, double alpha) {
+  v1::Scene scene;
+  auto* m = scene.add_materials();
+  m->set_name("m");
+  m->set_density(2500);
+  m->set_youngs_modulus(youngs);
+  m->set_poisson_ratio(0.25);
+  m->set_alpha(alpha);
+  auto* w = scene.add_materials();
+  w->set_name("wall");
+  w->set_density(7800);
+  w->set_youngs_modulus(youngs);
+  w->set_poisson_ratio(0.25);
+  auto* p = scene.add_pairs();
+  p->set_material_a("m");
+  p->set_material_b("m");
+  p->set_restitution(restitution);
+  p->set_sliding_friction(friction);
+  auto* wp = scene.add_wall_pairs();
+  wp->set_particle_material("m");
+  wp->set_wall_material("wall");
+  wp->set_restitution(restitution);
+  wp->set_sliding_friction(friction);
+  scene.mutable_gravity();  // zero
+  scene.mutable_numerics()->mutable_end()->set_max_time(1.0);
+  return scene;
+}
+
+v1::Particle* AddParticle(v1::Scene* scene, double x, double y, double z, double diameter) {
+  auto* p = scene->add_particles();
+  p->mutable_position()->set_x(x);
+  p->mutable_position()->set_y(y);
+  p->mutable_position()->set_z(z);
+  p->set_diameter(diameter);
+  p->set_material("m");
+  return p;
+}
+
+Simulation::Simulation(Model m, int threads, bool force_general) : model(std::move(m)) {
+  ws.threads = threads;
+  ws.force_general = force_general;
+  InitializeState(model, &state, &ws);
+}
+
+void Simulation::Run(int64_t steps) {
+  for (int64_t i = 0; i < steps; ++i) {
+    auto error = Step(model, &state, &ws);
+    ASSERT_FALSE(error.has_value()) << error->message;
+  }
+}
+
+}  // namespace segfill::testing

@@ -1,0 +1,34 @@
+// Small scenes for engine tests, written as JSON like a user would.
+#pragma once
+
+#include <string>
+
+#include "model.h"
+#include "state.h"
+#include "step.h"
+
+namespace segfill::testing {
+
+// Parses JSON into a scene; fails the test on a parse error.
+v1::Scene SceneFromJson(const std::string& json);
+
+// Compiles a scene; fails the test with the issues when it does not compile.
+Model CompileOrDie(const v1::Scene& scene);
+
+// One material "m" (and "wall"), pair and wall pair coefficients, zero
+// gravity, no particles: a base to add particles and walls to.
+// E in Pa, restitution e, friction mu, alpha in s^2.
+v1::Scene TwoMaterialScene(double youngs, double restitution, double friction, double alpha);
+
+v1::Particle* AddParticle(v1::Scene* scene, double x, double y, double z, double diameter);
+
+// Runs a compiled model for steps steps from a fresh state.
+struct Simulation {
+  Model model;
+  State state;
+  Workspace ws;
+  explicit Simulation(Model m, int threads = 1, bool force_general = false);
+  void Run(int64_t steps);
+};
+
+}  // namespace segfill::testing
