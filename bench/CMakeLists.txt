@@ -1,2 +1,3 @@
 add_executable(bench_settled_bed settled_bed_bench.cc)
 target_link_libraries(bench_settled_bed PRIVATE segfill_engine segfill_warnings)
+add_subdirectory(load)

@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <string>
 
@@ -19,10 +21,16 @@ const char* const kUsage = R"(usage: segfilld run SCENE.json --out DIR [--thread
                     [--checkpoint FILE [--checkpoint-interval S]]
 
 Runs one scene to a settled bed and writes bed.csv, scene.json and
-summary.json into DIR. With --checkpoint, resumes from FILE when it exists
-and writes it every S wall seconds (the way a cluster job runs).
+summary.json into DIR (bed.vtp with output.write_vtk; DIR/snapshots/*.vtp and
+snapshots.pvd, ParaView's time series, with output.snapshot_interval). With
+--checkpoint, resumes from FILE when it exists and writes it every S wall
+seconds (the way a cluster job runs); SIGTERM writes it and stops.
 Exit: 0 completed, 1 the run failed, 2 usage.
 )";
+
+// SIGTERM/SIGINT: checkpoint (when there is a checkpoint file) and stop.
+std::atomic<bool> g_stop_request{false};
+void OnStopSignal(int) { g_stop_request.store(true); }
 
 }  // namespace
 
@@ -67,6 +75,15 @@ int RunMain(int argc, char** argv) {
   control.scene_dir = std::filesystem::path(scene_path).parent_path();
   control.checkpoint_path = checkpoint;
   control.checkpoint_interval_s = interval;
+  control.snapshot_dir = std::filesystem::path(out) / "snapshots";
+  std::signal(SIGTERM, OnStopSignal);
+  std::signal(SIGINT, OnStopSignal);
+  if (!checkpoint.empty()) {
+    control.checkpoint_request = &g_stop_request;
+    control.stop_after_checkpoint_request = true;
+  } else {
+    control.cancel = &g_stop_request;
+  }
   const bool tty = isatty(STDERR_FILENO);
   control.on_progress = [tty](const Progress& p) {
     std::fprintf(stderr, "%st = %.4f s  %5.1f %%  %lld/%lld released  %.0f steps/s  ~%.0f s left%s",
@@ -77,11 +94,23 @@ int RunMain(int argc, char** argv) {
   };
   const RunOutcome outcome = RunScene(scene, control);
   if (tty) std::fputs("\n", stderr);
+  if (outcome.status == RunStatus::kCancelled) {
+    if (checkpoint.empty()) {
+      std::fprintf(stderr, "segfilld run: stopped by signal; nothing written\n");
+    } else {
+      std::fprintf(stderr, "segfilld run: stopped; checkpoint in %s (the same command resumes)\n",
+                   checkpoint.c_str());
+    }
+    return kExitFailed;
+  }
   if (outcome.status != RunStatus::kCompleted) {
-    std::fprintf(
-        stderr, "segfilld run: %s: %s\n",
-        outcome.status == RunStatus::kCancelled ? "cancelled" : outcome.error.code().c_str(),
-        outcome.error.message().c_str());
+    std::fprintf(stderr, "segfilld run: %s: %s", outcome.error.code().c_str(),
+                 outcome.error.message().c_str());
+    if (outcome.error.step() > 0) {
+      std::fprintf(stderr, " (step %lld, particle %lld, %s)", static_cast<long long>(outcome.error.step()),
+                   static_cast<long long>(outcome.error.particle()), outcome.error.quantity().c_str());
+    }
+    std::fputs("\n", stderr);
     return kExitFailed;
   }
   WriteRunOutputs(out, outcome);
@@ -89,11 +118,17 @@ int RunMain(int argc, char** argv) {
   std::printf("%lld particles, %lld steps, %.4f s simulated in %.2f s (%s); wrote %s\n",
               static_cast<long long>(sum.particles()), static_cast<long long>(sum.steps()),
               sum.simulated_time(), sum.wall_time(), sum.end_reason().c_str(), out.c_str());
+  std::printf("energy balance error %.2e, largest overlap %.2f %% of the smaller diameter\n",
+              sum.energy().relative_error(), 100.0 * sum.max_overlap_ratio());
   for (int c = 0; c < outcome.segregation.classes_size(); ++c) {
     const auto& cls = outcome.segregation.classes(c);
     if (cls.has_segregation_index()) {
-      std::printf("  I_seg Dp%d = %.3f %%\n", c + 1, cls.segregation_index());
+      std::printf("  I_seg Dp%d (%.0f-%.0f mm, %lld particles) = %.3f %%\n", c + 1, 1e3 * cls.d_low(),
+                  1e3 * cls.d_high(), static_cast<long long>(cls.count()), cls.segregation_index());
     }
+  }
+  for (const auto& p : outcome.segregation.percolation()) {
+    if (p.has_a()) std::printf("  a(%d,%d) over %d-%d = %.3f\n", p.i(), p.j(), p.first(), p.last(), p.a());
   }
   return kExitOk;
 }

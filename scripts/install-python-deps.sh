@@ -1,0 +1,41 @@
+#!/bin/sh
+# Debian 12 packages for the Python client (client/python), its examples and
+# tests, and the deployment tests (deploy/): idempotent, run as root (or via
+# sudo). Everything runs under /usr/bin/python3, which sees these packages.
+set -eu
+
+PACKAGES="
+  python3
+  python3-grpcio
+  python3-protobuf
+  python3-numpy
+  python3-scipy
+  python3-optuna
+  python3-matplotlib
+  python3-pytest
+  protobuf-compiler
+  protobuf-compiler-grpc
+  openssl
+  sqlite3
+  systemd
+"
+
+missing=""
+for p in $PACKAGES; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing="$missing $p"
+  fi
+done
+
+if [ -z "$missing" ]; then
+  echo "install-python-deps: all packages present"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "install-python-deps: installing$missing"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+# shellcheck disable=SC2086
+$SUDO apt-get install -y -q --no-install-recommends $missing

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Install, build and run every test suite (engine, analysis, validation,
+# stability, server, client). What CI runs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+scripts/build.sh
+BUILD=${BUILD:-build}
+ctest --test-dir "$BUILD" -j"$(nproc)" --output-on-failure --timeout 600
