@@ -144,8 +144,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
       end_reason = "max_time";
       break;
     }
-    // wall-clock duties: progress, cancellation, checkpoints
-    if ((state.step & 63) != 0) continue;
+    // wall-clock duties: progress, cancellation, checkpoints (a clock read
+    // costs ~20 ns, far below one step)
     const auto now = Clock::now();
     if (Seconds(now - last_poll) < 0.05) continue;
     last_poll = now;

@@ -5,6 +5,7 @@ set(SEGFILL_ENGINE_TESTS
     contact_laws_test.cc
     impact_test.cc
     neighbor_search_test.cc
+    output_test.cc
     restitution_test.cc
     runner_test.cc
     size_distribution_test.cc
