@@ -4,3 +4,6 @@ add_executable(segfill_cli_service_tests cli_test.cc)
 target_link_libraries(segfill_cli_service_tests PRIVATE segfill_test_daemon GTest::gtest_main
                       segfill_warnings)
 gtest_discover_tests(segfill_cli_service_tests PROPERTIES TIMEOUT 180)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
+  add_subdirectory(python)  # the Python client (client/python) against a real segfilld
+endif()

@@ -1,0 +1,39 @@
+# Python stubs of the gRPC API for client/python (segfill_client): generated
+# here into the build tree by protoc with Debian's grpc_python_plugin, never
+# checked in. Run the client with
+#   PYTHONPATH=client/python:BUILD/client/python/gen /usr/bin/python3 ...
+# (segfill_client also finds BUILD/client/python/gen next to the sources on
+# its own, or takes $SEGFILL_PYTHON_STUBS).
+find_program(SEGFILL_GRPC_PYTHON_PLUGIN grpc_python_plugin)
+if(NOT SEGFILL_GRPC_PYTHON_PLUGIN OR NOT TARGET protobuf::protoc)
+  message(STATUS "grpc_python_plugin or protoc not found: no Python stubs "
+                 "(apt-get install protobuf-compiler-grpc)")
+  return()
+endif()
+
+set(_proto_root ${PROJECT_SOURCE_DIR}/proto)
+# (not grpc/health: Python's `grpc` package would shadow a generated grpc/)
+set(_protos segfill/v1/scene.proto segfill/v1/result.proto segfill/v1/service.proto)
+set(_gen ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(_outputs "")
+set(_inputs "")
+foreach(p IN LISTS _protos)
+  string(REGEX REPLACE "\\.proto$" "" _stem ${p})
+  list(APPEND _outputs ${_gen}/${_stem}_pb2.py ${_gen}/${_stem}_pb2_grpc.py)
+  list(APPEND _inputs ${_proto_root}/${p})
+endforeach()
+
+add_custom_command(
+  OUTPUT ${_outputs}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_gen}
+  COMMAND protobuf::protoc -I ${_proto_root} --python_out=${_gen} --grpc_out=${_gen}
+          --plugin=protoc-gen-grpc=${SEGFILL_GRPC_PYTHON_PLUGIN} ${_protos}
+  DEPENDS ${_inputs}
+  WORKING_DIRECTORY ${_proto_root}
+  COMMENT "Python stubs of proto/ (protoc + grpc_python_plugin)"
+  VERBATIM)
+add_custom_target(segfill_python_stubs ALL DEPENDS ${_outputs})
+
+# For the tests in tests/client/python.
+set(SEGFILL_PYTHON_STUBS_DIR ${_gen} CACHE INTERNAL "generated Python stubs")
+set(SEGFILL_PYTHON_CLIENT_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "segfill_client sources")

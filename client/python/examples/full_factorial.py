@@ -1,0 +1,74 @@
+#!/usr/bin/python3
+"""Full factorial: material x feed velocity, I_seg of every size class.
+
+    /usr/bin/python3 client/python/examples/full_factorial.py --quick --plot isEG.png
+
+Each material is its demo scene (scenes/demo-*.json: material, pair and wall
+coefficients, alpha); the feed velocity overrides chute.feed_velocity. With
+--plot, I_seg of each size class against the feed velocity, one line per
+material, into a PNG.
+"""
+
+import itertools
+
+from _common import MATERIALS, base_scene, connect, dp, parser, sf
+
+
+def main():
+    p = parser(__doc__)
+    p.add_argument("--materials", nargs="+", default=list(MATERIALS), choices=list(MATERIALS))
+    p.add_argument("--velocities", nargs="+", type=float, default=[0.3, 0.5, 1.0],
+                   help="chute.feed_velocity values, m/s")
+    p.add_argument("--plot", metavar="PNG", help="plot I_seg against the feed velocity")
+    args = p.parse_args()
+
+    design = list(itertools.product(args.materials, args.velocities))
+    scenes = [base_scene(m, args.quick) for m, _ in design]
+    overrides = [{"chute.feed_velocity": v} for _, v in design]
+    labels = [{"material": m, "feed_velocity": repr(v), "study": "full-factorial"} for m, v in design]
+    with connect(args) as c:
+        jobs = c.submit_many(scenes, overrides=overrides, labels=labels, force=args.force,
+                             invalid="record")
+        rows = c.results(jobs, progress=not args.quiet)
+    for row, (m, v) in zip(rows, design):
+        row["material"], row["feed_velocity"] = m, v
+
+    classes = sorted({k for r in rows for k in r["i_seg"]}) or ["Dp1", "Dp5"]
+    cols = [("job", "job_id"), ("material", "material"), ("v_feed m/s", "feed_velocity"),
+            ("state", "state")]
+    cols += [("I_seg %s %%" % k, (lambda r, k=k: dp(r, k))) for k in classes]
+    cols += [("particles", "bed_particles"),
+             ("error", lambda r: r["error"]["code"] if r["error"] else None)]
+    print(sf.format_table(rows, cols))
+
+    if args.plot:
+        plot(rows, args.materials, classes, args.plot)
+        print("plot:", args.plot)
+    return 0 if all(r["ok"] for r in rows) else 3
+
+
+def plot(rows, materials, classes, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(classes), figsize=(3.2 * len(classes), 3.4), sharey=True)
+    axes = [axes] if len(classes) == 1 else list(axes)
+    for ax, k in zip(axes, classes):
+        for m in materials:
+            pts = sorted((r["feed_velocity"], dp(r, k)) for r in rows
+                         if r["material"] == m and dp(r, k) is not None)
+            if pts:
+                ax.plot([x for x, _ in pts], [y for _, y in pts], "o-", label=m)
+        ax.set_title(k)
+        ax.set_xlabel("feed velocity (m/s)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("I_seg (%)")
+    axes[-1].legend(fontsize=8)
+    fig.suptitle("Segregation index against feed velocity")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
