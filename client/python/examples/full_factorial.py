@@ -52,15 +52,26 @@ def plot(rows, materials, classes, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(classes), figsize=(3.2 * len(classes), 3.4), sharey=True)
+    fig, axes = plt.subplots(1, len(classes), figsize=(3.2 * len(classes), 3.6), sharey=True)
     axes = [axes] if len(classes) == 1 else list(axes)
+    markers = "osD^v<>"
     for ax, k in zip(axes, classes):
-        for m in materials:
+        counts = []
+        for n, m in enumerate(materials):
             pts = sorted((r["feed_velocity"], dp(r, k)) for r in rows
                          if r["material"] == m and dp(r, k) is not None)
+            counts += [c["count"] for r in rows if r["material"] == m
+                       for c in r["classes"] if c["name"] == k]
             if pts:
-                ax.plot([x for x, _ in pts], [y for _, y in pts], "o-", label=m)
-        ax.set_title(k)
+                ax.plot([x for x, _ in pts], [y for _, y in pts], marker=markers[n % len(markers)],
+                        linestyle="-", alpha=0.8, label=m, markerfacecolor="none" if n else None)
+        bounds = [(c["d_low"], c["d_high"]) for r in rows for c in r["classes"] if c["name"] == k]
+        title = k
+        if bounds:
+            title += " (%g-%g mm)" % (1e3 * bounds[0][0], 1e3 * bounds[0][1])
+        if counts:
+            title += "\n%d-%d particles" % (min(counts), max(counts))
+        ax.set_title(title, fontsize=9)
         ax.set_xlabel("feed velocity (m/s)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("I_seg (%)")

@@ -69,6 +69,26 @@ class SystemdTest(DeployTestCase):
             self.assertIn(line, unit)
 
 
+class InstallTest(DeployTestCase):
+    def test_install_into_destdir(self):
+        cli = harness.SEGFILL_CLI
+        if not cli:
+            self.skipTest("no segfill CLI")
+        build = os.path.dirname(os.path.dirname(os.path.abspath(harness.SEGFILLD)))
+        if not os.path.samefile(os.path.join(build, "client", "segfill"), cli):
+            self.skipTest("segfilld and segfill from different builds")
+        root = os.path.join(self.tmp, "root")
+        for _ in range(2):  # idempotent
+            r = run([os.path.join(DEPLOY, "install.sh"), build], env=dict(os.environ, DESTDIR=root))
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        for f in ("usr/local/bin/segfilld", "usr/local/bin/segfill",
+                  "usr/local/lib/segfill/segfill-backup.sh", "etc/segfill/segfilld.conf",
+                  "etc/systemd/system/segfilld.service", "etc/systemd/system/segfill-backup.timer",
+                  "usr/local/share/doc/segfill/operations.md"):
+            self.assertTrue(os.path.exists(os.path.join(root, f)), f)
+        self.assertTrue(os.path.isdir(os.path.join(root, "var/lib/segfill")))
+
+
 class ConfigTest(DeployTestCase):
     def test_example_config_is_accepted(self):
         d = self.daemon("conf", extra=[])
