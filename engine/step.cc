@@ -54,11 +54,12 @@ struct ContactOutput {
 
 // Hertz normal force with a dashpot that never pulls; Mindlin tangential
 // spring with Coulomb sliding; rolling resistance per the scene's model.
-// Updates the contact's history (tangential spring, EPSD rolling spring).
+// Updates the contact's history (tangential spring, EPSD rolling spring) and
+// records what the dissipative parts did in *work (see ContactWork).
 template <bool kFriction, RollingKind kRolling>
 inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInput& in, double dt,
                                      double epsd_damping, Vec3& spring, Vec3& rolling_spring,
-                                     Dissipation& lost) {
+                                     ContactWork& work) {
   ContactOutput out;
   const Vec3& n = in.normal;
   const double sqrt_rd = std::sqrt(in.r_star * in.overlap);
@@ -68,7 +69,8 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
   const double eta_n = c.damping_prefactor * std::sqrt(s_n * in.m_star);
   const double f_n = std::max(0.0, f_elastic + eta_n * v_n);
   out.force = -f_n * n;
-  lost.damping += (f_n - f_elastic) * v_n * dt;
+  work.active = true;
+  work.normal_damping = f_n - f_elastic;
 
   if constexpr (kFriction) {
     const Vec3 v_t = in.v_rel - v_n * n + in.v_spin;
@@ -79,21 +81,21 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
       const double projected2 = spring.squaredNorm();
       if (projected2 > 0.0) spring *= std::sqrt(length2 / projected2);
     }
-    spring += v_t * dt;
     const double s_t = 8.0 * c.shear_star * sqrt_rd;
+    const double stored_before = 0.5 * s_t * spring.squaredNorm();
+    spring += v_t * dt;
     const double eta_t = c.damping_prefactor * std::sqrt(s_t * in.m_star);
     Vec3 f_t = -s_t * spring - eta_t * v_t;
     const double f_t_max = c.friction * f_n;
     const double f_t2 = f_t.squaredNorm();
     if (f_t2 > f_t_max * f_t_max) {
       // sliding: the force sits on the Coulomb limit and the spring holds it
-      const double stored = 0.5 * s_t * spring.squaredNorm();
       f_t *= f_t_max / std::sqrt(f_t2);
       spring = -f_t / s_t;
-      lost.friction += stored - 0.5 * s_t * spring.squaredNorm();
-    } else {
-      lost.damping += eta_t * v_t.squaredNorm() * dt;
+      work.sliding = true;
     }
+    work.tangential = f_t;
+    work.tangential_stored = 0.5 * s_t * spring.squaredNorm() - stored_before;
     out.force += f_t;
     out.tangent = n.cross(f_t);
   }
@@ -115,7 +117,6 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
         const double limit = allowed / in.inv_inertia_sum;
         const double moment = std::min(c.alpha * w2 * in.r_roll * f_n, limit);
         out.rolling = -(moment / w_len) * w_r;
-        lost.rolling += moment * w_len * dt;
       }
     } else {
       // EPSD (Ai et al. 2011): spring k_r = 2.25 S_n mu_r^2 R*^2, plastic at
@@ -127,26 +128,26 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
         if (projected2 > 0.0) rolling_spring *= std::sqrt(length2 / projected2);
       }
       const double k_r = 2.25 * s_n * c.rolling_friction * c.rolling_friction * in.r_star * in.r_star;
+      const double stored_before = k_r > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r : 0.0;
       rolling_spring -= k_r * dt * w_r;
       const double m_max = c.rolling_friction * in.r_star * f_n;
       const double m2 = rolling_spring.squaredNorm();
       if (m2 > m_max * m_max) {
-        const double stored = k_r > 0.0 ? 0.5 * m2 / k_r : 0.0;
         rolling_spring *= m_max / std::sqrt(m2);
-        lost.rolling += stored - (k_r > 0.0 ? 0.5 * m_max * m_max / k_r : 0.0);
         out.rolling = rolling_spring;
       } else {
         const double eta_r = 2.0 * epsd_damping * std::sqrt(in.rolling_inertia * k_r);
         out.rolling = rolling_spring - eta_r * w_r;
-        lost.rolling += eta_r * w_r.squaredNorm() * dt;
       }
+      work.rolling_stored = (k_r > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r : 0.0) - stored_before;
     }
+    work.rolling = out.rolling;
   }
   return out;
 }
 
 template <bool kFriction, RollingKind kRolling>
-void ComputeForces(const Model& model, State& s, Workspace& ws, Dissipation* step_loss) {
+void ComputeForces(const Model& model, State& s, Workspace& ws) {
   constexpr bool kRotation = kFriction || kRolling != RollingKind::kNone;
   const ContactList& cl = s.contacts;
   const size_t n = s.size();
@@ -157,7 +158,8 @@ void ComputeForces(const Model& model, State& s, Workspace& ws, Dissipation* ste
   if constexpr (kFriction) ws.pair_tangent.resize(pairs);
   if constexpr (kRolling != RollingKind::kNone) ws.pair_rolling.resize(pairs);
   const size_t blocks = BlockCount(n);
-  std::vector<Dissipation> block_loss(blocks);
+  ws.pair_work.assign(pairs, ContactWork());
+  ws.wall_work.assign(cl.wall.size(), ContactWork());
   double max_ratio = 0.0;
   ContactList& history = s.contacts;
 
@@ -170,7 +172,6 @@ void ComputeForces(const Model& model, State& s, Workspace& ws, Dissipation* ste
     // pair contacts: one result per pair, no shared writes
 #pragma omp for schedule(static) reduction(max : max_ratio)
     for (size_t b = 0; b < blocks; ++b) {
-      Dissipation lost;
       const size_t end = std::min(n, (b + 1) * kBlock);
       for (size_t i = b * kBlock; i < end; ++i) {
         for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
@@ -216,19 +217,17 @@ void ComputeForces(const Model& model, State& s, Workspace& ws, Dissipation* ste
           Vec3& spring = kFriction ? history.tangential[k] : unused;
           Vec3& rolling_spring = kRolling == RollingKind::kEpsd ? history.rolling[k] : unused;
           const ContactOutput out = EvaluateContact<kFriction, kRolling>(
-              material_pair(i, j), in, dt, epsd_damping, spring, rolling_spring, lost);
+              material_pair(i, j), in, dt, epsd_damping, spring, rolling_spring, ws.pair_work[k]);
           ws.pair_force[k] = out.force;
           if constexpr (kFriction) ws.pair_tangent[k] = out.tangent;
           if constexpr (kRolling != RollingKind::kNone) ws.pair_rolling[k] = out.rolling;
         }
       }
-      block_loss[b] = lost;
     }
 
     // gather per particle in a fixed order; wall contacts evaluated here
 #pragma omp for schedule(static) reduction(max : max_ratio)
     for (size_t b = 0; b < blocks; ++b) {
-      Dissipation lost;
       const size_t end = std::min(n, (b + 1) * kBlock);
       for (size_t i = b * kBlock; i < end; ++i) {
         Vec3 f = s.mass[i] * model.gravity;
@@ -277,7 +276,7 @@ void ComputeForces(const Model& model, State& s, Workspace& ws, Dissipation* ste
           Vec3& rolling_spring = kRolling == RollingKind::kEpsd ? history.wall_rolling[k] : unused;
           const ContactOutput out = EvaluateContact<kFriction, kRolling>(
               model.Pair(s.material[i], wall.material), in, dt, epsd_damping, spring,
-              rolling_spring, lost);
+              rolling_spring, ws.wall_work[k]);
           f += out.force;
           if constexpr (kFriction) t += s.radius[i] * out.tangent;
           if constexpr (kRolling != RollingKind::kNone) t += out.rolling;
@@ -285,17 +284,13 @@ void ComputeForces(const Model& model, State& s, Workspace& ws, Dissipation* ste
         s.force[i] = f;
         if constexpr (kRotation) s.torque[i] = t;
       }
-      block_loss[b] += lost;
     }
   }
-  Dissipation total;
-  for (const Dissipation& d : block_loss) total += d;
-  *step_loss = total;
   s.max_overlap_ratio = std::max(s.max_overlap_ratio, max_ratio);
   (void)kRotation;
 }
 
-using ForceStage = void (*)(const Model&, State&, Workspace&, Dissipation*);
+using ForceStage = void (*)(const Model&, State&, Workspace&);
 
 ForceStage SelectForceStage(const Effects& e) {
   switch (e.rolling) {
@@ -318,11 +313,60 @@ Effects EffectiveEffects(const Model& model, const Workspace& ws) {
 }
 
 void ComputeAllForces(const Model& model, State& s, Workspace& ws) {
-  Dissipation loss;
-  SelectForceStage(EffectiveEffects(model, ws))(model, s, ws, &loss);
-  s.energy.dissipated_damping += loss.damping;
-  s.energy.dissipated_friction += loss.friction;
-  s.energy.dissipated_rolling += loss.rolling;
+  SelectForceStage(EffectiveEffects(model, ws))(model, s, ws);
+}
+
+// The energy the dissipative parts of the last force stage took out of the
+// motion: minus their work at the current (full-step) velocities over
+// weight * dt, less what the tangential and EPSD springs stored. Between two
+// half-step kinetic energies velocity Verlet changes the energy by exactly
+// dt F(t).v(t), so these accounts match what the bodies lost; the normal
+// Hertz spring is left to the integrator (its energy is measured).
+void AccountDissipation(const Model& model, State& s, const Workspace& ws, double weight) {
+  const ContactList& cl = s.contacts;
+  const size_t n = s.size();
+  const double dt = weight * model.numerics.time_step;
+  const Effects fx = EffectiveEffects(model, ws);
+  const bool rolling = fx.rolling != RollingKind::kNone;
+  std::vector<Dissipation> block_loss(BlockCount(n));
+  auto add = [&](const ContactWork& w, const Vec3& normal, const Vec3& v_rel, const Vec3& v_spin,
+                 const Vec3& w_rel, Dissipation& lost) {
+    lost.damping += w.normal_damping * v_rel.dot(normal) * dt;
+    if (fx.friction) {
+      const Vec3 v_t = v_rel - v_rel.dot(normal) * normal + v_spin;
+      const double tangential = -w.tangential.dot(v_t) * dt - w.tangential_stored;
+      (w.sliding ? lost.friction : lost.damping) += tangential;
+    }
+    if (rolling) lost.rolling += -w.rolling.dot(w_rel) * dt - w.rolling_stored;
+  };
+#pragma omp parallel for schedule(static) num_threads(ws.threads)
+  for (size_t b = 0; b < block_loss.size(); ++b) {
+    Dissipation lost;
+    for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
+      for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
+        const auto k = static_cast<size_t>(kk);
+        const ContactWork& w = ws.pair_work[k];
+        if (!w.active) continue;
+        const auto j = static_cast<size_t>(cl.partner[k]);
+        const Vec3 normal = (s.x[j] - s.x[i]).normalized();
+        const Vec3 v_spin = (s.radius[i] * s.w[i] + s.radius[j] * s.w[j]).cross(normal);
+        add(w, normal, s.v[i] - s.v[j], v_spin, s.w[i] - s.w[j], lost);
+      }
+      for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
+        const auto k = static_cast<size_t>(kk);
+        const ContactWork& w = ws.wall_work[k];
+        if (!w.active) continue;
+        const Vec3 normal = -model.walls[static_cast<size_t>(cl.wall[k])].normal;
+        add(w, normal, s.v[i], s.radius[i] * s.w[i].cross(normal), s.w[i], lost);
+      }
+    }
+    block_loss[b] = lost;
+  }
+  Dissipation total;
+  for (const Dissipation& d : block_loss) total += d;
+  s.energy.dissipated_damping += total.damping;
+  s.energy.dissipated_friction += total.friction;
+  s.energy.dissipated_rolling += total.rolling;
 }
 
 void AppendParticle(const InitialParticle& p, const Model& model, int64_t id, State* s) {
@@ -383,6 +427,8 @@ void InitializeState(const Model& model, State* state, Workspace* ws) {
   RebuildContacts(model, state, ws->threads, ws->force_general);
   state->neighbor_rebuilds = 0;
   ComputeAllForces(model, *state, *ws);
+  // the first kick applies these forces over half a step only
+  AccountDissipation(model, *state, *ws, 0.5);
 }
 
 std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws) {
@@ -435,6 +481,7 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
     if (rotation) s.w[i] += 0.5 * dt * s.inv_inertia[i] * s.torque[i];
     if (!s.v[i].allFinite() || !s.w[i].allFinite()) bad = std::min(bad, static_cast<int64_t>(i));
   }
+  AccountDissipation(model, s, *ws, 1.0);
   ++s.step;
   s.particle_steps += static_cast<double>(m);
   if (bad != std::numeric_limits<int64_t>::max()) {
@@ -481,10 +528,16 @@ EnergySnapshot MeasureEnergy(const Model& model, const State& s) {
     e.potential -= s.mass[i] * model.gravity.dot(s.x[i]);
   }
   const ContactList& cl = s.contacts;
-  auto spring_energy = [&](const PairCoefficients& c, double r_star, double overlap, const Vec3& xi) {
+  const bool epsd = model.effects.rolling == RollingKind::kEpsd;
+  auto spring_energy = [&](const PairCoefficients& c, double r_star, double overlap, const Vec3& xi,
+                           const Vec3& rolling) {
     const double s_t = contact::MindlinTangentialStiffness(c.shear_star, r_star, overlap);
+    // EPSD rolling spring k_r = 2.25 S_n mu_r^2 R*^2 holding the moment M: M^2 / (2 k_r)
+    const double k_r = 2.25 * contact::HertzNormalStiffness(c.youngs_star, r_star, overlap) *
+                       c.rolling_friction * c.rolling_friction * r_star * r_star;
     return contact::HertzEnergy(c.youngs_star, r_star, overlap) +
-           (model.effects.friction ? 0.5 * s_t * xi.squaredNorm() : 0.0);
+           (model.effects.friction ? 0.5 * s_t * xi.squaredNorm() : 0.0) +
+           (epsd && k_r > 0.0 ? 0.5 * rolling.squaredNorm() / k_r : 0.0);
   };
   for (size_t i = 0; i < s.size(); ++i) {
     for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
@@ -494,7 +547,8 @@ EnergySnapshot MeasureEnergy(const Model& model, const State& s) {
       if (overlap <= 0.0) continue;
       const double r_star = contact::EffectiveRadius(s.radius[i], s.radius[j]);
       e.elastic += spring_energy(model.Pair(s.material[i], s.material[j]), r_star, overlap,
-                                 cl.tangential.empty() ? Vec3::Zero() : cl.tangential[k]);
+                                 cl.tangential.empty() ? Vec3::Zero() : cl.tangential[k],
+                                 cl.rolling.empty() ? Vec3::Zero() : cl.rolling[k]);
     }
     for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
       const auto k = static_cast<size_t>(kk);
@@ -502,7 +556,8 @@ EnergySnapshot MeasureEnergy(const Model& model, const State& s) {
       const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
       if (overlap <= 0.0) continue;
       e.elastic += spring_energy(model.Pair(s.material[i], wall.material), s.radius[i], overlap,
-                                 cl.wall_tangential.empty() ? Vec3::Zero() : cl.wall_tangential[k]);
+                                 cl.wall_tangential.empty() ? Vec3::Zero() : cl.wall_tangential[k],
+                                 cl.wall_rolling.empty() ? Vec3::Zero() : cl.wall_rolling[k]);
     }
   }
   return e;

@@ -26,6 +26,20 @@ struct HealthError {
   std::string quantity;
 };
 
+// What the dissipative parts of one contact did in the force stage, for the
+// energy accounts: their work is taken after the closing kick, with the
+// full-step velocities (the kinetic energy change between half steps is
+// exactly dt F(t).v(t)), less what the contact's springs stored.
+struct ContactWork {
+  Vec3 tangential = Vec3::Zero();  // tangential force on the first body, N
+  Vec3 rolling = Vec3::Zero();     // rolling moment on the first body, N m
+  double normal_damping = 0.0;     // f_n - f_elastic, N (> 0 pushes apart)
+  double tangential_stored = 0.0;  // J, change of the Mindlin spring energy this step
+  double rolling_stored = 0.0;     // J, change of the EPSD spring energy this step
+  bool sliding = false;            // the tangential force sat on the Coulomb limit
+  bool active = false;             // in contact this step
+};
+
 // Per-pair results of the force stage; transient, not part of State.
 struct Workspace {
   std::vector<Vec3> pair_force;    // N, on the first particle of the pair
@@ -34,6 +48,8 @@ struct Workspace {
   std::vector<double> pair_dissipation;  // J this step
   std::vector<double> particle_dissipation;  // J this step, wall contacts + gathered
   std::vector<double> dissipation_by_kind;   // unused scratch
+  std::vector<ContactWork> pair_work;  // per pair candidate
+  std::vector<ContactWork> wall_work;  // per wall candidate
   int threads = 1;
   // testing: run the general (all effects) force stage regardless of Effects
   bool force_general = false;

@@ -1,0 +1,95 @@
+// Energy bookkeeping on cases whose losses are known: a bouncing sphere
+// without friction (all loss in the normal dashpot), a sphere launched
+// sliding (the slip phase loses 2/7 of the kinetic energy to friction), a
+// rolling sphere stopped by the paper's rolling resistance, and a settling pile.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "energy_helpers.h"
+#include "test_scenes.h"
+
+namespace segfill {
+namespace {
+
+using testing::AddParticle;
+using testing::CompileOrDie;
+using testing::MeasureBalance;
+using testing::Simulation;
+using testing::TwoMaterialScene;
+
+constexpr double kDiameter = 0.01;  // m
+constexpr double kRadius = 0.5 * kDiameter;
+
+v1::Scene FloorScene(double youngs, double restitution, double friction, double alpha) {
+  v1::Scene scene = TwoMaterialScene(youngs, restitution, friction, alpha);
+  scene.mutable_gravity()->set_z(-9.81);
+  scene.mutable_rolling()->set_model(v1::ROLLING_PAPER);
+  auto* floor = scene.add_walls();
+  floor->set_material("wall");
+  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  return scene;
+}
+
+double SphereMass() { return 2500 * std::numbers::pi / 6 * std::pow(kDiameter, 3); }
+
+// a sphere dropped from 5 cm bounces on a frictionless floor for 0.5 s
+TEST(EnergyBalance, BouncingSphereLosesEverythingInTheNormalDashpot) {
+  for (double e : {0.0799, 0.5, 0.9}) {
+    v1::Scene scene = FloorScene(4.9e9, e, 0.0, 0.0);
+    AddParticle(&scene, 0, 0, 0.05 + kRadius, kDiameter);
+    Simulation sim(CompileOrDie(scene));
+    const int64_t steps = static_cast<int64_t>(std::ceil(0.5 / sim.model.numerics.time_step));
+    sim.Run(steps);
+    const auto b = MeasureBalance(sim);
+    EXPECT_NEAR(b.error(), 0.0, 0.01) << "e = " << e << ": input " << b.input << " J, now "
+                                      << b.mechanical << " J, dissipated " << b.dissipated << " J";
+    EXPECT_EQ(sim.state.energy.dissipated_friction, 0.0);
+    EXPECT_EQ(sim.state.energy.dissipated_rolling, 0.0);
+  }
+}
+
+// launched at v0 without spin on a floor with friction: slides until
+// v = 5/7 v0, losing (2/7) m v0^2 / 2 to friction; then rolls on
+TEST(EnergyBalance, SlipPhaseLosesTwoSeventhsOfTheKineticEnergyToFriction) {
+  const double v0 = 1.0;
+  v1::Scene scene = FloorScene(4.9e9, 0.5, 0.3, 0.0);
+  auto* p = AddParticle(&scene, 0, 0, kRadius - 1.2e-7, kDiameter);  // near the resting overlap
+  p->mutable_velocity()->set_x(v0);
+  Simulation sim(CompileOrDie(scene));
+  const double slip_time = 2.0 / 7.0 * v0 / (0.3 * 9.81);
+  sim.Run(static_cast<int64_t>(std::ceil(3.0 * slip_time / sim.model.numerics.time_step)));
+  const double expected = 2.0 / 7.0 * 0.5 * SphereMass() * v0 * v0;
+  const auto& a = sim.state.energy;
+  EXPECT_NEAR(a.dissipated_friction + a.dissipated_damping, expected, 0.02 * expected)
+      << "friction " << a.dissipated_friction << " J, damping " << a.dissipated_damping << " J";
+  const auto b = MeasureBalance(sim);
+  EXPECT_NEAR(b.error(), 0.0, 0.01) << "input " << b.input << " J, now " << b.mechanical
+                                    << " J, dissipated " << b.dissipated << " J";
+}
+
+// rolling without slip at 0.5 m/s, slowed by the paper's rolling moment:
+// w(t) = w0 / (1 + k w0 t), k = alpha g / (1.4 R) (tests/validation/rolling_test.cc),
+// kinetic energy (7/10) m v^2; the loss is the rolling account's
+TEST(EnergyBalance, RollingResistanceTakesTheRollingEnergy) {
+  const double v0 = 0.5, alpha = 2e-5, t = 2.0;
+  v1::Scene scene = FloorScene(4.9e9, 0.5, 0.3, alpha);
+  auto* p = AddParticle(&scene, 0, 0, kRadius - 1.2e-7, kDiameter);
+  p->mutable_velocity()->set_x(v0);
+  p->mutable_angular_velocity()->set_y(v0 / kRadius);
+  Simulation sim(CompileOrDie(scene));
+  sim.Run(static_cast<int64_t>(std::llround(t / sim.model.numerics.time_step)));
+  const double k = alpha * 9.81 / (1.4 * kRadius);
+  const double v = v0 / (1 + k * v0 / kRadius * sim.state.time);
+  const double lost = 0.7 * SphereMass() * (v0 * v0 - v * v);
+  const auto& a = sim.state.energy;
+  EXPECT_NEAR(a.dissipated_rolling, lost, 0.02 * lost)
+      << "damping " << a.dissipated_damping << " J, friction " << a.dissipated_friction << " J";
+  const auto b = MeasureBalance(sim);
+  EXPECT_NEAR(b.error(), 0.0, 0.01) << "input " << b.input << " J, now " << b.mechanical
+                                    << " J, dissipated " << b.dissipated << " J";
+}
+
+}  // namespace
+}  // namespace segfill

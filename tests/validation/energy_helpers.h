@@ -1,0 +1,36 @@
+// The energy balance of a simulation: what came in (initial + injected)
+// against what is there (kinetic, potential, elastic) plus what the damping,
+// friction and rolling accounts say was dissipated.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "step.h"
+#include "test_scenes.h"
+
+namespace segfill::testing {
+
+struct Balance {
+  double input = 0.0;       // J, initial + injected
+  double mechanical = 0.0;  // J, kinetic + potential + elastic now
+  double dissipated = 0.0;  // J, damping + friction + rolling
+  // (mechanical + dissipated - input) / (input - mechanical): the error of the
+  // accounts relative to what was really lost; 0 when nothing was lost
+  double error() const {
+    const double lost = input - mechanical;
+    return std::abs(lost) > 0.0 ? (mechanical + dissipated - input) / lost : 0.0;
+  }
+};
+
+inline Balance MeasureBalance(const Simulation& sim) {
+  const EnergySnapshot e = MeasureEnergy(sim.model, sim.state);
+  const EnergyAccounts& a = sim.state.energy;
+  Balance b;
+  b.input = a.initial + a.injected;
+  b.mechanical = e.kinetic + e.potential + e.elastic;
+  b.dissipated = a.dissipated_damping + a.dissipated_friction + a.dissipated_rolling;
+  return b;
+}
+
+}  // namespace segfill::testing
