@@ -32,13 +32,13 @@ def main():
         rows = c.run(base_scene(args.material, args.quick), overrides=overrides,
                      force=args.force, progress=not args.quiet)
     rows.sort(key=lambda r: r["overrides"]["materials[0].alpha"])
+    classes = sorted({k for r in rows for k in r["i_seg"]}) or ["Dp1", "Dp5"]
     print(sf.format_table(rows, [
         ("job", "job_id"),
         ("alpha s^2", lambda r: r["overrides"]["materials[0].alpha"]),
         ("mu_slide", lambda r: r["overrides"]["pairs[0].sliding_friction"]),
         ("state", "state"),
-        ("I_seg Dp1 %", lambda r: dp(r, "Dp1")),
-        ("I_seg Dp5 %", lambda r: dp(r, "Dp5")),
+    ] + [("I_seg %s %%" % k, (lambda r, k=k: dp(r, k))) for k in classes] + [
         ("end", lambda r: (r["summary"] or {}).get("end_reason")),
         ("error", lambda r: r["error"]["code"] if r["error"] else None),
     ]))

@@ -16,6 +16,7 @@ from _common import MATERIALS, base_scene, connect, dp, parser, sf
 def main():
     p = parser(__doc__)
     p.add_argument("--target", type=float, default=60.0, help="wanted I_seg of Dp5, %%")
+    p.add_argument("--size-class", default="Dp5", help="the class whose I_seg is matched")
     p.add_argument("--trials", type=int, default=12)
     p.add_argument("--parallel", type=int, default=2, help="trials in flight (≈ daemon workers)")
     p.add_argument("--material", default="glass_beads", choices=list(MATERIALS))
@@ -39,7 +40,7 @@ def main():
             for job in c.as_completed(jobs):
                 trial = by_job[id(job)]
                 row = c.result(job)
-                i5 = dp(row, "Dp5")
+                i5 = dp(row, args.size_class)
                 if row["ok"] and i5 is not None:
                     study.tell(trial, abs(i5 - args.target))
                 else:
@@ -47,16 +48,18 @@ def main():
                 row["trial"] = trial.number
                 rows.append(row)
                 if not args.quiet:
-                    print("trial %d: alpha %.3e -> I_seg(Dp5) %s" % (
-                        trial.number, trial.params["alpha"], "-" if i5 is None else "%.2f %%" % i5),
+                    print("trial %d: alpha %.3e -> I_seg(%s) %s" % (
+                        trial.number, trial.params["alpha"], args.size_class,
+                        "-" if i5 is None else "%.2f %%" % i5),
                         flush=True)
     rows.sort(key=lambda r: r["trial"])
     print(sf.format_table(rows, [
         ("trial", "trial"), ("job", "job_id"),
         ("alpha s^2", lambda r: r["overrides"]["materials[0].alpha"]),
         ("state", "state"),
-        ("I_seg Dp5 %", lambda r: dp(r, "Dp5")),
-        ("|I_seg - target|", lambda r: None if dp(r, "Dp5") is None else abs(dp(r, "Dp5") - args.target)),
+        ("I_seg %s %%" % args.size_class, lambda r: dp(r, args.size_class)),
+        ("|I_seg - target|", lambda r: None if dp(r, args.size_class) is None
+         else abs(dp(r, args.size_class) - args.target)),
         ("error", lambda r: r["error"]["code"] if r["error"] else None),
     ]))
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
@@ -64,8 +67,8 @@ def main():
         print("no trial completed")
         return 3
     best = study.best_trial
-    print("best: alpha = %.4e s^2 (trial %d), |I_seg(Dp5) - %g| = %.3f" % (
-        best.params["alpha"], best.number, args.target, best.value))
+    print("best: alpha = %.4e s^2 (trial %d), |I_seg(%s) - %g| = %.3f" % (
+        best.params["alpha"], best.number, args.size_class, args.target, best.value))
     return 0
 
 

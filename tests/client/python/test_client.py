@@ -10,15 +10,6 @@ import harness
 import segfill_client as sf
 
 
-def failing_scene():
-    """One particle shot into the floor with a huge time step: the engine fails."""
-    s = harness.small_scene(0.1)
-    s["particles"] = [{"position": {"x": 0.05, "y": 0.01, "z": 0.01}, "velocity": {"z": -100},
-                       "diameter": 0.004, "material": "glass"}]
-    s["numerics"] = {"time_step": 1e-4, "end": {"max_time": 0.1}}
-    return s
-
-
 class ClientTest(harness.DaemonTestCase):
     def test_server_info(self):
         info = self.client.server_info()
@@ -49,7 +40,7 @@ class ClientTest(harness.DaemonTestCase):
     def test_many_in_submission_order_with_failures_as_data(self):
         base = harness.small_scene(0.2)
         overrides = [{"numerics.seed": 100 + k} for k in range(4)]
-        scenes = [base] * 4 + [failing_scene(), harness.small_scene(0.2, seed=1)]
+        scenes = [base] * 4 + [harness.failing_scene(), harness.small_scene(0.2, seed=1)]
         ovs = overrides + [{}, {"materials[0].density": -1}]
         jobs = self.client.submit_many(scenes, overrides=ovs, invalid="record")
         self.assertEqual([j.index for j in jobs], list(range(6)))

@@ -186,10 +186,7 @@ class BackupTest(DeployTestCase):
             c.wait(done, timeout=90)
             self.assertTrue(all(j.ok for j in done))
             shas = {r["bed_sha256"] for r in c.results(done)}
-            failed = c.submit(harness.small_scene(0.1, seed=1), overrides={
-                "particles": [{"position": {"x": 0.05, "y": 0.01, "z": 0.01}, "velocity": {"z": -100},
-                               "diameter": 0.004, "material": "glass"}],
-                "numerics.time_step": 1e-4})
+            failed = c.submit(harness.failing_scene())
             c.wait([failed], timeout=60)
             running = c.submit(harness.small_scene(1000, never_rest=True, seed=501))
             queued = c.submit_many(harness.small_scene(1000, never_rest=True), overrides=[
