@@ -70,13 +70,18 @@ def plot(rows, materials, classes, path):
         if bounds:
             title += " (%g-%g mm)" % (1e3 * bounds[0][0], 1e3 * bounds[0][1])
         if counts:
-            title += "\n%d-%d particles" % (min(counts), max(counts))
+            lo, hi = min(counts), max(counts)
+            title += "\n%d particles" % lo if lo == hi else "\n%d-%d particles" % (lo, hi)
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("feed velocity (m/s)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("I_seg (%)")
     axes[-1].legend(fontsize=8)
-    fig.suptitle("Segregation index against feed velocity")
+    failed = sorted({"%s at %g m/s" % (r["material"], r["feed_velocity"]) for r in rows if not r["ok"]})
+    title = "Segregation index against feed velocity"
+    if failed:
+        title += "\nno result (failed or cancelled): " + ", ".join(failed)
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 

@@ -16,11 +16,15 @@ if(NOT _py_ok EQUAL 0)
   return()
 endif()
 
+set(_labels_test_scene "client;python")
+set(_labels_test_client "client;python")
+set(_labels_test_deploy "deploy;python")
 foreach(module test_scene test_client test_deploy)
   add_test(NAME python_client.${module}
            COMMAND ${SEGFILL_PYTHON} -m unittest -v ${module}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(python_client.${module} PROPERTIES
     TIMEOUT 240
+    LABELS "${_labels_${module}}"
     ENVIRONMENT "SEGFILLD=$<TARGET_FILE:segfilld>;SEGFILL_CLI=$<TARGET_FILE:segfill>;SEGFILL_PYTHON_STUBS=${SEGFILL_PYTHON_STUBS_DIR};SEGFILL_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
