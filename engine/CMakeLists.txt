@@ -2,7 +2,9 @@
 add_subdirectory(analysis)
 
 add_library(segfill_engine STATIC
+    accuracy.cc
     chute_packing.cc
+    estimate.cc
     checkpoint.cc
     model.cc
     neighbor_search.cc

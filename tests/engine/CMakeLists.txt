@@ -1,8 +1,10 @@
 # Engine tests, one file per engine source; small scenes are inline JSON.
 set(SEGFILL_ENGINE_TESTS
+    accuracy_preset_test.cc
     chute_packing_test.cc
     checkpoint_test.cc
     contact_laws_test.cc
+    estimate_test.cc
     impact_test.cc
     neighbor_search_test.cc
     output_test.cc

@@ -1,0 +1,41 @@
+// Accuracy presets (numerics.accuracy): what each sets, and what the study of
+// docs/accuracy-cost.md measured it to cost in accuracy.
+#pragma once
+
+#include <string>
+
+#include "segfill/v1/scene.pb.h"
+
+namespace segfill {
+
+struct AccuracyPreset {
+  double rayleigh_fraction = 0.2;  // -, of the Rayleigh time of the smallest particle
+  double stiffness_scale = 1.0;    // -, factor on every Young's modulus
+  double skin_fraction = 0.2;      // -, neighbour skin as a fraction of d_min
+};
+
+// The values a preset fills in where the scene leaves them unset.
+// ACCURACY_UNSPECIFIED gives the engine defaults.
+AccuracyPreset PresetValues(v1::Accuracy accuracy);
+
+// What the study (bench/accuracy, docs/accuracy-cost.md) measured for a
+// preset's setting on the demo-scale filling of the three paper materials:
+// deviations from the finest run, and the run-to-run noise over seeds.
+struct ExpectedAccuracy {
+  bool measured = false;           // false: the study has no row for this setting
+  double iseg_deviation = 0.0;     // percentage points, largest |dI_seg| over classes and materials
+  double a_deviation = 0.0;        // largest |da_ij| over indices and materials
+  double iseg_seed_noise = 0.0;    // percentage points, largest std of I_seg over seeds
+  double a_seed_noise = 0.0;       // largest std of a_ij over seeds
+  double max_overlap_ratio = 0.0;  // largest overlap / smaller diameter seen
+  std::string note;                // one line for users
+};
+
+// The study's numbers for a preset (as resolved: explicit values that differ
+// from the preset's give measured = false and a note saying so).
+ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy);
+
+// "draft", "standard", "fine", "unspecified".
+std::string AccuracyName(v1::Accuracy accuracy);
+
+}  // namespace segfill

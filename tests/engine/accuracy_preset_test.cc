@@ -1,0 +1,99 @@
+#include <gtest/gtest.h>
+
+#include "accuracy.h"
+#include "model.h"
+#include "scene_io.h"
+#include "test_scenes.h"
+
+namespace segfill {
+namespace {
+
+// A small chute filling (the demo glass-bead scene, chute cut to 0.1 m).
+v1::Scene SmallFilling() {
+  v1::Scene scene;
+  std::string error;
+  EXPECT_TRUE(LoadSceneFile(std::string(SEGFILL_SOURCE_DIR) + "/scenes/demo-glass-beads.json",
+                            &scene, &error))
+      << error;
+  scene.mutable_chute()->set_height(0.1);
+  scene.mutable_numerics()->clear_stiffness_scale();
+  return scene;
+}
+
+Model Compiled(v1::Accuracy accuracy) {
+  v1::Scene scene = SmallFilling();
+  scene.mutable_numerics()->set_accuracy(accuracy);
+  return testing::CompileOrDie(scene);
+}
+
+TEST(AccuracyPreset, PresetResolvesToItsValues) {
+  for (v1::Accuracy a : {v1::ACCURACY_DRAFT, v1::ACCURACY_STANDARD, v1::ACCURACY_FINE}) {
+    const AccuracyPreset p = PresetValues(a);
+    const Model model = Compiled(a);
+    const auto& num = model.scene.numerics();
+    EXPECT_EQ(num.rayleigh_fraction(), p.rayleigh_fraction) << AccuracyName(a);
+    EXPECT_EQ(num.stiffness_scale(), p.stiffness_scale) << AccuracyName(a);
+    EXPECT_DOUBLE_EQ(model.numerics.neighbor_skin, p.skin_fraction * model.d_min)
+        << AccuracyName(a);
+    EXPECT_DOUBLE_EQ(model.materials[0].youngs_modulus, 4.9e9 * p.stiffness_scale)
+        << AccuracyName(a);
+  }
+  EXPECT_EQ(PresetValues(v1::ACCURACY_DRAFT).stiffness_scale, 1e-3);
+  EXPECT_EQ(PresetValues(v1::ACCURACY_STANDARD).stiffness_scale, 1e-2);
+  EXPECT_EQ(PresetValues(v1::ACCURACY_FINE).stiffness_scale, 1e-1);
+}
+
+TEST(AccuracyPreset, UnspecifiedKeepsTheEngineDefaults) {
+  const Model model = Compiled(v1::ACCURACY_UNSPECIFIED);
+  EXPECT_EQ(model.scene.numerics().rayleigh_fraction(), 0.2);
+  EXPECT_EQ(model.scene.numerics().stiffness_scale(), 1.0);
+  EXPECT_DOUBLE_EQ(model.numerics.neighbor_skin, 0.2 * model.d_min);
+}
+
+TEST(AccuracyPreset, ExplicitValuesOverrideThePreset) {
+  v1::Scene scene = SmallFilling();
+  auto* num = scene.mutable_numerics();
+  num->set_accuracy(v1::ACCURACY_DRAFT);
+  num->set_stiffness_scale(0.05);
+  num->set_rayleigh_fraction(0.15);
+  num->set_neighbor_skin(0.0007);
+  const Model model = testing::CompileOrDie(scene);
+  EXPECT_EQ(model.scene.numerics().stiffness_scale(), 0.05);
+  EXPECT_EQ(model.scene.numerics().rayleigh_fraction(), 0.15);
+  EXPECT_EQ(model.numerics.neighbor_skin, 0.0007);
+  EXPECT_DOUBLE_EQ(model.materials[0].youngs_modulus, 4.9e9 * 0.05);
+  // one knob explicit, the others from the preset
+  v1::Scene partial = SmallFilling();
+  partial.mutable_numerics()->set_accuracy(v1::ACCURACY_FINE);
+  partial.mutable_numerics()->set_stiffness_scale(0.5);
+  const Model p = testing::CompileOrDie(partial);
+  EXPECT_EQ(p.scene.numerics().stiffness_scale(), 0.5);
+  EXPECT_EQ(p.scene.numerics().rayleigh_fraction(),
+            PresetValues(v1::ACCURACY_FINE).rayleigh_fraction);
+}
+
+TEST(AccuracyPreset, DraftStepsLargerThanStandardLargerThanFine) {
+  const double draft = Compiled(v1::ACCURACY_DRAFT).numerics.time_step;
+  const double standard = Compiled(v1::ACCURACY_STANDARD).numerics.time_step;
+  const double fine = Compiled(v1::ACCURACY_FINE).numerics.time_step;
+  EXPECT_GT(draft, standard);
+  EXPECT_GT(standard, fine);
+  EXPECT_GT(fine, 0.0);
+}
+
+TEST(AccuracyPreset, UnknownPresetIsRefused) {
+  v1::Scene scene = SmallFilling();
+  scene.mutable_numerics()->set_accuracy(static_cast<v1::Accuracy>(17));
+  const std::string issues = FormatIssues(ValidateScene(scene));
+  EXPECT_NE(issues.find("numerics.accuracy"), std::string::npos) << issues;
+}
+
+TEST(AccuracyPreset, PresetParsesFromJson) {
+  const v1::Scene scene =
+      testing::SceneFromJson(R"({"numerics": {"accuracy": "ACCURACY_STANDARD"}})");
+  EXPECT_EQ(scene.numerics().accuracy(), v1::ACCURACY_STANDARD);
+  EXPECT_EQ(NormalizeScene(scene).numerics().stiffness_scale(), 1e-2);
+}
+
+}  // namespace
+}  // namespace segfill

@@ -1,0 +1,99 @@
+#include "estimate.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "model.h"
+#include "runner.h"
+#include "scene_io.h"
+#include "test_scenes.h"
+
+namespace segfill {
+namespace {
+
+v1::Scene ShortFilling(double chute_height) {
+  v1::Scene scene;
+  std::string error;
+  EXPECT_TRUE(LoadSceneFile(std::string(SEGFILL_SOURCE_DIR) + "/scenes/demo-glass-beads.json",
+                            &scene, &error))
+      << error;
+  scene.mutable_chute()->set_height(chute_height);
+  return scene;
+}
+
+TEST(Estimate, StepsAndParticleStepsFollowTheReleaseSchedule) {
+  const v1::Scene scene = ShortFilling(0.2);
+  RunEstimate e;
+  std::vector<SceneIssue> issues;
+  ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues)) << FormatIssues(issues);
+  const Model model = testing::CompileOrDie(scene);
+  EXPECT_EQ(e.particles, model.TotalParticles());
+  EXPECT_EQ(e.time_step, model.numerics.time_step);
+  EXPECT_NEAR(e.feed_time, 0.2 / 0.5, 0.02);  // chute height / feed velocity
+  EXPECT_NEAR(e.simulated_time, e.feed_time + ExpectedSettleTime(0.25, 9.81), 1e-12);
+  EXPECT_EQ(e.steps, static_cast<int64_t>(std::ceil(e.simulated_time / e.time_step)));
+  // every particle free from its release to the end: between half and all of N * steps
+  const double upper = static_cast<double>(e.particles) * static_cast<double>(e.steps);
+  EXPECT_LT(e.particle_steps, upper);
+  EXPECT_GT(e.particle_steps, 0.5 * upper);
+  double sum = 0;
+  for (double t : model.feeder.release_time) {
+    sum +=
+        std::max(0.0, static_cast<double>(e.steps) * e.time_step - std::max(0.0, t)) / e.time_step;
+  }
+  EXPECT_NEAR(e.particle_steps, sum, 1e-6 * sum);
+}
+
+TEST(Estimate, ExplicitParticlesAreFreeEveryStepUntilMaxTime) {
+  v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 0.0);
+  for (int k = 0; k < 4; ++k) testing::AddParticle(&scene, 0.01 * k, 0, 0.1, 0.005);
+  scene.mutable_numerics()->mutable_end()->set_max_time(0.01);
+  RunEstimate e;
+  std::vector<SceneIssue> issues;
+  ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues)) << FormatIssues(issues);
+  EXPECT_TRUE(e.ends_at_max_time);
+  EXPECT_DOUBLE_EQ(e.simulated_time, 0.01);
+  EXPECT_DOUBLE_EQ(e.particle_steps, 4.0 * static_cast<double>(e.steps));
+}
+
+TEST(Estimate, AccuracyOfThePresetAndOffIt) {
+  v1::Scene scene = ShortFilling(0.1);
+  scene.mutable_numerics()->clear_stiffness_scale();
+  scene.mutable_numerics()->set_accuracy(v1::ACCURACY_DRAFT);
+  RunEstimate e;
+  std::vector<SceneIssue> issues;
+  ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
+  EXPECT_TRUE(e.preset_as_is);
+  EXPECT_EQ(e.resolved.stiffness_scale, 1e-3);
+  EXPECT_EQ(e.expected.measured, ExpectedAccuracyOf(v1::ACCURACY_DRAFT).measured);
+  scene.mutable_numerics()->set_stiffness_scale(0.5);
+  ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
+  EXPECT_FALSE(e.preset_as_is);
+  EXPECT_FALSE(e.expected.measured);
+}
+
+TEST(Estimate, WallTimeFromThroughput) {
+  RunEstimate e;
+  e.particle_steps = 3e6;
+  EXPECT_DOUBLE_EQ(EstimatedWallSeconds(e, 1.5e6), 2.0);
+  EXPECT_EQ(EstimatedWallSeconds(e, 0.0), 0.0);
+}
+
+TEST(Estimate, InvalidSceneGivesItsIssues) {
+  v1::Scene scene = ShortFilling(0.1);
+  scene.mutable_chute()->set_feed_velocity(-1);
+  RunEstimate e;
+  std::vector<SceneIssue> issues;
+  EXPECT_FALSE(EstimateRun(scene, ".", &e, &issues));
+  EXPECT_FALSE(issues.empty());
+}
+
+TEST(Estimate, CalibrationSceneCompiles) {
+  const Model model = testing::CompileOrDie(CalibrationScene());
+  EXPECT_GT(model.TotalParticles(), 500);
+  EXPECT_EQ(model.numerics.max_time, 0.3);
+}
+
+}  // namespace
+}  // namespace segfill
