@@ -5,6 +5,9 @@
 // per particle. The bed is poured and settled once and cached as CSV.
 //
 //   bench_settled_bed [--threads N] [--steps S] [--particles N] [--bed FILE]
+//                     [--rolling none|paper|epsd] [--friction MU]
+// The last two switch effects for the cost-per-effect table (the bed is the
+// same; only the measured run changes).
 #include <sys/resource.h>
 
 #include <chrono>
@@ -25,7 +28,7 @@ namespace {
 
 using segfill::Vec3;
 
-segfill::v1::Scene BedScene() {
+segfill::v1::Scene BedScene(const std::string& rolling = "paper", double friction = 0.3) {
   segfill::v1::Scene scene;
   scene.set_name("settled-bed-benchmark");
   auto* m = scene.add_materials();
@@ -33,17 +36,18 @@ segfill::v1::Scene BedScene() {
   m->set_density(2650);
   m->set_youngs_modulus(4.9e7);
   m->set_poisson_ratio(0.23);
-  m->set_alpha(4e-6);
+  m->set_alpha(rolling == "paper" ? 4e-6 : 0.0);
+  m->set_epsd_rolling_friction(rolling == "epsd" ? 0.1 : 0.0);
   auto* p = scene.add_pairs();
   p->set_material_a("grain");
   p->set_material_b("grain");
   p->set_restitution(0.5);
-  p->set_sliding_friction(0.3);
+  p->set_sliding_friction(friction);
   auto* wp = scene.add_wall_pairs();
   wp->set_particle_material("grain");
   wp->set_wall_material("grain");
   wp->set_restitution(0.5);
-  wp->set_sliding_friction(0.3);
+  wp->set_sliding_friction(friction);
   auto* wall = scene.add_walls();
   wall->set_material("grain");
   wall->mutable_box()->mutable_min();
@@ -51,7 +55,10 @@ segfill::v1::Scene BedScene() {
   wall->mutable_box()->mutable_max()->set_y(0.1);
   wall->mutable_box()->mutable_max()->set_z(2.0);
   wall->mutable_box()->set_open_top(true);
-  scene.mutable_rolling()->set_model(segfill::v1::ROLLING_PAPER);
+  scene.mutable_rolling()->set_model(rolling == "epsd"   ? segfill::v1::ROLLING_EPSD
+                                     : rolling == "none" ? segfill::v1::ROLLING_NONE
+                                                         : segfill::v1::ROLLING_PAPER);
+  scene.mutable_rolling()->set_epsd_damping_ratio(0.3);
   scene.mutable_numerics()->set_time_step(1e-5);
   scene.mutable_numerics()->mutable_end()->set_max_time(1.0);
   return scene;
@@ -118,19 +125,22 @@ bool MakeBed(int n, const std::filesystem::path& file) {
 
 int main(int argc, char** argv) {
   int threads = 1, steps = 20000, particles = 20000;
-  std::string bed = "";
+  std::string bed = "", rolling = "paper";
+  double friction = 0.3;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--threads") threads = std::stoi(argv[i + 1]);
     if (flag == "--steps") steps = std::stoi(argv[i + 1]);
     if (flag == "--particles") particles = std::stoi(argv[i + 1]);
     if (flag == "--bed") bed = argv[i + 1];
+    if (flag == "--rolling") rolling = argv[i + 1];
+    if (flag == "--friction") friction = std::stod(argv[i + 1]);
   }
   if (bed.empty()) bed = "settled_bed_" + std::to_string(particles) + ".csv";
   if (!std::filesystem::exists(bed) && !MakeBed(particles, bed)) return 1;
 
   const long rss_before = PeakRssKib();
-  segfill::v1::Scene scene = BedScene();
+  segfill::v1::Scene scene = BedScene(rolling, friction);
   scene.set_particles_csv(std::filesystem::absolute(bed).string());
   segfill::Model model;
   if (!Compile(scene, &model)) return 1;
@@ -156,10 +166,10 @@ int main(int argc, char** argv) {
     }
   }
   std::printf(
-      "particles %.0f threads %d steps %d wall %.2f s particle_steps_per_s %.4g "
+      "rolling %s friction %g particles %.0f threads %d steps %d wall %.2f s particle_steps_per_s %.4g "
       "peak_rss_per_particle_bytes %.0f (engine share %.0f) candidate_pairs_per_particle %.2f "
       "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g\n",
-      n, threads, steps, wall, n * steps / wall, 1024.0 * static_cast<double>(rss) / n,
+      rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall, 1024.0 * static_cast<double>(rss) / n,
       1024.0 * static_cast<double>(rss - rss_before) / n,
       static_cast<double>(state.contacts.partner.size()) / n, static_cast<double>(contacts) / n,
       static_cast<long long>(state.neighbor_rebuilds), segfill::MeanKineticEnergy(state));

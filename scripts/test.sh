@@ -6,4 +6,7 @@ cd "$(dirname "$0")/.."
 scripts/setup.sh
 scripts/build.sh
 BUILD=${BUILD:-build}
+# ctest runs two suites at once, each may run two OpenMP threads: passive
+# waiting keeps an oversubscribed barrier from spinning away a core
+export OMP_WAIT_POLICY=PASSIVE
 ctest --test-dir "$BUILD" -j"$(nproc)" --output-on-failure --timeout 600
