@@ -75,7 +75,8 @@ class InstallTest(DeployTestCase):
         if not cli:
             self.skipTest("no segfill CLI")
         build = os.path.dirname(os.path.dirname(os.path.abspath(harness.SEGFILLD)))
-        if not os.path.samefile(os.path.join(build, "client", "segfill"), cli):
+        built = os.path.join(build, "client", "segfill")
+        if not (os.path.exists(built) and os.path.samefile(built, cli)):
             self.skipTest("segfilld and segfill from different builds")
         root = os.path.join(self.tmp, "root")
         for _ in range(2):  # idempotent
