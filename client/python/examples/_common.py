@@ -1,6 +1,7 @@
 """Shared bits of the examples: connection flags, scenes, the quick variant."""
 
 import argparse
+import json
 import os
 import sys
 
@@ -31,16 +32,35 @@ def parser(description):
     p.add_argument("--quick", action="store_true", help="small fast scenes (%s)" % QUICK)
     p.add_argument("--force", action="store_true", help="run again even if cached")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a field of the base scene, e.g. --set chute.height=0.5 "
+                        "(VALUE as JSON, else a string); after --quick")
     return p
+
+
+def _parse_sets(sets):
+    out = {}
+    for item in sets:
+        path, eq, value = item.partition("=")
+        if not eq:
+            raise SystemExit("--set %s: expected PATH=VALUE" % item)
+        try:
+            out[path.strip()] = json.loads(value)
+        except ValueError:
+            out[path.strip()] = value
+    return out
 
 
 def connect(args):
     return sf.connect(args.server, token=args.token, ca=args.ca)
 
 
-def base_scene(material, quick):
+def base_scene(material, args):
+    """The demo scene of a material, with --quick and every --set applied."""
     scene = sf.load_scene(os.path.join(SCENES, MATERIALS[material]))
-    return sf.apply_overrides(scene, QUICK) if quick else scene
+    if args.quick:
+        scene = sf.apply_overrides(scene, QUICK)
+    return sf.apply_overrides(scene, _parse_sets(args.set))
 
 
 def dp(row, name):

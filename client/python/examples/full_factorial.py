@@ -23,7 +23,7 @@ def main():
     args = p.parse_args()
 
     design = list(itertools.product(args.materials, args.velocities))
-    scenes = [base_scene(m, args.quick) for m, _ in design]
+    scenes = [base_scene(m, args) for m, _ in design]
     overrides = [{"chute.feed_velocity": v} for _, v in design]
     labels = [{"material": m, "feed_velocity": repr(v), "study": "full-factorial"} for m, v in design]
     with connect(args) as c:

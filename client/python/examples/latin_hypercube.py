@@ -29,7 +29,7 @@ def main():
     overrides = [{"materials[0].alpha": float(10 ** la), "pairs[0].sliding_friction": float(mu)}
                  for la, mu in pts]
     with connect(args) as c:
-        rows = c.run(base_scene(args.material, args.quick), overrides=overrides,
+        rows = c.run(base_scene(args.material, args), overrides=overrides,
                      force=args.force, progress=not args.quiet)
     rows.sort(key=lambda r: r["overrides"]["materials[0].alpha"])
     classes = sorted({k for r in rows for k in r["i_seg"]}) or ["Dp1", "Dp5"]

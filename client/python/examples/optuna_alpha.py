@@ -26,7 +26,7 @@ def main():
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=args.seed))
-    base = base_scene(args.material, args.quick)
+    base = base_scene(args.material, args)
     rows = []
     with connect(args) as c:
         asked = 0

@@ -118,7 +118,9 @@ class ExamplesTest(harness.DaemonTestCase):
 
     def run_example(self, *args):
         path = os.path.join(harness.SOURCE_DIR, "client", "python", "examples", args[0])
+        # --quick, and a shorter chute still: about 90 particles a run
         r = subprocess.run([sys.executable, path, "--server", self.daemon.address, "--quick",
+                            "--set", "chute.height=0.08", "--set", "numerics.end.max_time=1.5",
                             "--quiet"] + list(args[1:]), capture_output=True, text=True, timeout=300)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         return r.stdout
