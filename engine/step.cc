@@ -71,6 +71,11 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
   out.force = -f_n * n;
   work.active = true;
   work.normal_damping = f_n - f_elastic;
+  // the springs' energy as measured at the end of the last step, at the
+  // stiffness of the overlap then (delta - v_n dt): the tangential and EPSD
+  // springs are not potentials (their stiffness follows the overlap), so what
+  // they gain or lose by that is theirs to account, not the bodies'
+  const double sqrt_rd_before = std::sqrt(in.r_star * std::max(0.0, in.overlap - v_n * dt));
 
   if constexpr (kFriction) {
     const Vec3 v_t = in.v_rel - v_n * n + in.v_spin;
@@ -82,7 +87,7 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
       if (projected2 > 0.0) spring *= std::sqrt(length2 / projected2);
     }
     const double s_t = 8.0 * c.shear_star * sqrt_rd;
-    const double stored_before = 0.5 * s_t * spring.squaredNorm();
+    const double stored_before = 0.5 * (8.0 * c.shear_star * sqrt_rd_before) * spring.squaredNorm();
     spring += v_t * dt;
     const double eta_t = c.damping_prefactor * std::sqrt(s_t * in.m_star);
     Vec3 f_t = -s_t * spring - eta_t * v_t;
@@ -128,7 +133,8 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
         if (projected2 > 0.0) rolling_spring *= std::sqrt(length2 / projected2);
       }
       const double k_r = 2.25 * s_n * c.rolling_friction * c.rolling_friction * in.r_star * in.r_star;
-      const double stored_before = k_r > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r : 0.0;
+      const double k_r_before = k_r * sqrt_rd_before / sqrt_rd;
+      const double stored_before = k_r_before > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r_before : 0.0;
       rolling_spring -= k_r * dt * w_r;
       const double m_max = c.rolling_friction * in.r_star * f_n;
       const double m2 = rolling_spring.squaredNorm();
