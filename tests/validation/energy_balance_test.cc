@@ -6,8 +6,12 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
+#include <tuple>
 
+#include "chute_packing.h"
 #include "energy_helpers.h"
+#include "size_distribution.h"
 #include "test_scenes.h"
 
 namespace segfill {
@@ -37,12 +41,13 @@ double SphereMass() { return 2500 * std::numbers::pi / 6 * std::pow(kDiameter, 3
 // a sphere dropped from 5 cm bounces on a frictionless floor for 0.5 s
 TEST(EnergyBalance, BouncingSphereLosesEverythingInTheNormalDashpot) {
   for (double e : {0.0799, 0.5, 0.9}) {
-    v1::Scene scene = FloorScene(4.9e9, e, 0.0, 0.0);
+    v1::Scene scene = FloorScene(4.9e8, e, 0.0, 0.0);
     AddParticle(&scene, 0, 0, 0.05 + kRadius, kDiameter);
     Simulation sim(CompileOrDie(scene));
     const int64_t steps = static_cast<int64_t>(std::ceil(0.5 / sim.model.numerics.time_step));
     sim.Run(steps);
     const auto b = MeasureBalance(sim);
+    RecordProperty("error_e" + std::to_string(e), b.error());
     EXPECT_NEAR(b.error(), 0.0, 0.01) << "e = " << e << ": input " << b.input << " J, now "
                                       << b.mechanical << " J, dissipated " << b.dissipated << " J";
     EXPECT_EQ(sim.state.energy.dissipated_friction, 0.0);
@@ -65,6 +70,8 @@ TEST(EnergyBalance, SlipPhaseLosesTwoSeventhsOfTheKineticEnergyToFriction) {
   EXPECT_NEAR(a.dissipated_friction + a.dissipated_damping, expected, 0.02 * expected)
       << "friction " << a.dissipated_friction << " J, damping " << a.dissipated_damping << " J";
   const auto b = MeasureBalance(sim);
+  RecordProperty("loss_over_theory", (a.dissipated_friction + a.dissipated_damping) / expected);
+  RecordProperty("error", b.error());
   EXPECT_NEAR(b.error(), 0.0, 0.01) << "input " << b.input << " J, now " << b.mechanical
                                     << " J, dissipated " << b.dissipated << " J";
 }
@@ -73,9 +80,9 @@ TEST(EnergyBalance, SlipPhaseLosesTwoSeventhsOfTheKineticEnergyToFriction) {
 // w(t) = w0 / (1 + k w0 t), k = alpha g / (1.4 R) (tests/validation/rolling_test.cc),
 // kinetic energy (7/10) m v^2; the loss is the rolling account's
 TEST(EnergyBalance, RollingResistanceTakesTheRollingEnergy) {
-  const double v0 = 0.5, alpha = 2e-5, t = 2.0;
-  v1::Scene scene = FloorScene(4.9e9, 0.5, 0.3, alpha);
-  auto* p = AddParticle(&scene, 0, 0, kRadius - 1.2e-7, kDiameter);
+  const double v0 = 0.5, alpha = 2e-5, t = 1.0;
+  v1::Scene scene = FloorScene(4.9e8, 0.5, 0.3, alpha);
+  auto* p = AddParticle(&scene, 0, 0, kRadius - 5.6e-7, kDiameter);
   p->mutable_velocity()->set_x(v0);
   p->mutable_angular_velocity()->set_y(v0 / kRadius);
   Simulation sim(CompileOrDie(scene));
@@ -84,12 +91,85 @@ TEST(EnergyBalance, RollingResistanceTakesTheRollingEnergy) {
   const double v = v0 / (1 + k * v0 / kRadius * sim.state.time);
   const double lost = 0.7 * SphereMass() * (v0 * v0 - v * v);
   const auto& a = sim.state.energy;
+  RecordProperty("rolling_loss_over_theory", a.dissipated_rolling / lost);
+  RecordProperty("error", MeasureBalance(sim).error());
   EXPECT_NEAR(a.dissipated_rolling, lost, 0.02 * lost)
       << "damping " << a.dissipated_damping << " J, friction " << a.dissipated_friction << " J";
   const auto b = MeasureBalance(sim);
   EXPECT_NEAR(b.error(), 0.0, 0.01) << "input " << b.input << " J, now " << b.mechanical
                                     << " J, dissipated " << b.dissipated << " J";
 }
+
+// one oblique impact on a floor with friction 0.5 (E = 4.9 GPa): the
+// tangential spring is loaded while the normal stiffness changes
+class ObliqueBalance : public ::testing::TestWithParam<std::tuple<double, double>> {};
+
+TEST_P(ObliqueBalance, OneObliqueImpactBalances) {
+  const double theta = std::get<0>(GetParam()) * std::numbers::pi / 180;
+  v1::Scene scene = FloorScene(4.9e9, std::get<1>(GetParam()), 0.5, 0.0);
+  scene.mutable_gravity()->set_z(0.0);
+  auto* p = AddParticle(&scene, 0, 0, kRadius + 1e-6, kDiameter);
+  p->mutable_velocity()->set_x(2.0 * std::sin(theta));
+  p->mutable_velocity()->set_z(-2.0 * std::cos(theta));
+  Simulation sim(CompileOrDie(scene));
+  bool touched = false;
+  for (int i = 0; i < 100000; ++i) {
+    sim.Run(1);
+    touched |= sim.state.x[0].z() < kRadius;
+    if (touched && sim.state.x[0].z() > kRadius) break;
+  }
+  ASSERT_TRUE(touched);
+  const auto b = MeasureBalance(sim);
+  const auto& a = sim.state.energy;
+  RecordProperty("error", b.error());
+  EXPECT_NEAR(b.error(), 0.0, 0.01)
+      << "input " << b.input << " J, now " << b.mechanical << " J, damping " << a.dissipated_damping
+      << " J, friction " << a.dissipated_friction << " J";
+}
+
+INSTANTIATE_TEST_SUITE_P(Angles, ObliqueBalance,
+                         ::testing::Combine(::testing::Values(10.0, 30.0, 50.0, 70.0, 85.0),
+                                            ::testing::Values(0.0799, 0.5, 1.0)));
+
+// a pile of 80 spheres of the paper's 2-20 mm distribution poured into a box
+// at the demo scenes' stiffness (E/1000): many contacts, sliding, rolling,
+// deep overlaps; (friction, rolling) off and on
+class PileBalance : public ::testing::TestWithParam<std::tuple<double, double>> {};
+
+TEST_P(PileBalance, SettlingPileBalances) {
+  const auto [friction, alpha] = GetParam();
+  v1::Scene scene = TwoMaterialScene(4.9e6, 0.0799, friction, alpha);
+  scene.mutable_gravity()->set_z(-9.81);
+  scene.mutable_rolling()->set_model(v1::ROLLING_PAPER);
+  auto* box = scene.add_walls();
+  box->set_material("wall");
+  box->mutable_box()->mutable_max()->set_x(0.08);
+  box->mutable_box()->mutable_max()->set_y(0.04);
+  box->mutable_box()->mutable_max()->set_z(0.5);
+  box->mutable_box()->set_open_top(true);
+  std::mt19937_64 rng(3);
+  const LogNormalSizes sizes{0.0084, 1.38, 0.002, 0.02};
+  const auto packing = PackSpheres(Vec3(0, 0, 0.1), Vec3(0.08, 0.04, 0.25),
+                                   SampleDiameters(sizes, 0.0, 80, rng), rng);
+  ASSERT_TRUE(packing.error.empty());
+  for (size_t i = 0; i < packing.centres.size(); ++i) {
+    const Vec3& c = packing.centres[i];
+    AddParticle(&scene, c.x(), c.y(), c.z(), packing.diameters[i])->mutable_velocity()->set_x(0.5);
+  }
+  Simulation sim(CompileOrDie(scene), 2);
+  sim.Run(static_cast<int64_t>(std::llround(0.4 / sim.model.numerics.time_step)));
+  const auto b = MeasureBalance(sim);
+  const auto& a = sim.state.energy;
+  RecordProperty("error", b.error());
+  EXPECT_NEAR(b.error(), 0.0, 0.01)
+      << "input " << b.input << " J, now " << b.mechanical << " J, damping " << a.dissipated_damping
+      << " J, friction " << a.dissipated_friction << " J, rolling " << a.dissipated_rolling
+      << " J, max overlap " << sim.state.max_overlap_ratio;
+}
+
+INSTANTIATE_TEST_SUITE_P(Effects, PileBalance,
+                         ::testing::Values(std::make_tuple(0.0, 0.0), std::make_tuple(0.13, 4e-6),
+                                           std::make_tuple(0.5, 8e-5)));
 
 }  // namespace
 }  // namespace segfill

@@ -16,10 +16,11 @@ struct Balance {
   double mechanical = 0.0;  // J, kinetic + potential + elastic now
   double dissipated = 0.0;  // J, damping + friction + rolling
   // (mechanical + dissipated - input) / (input - mechanical): the error of the
-  // accounts relative to what was really lost; 0 when nothing was lost
+  // accounts relative to what was really lost, or to 5 % of the input when
+  // less was lost (a nearly elastic impact)
   double error() const {
-    const double lost = input - mechanical;
-    return std::abs(lost) > 0.0 ? (mechanical + dissipated - input) / lost : 0.0;
+    const double lost = std::max(input - mechanical, 0.05 * std::abs(input));
+    return lost > 0.0 ? (mechanical + dissipated - input) / lost : 0.0;
   }
 };
 

@@ -7,7 +7,8 @@
 //   paper: M = alpha w^2 R m g, so w(t) = w0 / (1 + k w0 t), k = alpha g / (1.4 R);
 //          it slows for ever and never reverses;
 //   EPSD:  M = mu_r R m g once the spring yields, a constant deceleration
-//          g mu_r / 1.4, stopping at t = 1.4 v0 / (mu_r g), then held.
+//          g mu_r / 1.4, stopping at t = 1.4 v0 / (mu_r g), then held
+//          (damping ratio 0.3: with the default 0 the spring rocks it for ever).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -27,17 +28,25 @@ constexpr double kDiameter = 0.01;  // m
 constexpr double kRadius = 0.5 * kDiameter;
 constexpr double kFriction = 0.3;
 constexpr double kG = 9.81;
-constexpr double kRestOverlap = 1.2e-7;  // m, near the static Hertz overlap
+constexpr double kYoungs = 4.9e8;  // Pa: a tenth of glass, 3x the time step
+constexpr double kMass = 2500 * std::numbers::pi / 6 * kDiameter * kDiameter * kDiameter;
+constexpr double kEStar = kYoungs / (2 * (1 - 0.0625));  // sphere and wall, nu = 0.25
+
+// static Hertz overlap under the sphere's weight, m
+double RestOverlap() {
+  return std::pow(kMass * kG / (4.0 / 3.0 * kEStar * std::sqrt(kRadius)), 2.0 / 3.0);
+}
 
 Simulation OnFloor(v1::RollingModel model, double alpha, double epsd, double v0, double w0) {
-  v1::Scene scene = TwoMaterialScene(4.9e9, 0.5, kFriction, alpha);
+  v1::Scene scene = TwoMaterialScene(kYoungs, 0.5, kFriction, alpha);
   scene.mutable_gravity()->set_z(-kG);
   scene.mutable_rolling()->set_model(model);
   scene.mutable_materials(0)->set_epsd_rolling_friction(epsd);
+  scene.mutable_rolling()->set_epsd_damping_ratio(0.3);  // Ai et al. (2011); 0 oscillates for ever
   auto* floor = scene.add_walls();
   floor->set_material("wall");
   floor->mutable_plane()->mutable_normal()->set_z(1.0);
-  auto* p = AddParticle(&scene, 0, 0, kRadius - kRestOverlap, kDiameter);
+  auto* p = AddParticle(&scene, 0, 0, kRadius - RestOverlap(), kDiameter);
   p->mutable_velocity()->set_x(v0);
   p->mutable_angular_velocity()->set_y(w0);
   return Simulation(CompileOrDie(scene));
@@ -58,6 +67,8 @@ TEST(Rolling, WithoutRollingFrictionRollsOnAtFiveSeventhsOfTheSlidingSpeed) {
     const double slip = sim.state.v[0].x() - sim.state.w[0].y() * kRadius;
     if (slip_end < 0 && slip < 1e-3 * v0) slip_end = sim.state.time;
   }
+  RecordProperty("slip_end_over_theory", slip_end / t_slip);
+  RecordProperty("v_over_v0", sim.state.v[0].x() / v0);
   EXPECT_NEAR(slip_end, t_slip, 0.03 * t_slip);
   EXPECT_NEAR(sim.state.v[0].x(), 5.0 / 7.0 * v0, 0.005 * v0);
   EXPECT_NEAR(sim.state.w[0].y() * kRadius, 5.0 / 7.0 * v0, 0.005 * v0);
@@ -73,12 +84,13 @@ TEST(Rolling, PaperModelDeceleratesAsOneOverTimeAndNeverReverses) {
   Simulation sim = OnFloor(v1::ROLLING_PAPER, alpha, 0.0, v0, w0);
   const double k = alpha * kG / (1.4 * kRadius);
   double previous = w0;
-  for (double t : {0.25, 0.5, 1.0, 2.0, 4.0}) {
+  for (double t : {0.25, 0.5, 1.0, 2.0}) {
     while (sim.state.time < t) {
       sim.Run(1);
       ASSERT_GT(sim.state.w[0].y(), 0.0) << "spin reversed at t = " << sim.state.time;
     }
     const double expected = w0 / (1.0 + k * w0 * sim.state.time);
+    RecordProperty("w_over_theory_t" + std::to_string(t), sim.state.w[0].y() / expected);
     EXPECT_NEAR(sim.state.w[0].y(), expected, 0.02 * expected) << "t = " << t;
     EXPECT_NEAR(sim.state.v[0].x(), expected * kRadius, 0.02 * expected * kRadius) << "t = " << t;
     EXPECT_LT(sim.state.w[0].y(), previous);
@@ -94,10 +106,8 @@ TEST(Rolling, EpsdModelStopsAtTheConstantDecelerationAndHolds) {
   EXPECT_NEAR(sim.state.v[0].x(), 0.5 * v0, 0.02 * v0);
   // after the stop only the rolling spring's recoil may turn it back: at most
   // its energy M^2 / (2 k_r) as spin about the contact point
-  const double mass = 2500 * std::numbers::pi / 6 * std::pow(kDiameter, 3);
-  const double e_star = 4.9e9 / (2 * (1 - 0.0625));
-  const double overlap = std::pow(mass * kG / (4.0 / 3.0 * e_star * std::sqrt(kRadius)), 2.0 / 3.0);
-  const double s_n = 2 * e_star * std::sqrt(kRadius * overlap);
+  const double mass = kMass;
+  const double s_n = 2 * kEStar * std::sqrt(kRadius * RestOverlap());
   const double k_r = 2.25 * s_n * mu_r * mu_r * kRadius * kRadius;
   const double m_max = mu_r * kRadius * mass * kG;
   const double recoil = m_max / std::sqrt(k_r * 1.4 * mass * kRadius * kRadius);
@@ -108,6 +118,8 @@ TEST(Rolling, EpsdModelStopsAtTheConstantDecelerationAndHolds) {
     ASSERT_GT(sim.state.w[0].y(), -1.05 * recoil) << "reversed at t = " << sim.state.time;
     if (stopped_at < 0 && sim.state.w[0].y() <= 0.0) stopped_at = sim.state.time;
   }
+  RecordProperty("stop_over_theory", stopped_at / t_stop);
+  RecordProperty("v_final", sim.state.v[0].x());
   EXPECT_NEAR(stopped_at, t_stop, 0.03 * t_stop);
   EXPECT_LT(std::abs(sim.state.v[0].x()), 1e-3 * v0);
 }

@@ -1,0 +1,138 @@
+#!/usr/bin/env python3
+"""Summarise the paper-findings study (bench/paper_findings/run_study.sh).
+
+For every run directory MATERIAL-seedN under OUT_DIR reads summary.json (the
+engine's segregation analysis: I_seg per class, a_ij per range) and bed.csv
+(the angle of repose of the free surface), then prints per material the mean
+and spread over seeds and the paper's qualitative findings as checks.
+
+Angle of repose: the bed's top surface (highest particle top per x bin, 12
+bins), least-squares line over the bins between 15 % and 85 % of the
+container width (the chute feeds at x = 0..0.03 m, the pile falls towards
+x_max); the angle is atan of minus the slope.
+Usage: summarize.py OUT_DIR [--json]
+"""
+import csv
+import glob
+import json
+import math
+import os
+import statistics
+import sys
+
+MATERIALS = ["glass-beads", "ise-sand", "alumina"]
+
+
+def angle_of_repose(bed_csv, x_max):
+    bins = 12
+    top = [None] * bins
+    with open(bed_csv) as f:
+        for row in csv.DictReader(f):
+            x, z, d = float(row["x"]), float(row["z"]), float(row["d"])
+            k = min(bins - 1, max(0, int(x / x_max * bins)))
+            h = z + 0.5 * d
+            top[k] = h if top[k] is None else max(top[k], h)
+    pts = [((k + 0.5) * x_max / bins, top[k]) for k in range(bins)
+           if top[k] is not None and 0.15 <= (k + 0.5) / bins <= 0.85]
+    n = len(pts)
+    mx = sum(p[0] for p in pts) / n
+    mz = sum(p[1] for p in pts) / n
+    slope = sum((p[0] - mx) * (p[1] - mz) for p in pts) / sum((p[0] - mx) ** 2 for p in pts)
+    return math.degrees(math.atan(-slope))
+
+
+def read_run(d):
+    with open(os.path.join(d, "summary.json")) as f:
+        rep = json.load(f)
+    seg = rep["segregation"]
+    out = {"iseg": {}, "a1": {}, "a2": {}, "c_first": {}, "c_last": {}}
+    for k, c in enumerate(seg["classes"], start=1):
+        if "segregation_index" in c:
+            out["iseg"][k] = c["segregation_index"]
+        mc = c.get("mean_concentration", [])
+        if mc:
+            out["c_first"][k] = mc[0]
+            out["c_last"][k] = mc[-1]
+    for p in seg["percolation"]:
+        if "a" not in p:
+            continue
+        key = (p["i"], p["j"])
+        (out["a1"] if p["first"] == 1 else out["a2"])[key] = p["a"]
+    out["angle"] = angle_of_repose(os.path.join(d, "bed.csv"), seg["x_max"])
+    out["particles"] = rep["summary"]["particles"]
+    out["energy_error"] = rep["summary"]["energy"]["relative_error"]
+    return out
+
+
+def stats(values):
+    values = [v for v in values if v is not None]
+    if not values:
+        return None, None, 0
+    m = statistics.mean(values)
+    s = statistics.stdev(values) if len(values) > 1 else 0.0
+    return m, s, len(values)
+
+
+def fmt(m, s):
+    return "   n/a   " if m is None else f"{m:7.2f}±{s:4.2f}"
+
+
+def main():
+    out_dir = sys.argv[1]
+    runs = {m: [read_run(d) for d in sorted(glob.glob(os.path.join(out_dir, m + "-seed*")))
+                if os.path.isfile(os.path.join(d, "summary.json"))] for m in MATERIALS}
+    table = {}
+    for m in MATERIALS:
+        r = runs[m]
+        row = {"runs": len(r)}
+        for k in range(1, 6):
+            row[f"iseg{k}"] = stats([x["iseg"].get(k) for x in r])
+            row[f"cfirst{k}"] = stats([x["c_first"].get(k) for x in r])
+            row[f"clast{k}"] = stats([x["c_last"].get(k) for x in r])
+        for pair in [(1, 2), (2, 3), (3, 4), (4, 5)]:
+            row[f"a1{pair}"] = stats([x["a1"].get(pair) for x in r])
+            row[f"a2{pair}"] = stats([x["a2"].get(pair) for x in r])
+        row["angle"] = stats([x["angle"] for x in r])
+        row["energy_error"] = stats([x["energy_error"] for x in r])
+        row["particles"] = stats([x["particles"] for x in r])
+        table[m] = row
+    if "--json" in sys.argv:
+        print(json.dumps(table, indent=1, default=str))
+        return
+    print("mean ± std over seeds (runs: " + ", ".join(f"{m} {table[m]['runs']}" for m in MATERIALS) + ")")
+    keys = [f"iseg{k}" for k in range(1, 6)] + [f"cfirst{k}" for k in (1, 5)] + [f"clast{k}" for k in (1, 5)]
+    keys += [f"a1{p}" for p in [(1, 2), (2, 3), (3, 4), (4, 5)]]
+    keys += [f"a2{p}" for p in [(1, 2), (2, 3), (3, 4), (4, 5)]] + ["angle", "energy_error", "particles"]
+    print(f"{'':16}" + "".join(f"{m:>16}" for m in MATERIALS))
+    for key in keys:
+        print(f"{key:16}" + "".join(f"{fmt(*table[m][key][:2]):>16}" for m in MATERIALS))
+
+    def mean(m, key):
+        return table[m][key][0]
+
+    def order(key):
+        v = [mean(m, key) for m in MATERIALS]
+        return None not in v and v[0] < v[1] < v[2]
+
+    print("\nfindings:")
+    checks = [
+        ("Dp1 richer below the chute than at the far end (all materials)",
+         all(mean(m, "cfirst1") is not None and mean(m, "clast1") is not None and
+             mean(m, "cfirst1") > mean(m, "clast1") for m in MATERIALS)),
+        ("Dp5 richer at the far end than below the chute (all materials)",
+         all(mean(m, "cfirst5") is not None and mean(m, "clast5") is not None and
+             mean(m, "clast5") > mean(m, "cfirst5") for m in MATERIALS)),
+        ("I_seg(Dp1) grows glass < sand < alumina", order("iseg1")),
+        ("I_seg(Dp5) grows glass < sand < alumina", order("iseg5")),
+        ("a1(1,2) > a1(2,3) (all materials)",
+         all(mean(m, "a1(1, 2)") is not None and mean(m, "a1(2, 3)") is not None and
+             mean(m, "a1(1, 2)") > mean(m, "a1(2, 3)") for m in MATERIALS)),
+        ("a2(4,5) grows glass < sand < alumina", order("a2(4, 5)")),
+        ("angle of repose grows with alpha", order("angle")),
+    ]
+    for text, ok in checks:
+        print(f"  {'holds ' if ok else 'FAILS '} {text}")
+
+
+if __name__ == "__main__":
+    main()
