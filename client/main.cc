@@ -30,6 +30,8 @@ constexpr Command kCommands[] = {
     {"result", "a job's segregation result [--json|--csv]", &segfill::cli::RunResult},
     {"cancel", "cancel queued or running jobs", &segfill::cli::RunCancel},
     {"sweep", "a parameter grid over a scene: submit, wait, tabulate", &segfill::cli::RunSweep},
+    {"estimate", "steps, particle-steps, wall time and accuracy of a scene on segfilld",
+     &segfill::cli::RunEstimate},
 };
 
 void PrintUsage(std::ostream& os) {

@@ -1,5 +1,7 @@
 #include "accuracy.h"
 
+#include <string>
+
 namespace segfill {
 
 AccuracyPreset PresetValues(v1::Accuracy accuracy) {
@@ -23,23 +25,63 @@ AccuracyPreset PresetValues(v1::Accuracy accuracy) {
   return p;
 }
 
-ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy) {
+namespace {
+
+// One setting of the study (docs/accuracy-cost.md, bench/accuracy): means
+// over the materials run at it.
+struct StudyRow {
+  double rayleigh_fraction, stiffness_scale;
+  double iseg_deviation;  // pp, mean |dI_seg| over classes from the finest run
+  double a_deviation;     // mean |da_ij| over indices
+  double max_overlap_ratio;
+  int materials;   // how many materials ran it
+  int references;  // how many of them it was the finest run of (deviation 0 by definition)
+};
+
+// bench/accuracy/to_cc.py out/results.json
+constexpr StudyRow kStudy[] = {
+    // STUDY_ROWS_BEGIN
+    {0.1, 0.01, 0.00, 0.000, 0.043, 2, 2},    // glass-beads, ise-sand
+    {0.2, 0.01, 1.03, 0.114, 0.069, 3, 0},    // alumina, glass-beads, ise-sand
+    {0.35, 0.01, 1.03, 0.114, 0.069, 3, 1},   // alumina, glass-beads, ise-sand
+    {0.05, 0.001, 0.92, 0.188, 0.161, 3, 0},  // alumina, glass-beads, ise-sand
+    {0.1, 0.001, 1.00, 0.129, 0.108, 3, 0},   // alumina, glass-beads, ise-sand
+    {0.2, 0.001, 1.01, 0.186, 0.155, 3, 0},   // alumina, glass-beads, ise-sand
+    {0.35, 0.001, 1.01, 0.186, 0.155, 3, 0},  // alumina, glass-beads, ise-sand
+    // STUDY_ROWS_END
+};
+// std over seeds 1-3 at (0.2, 1/1000), mean over classes / indices and materials
+constexpr double kSeedNoiseIseg = 1.11;
+constexpr double kSeedNoiseA = 0.137;
+
+}  // namespace
+
+ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_scale) {
   ExpectedAccuracy e;
-  switch (accuracy) {
-    case v1::ACCURACY_DRAFT:
-      e.note = "draft";
-      break;
-    case v1::ACCURACY_STANDARD:
-      e.note = "standard";
-      break;
-    case v1::ACCURACY_FINE:
-      e.note = "fine";
-      break;
-    default:
-      e.note = "no preset: the study has no row for full stiffness";
-      break;
+  e.iseg_seed_noise = kSeedNoiseIseg;
+  e.a_seed_noise = kSeedNoiseA;
+  for (const StudyRow& r : kStudy) {
+    if (r.rayleigh_fraction != rayleigh_fraction || r.stiffness_scale != stiffness_scale) continue;
+    e.measured = true;
+    e.iseg_deviation = r.iseg_deviation;
+    e.a_deviation = r.a_deviation;
+    e.max_overlap_ratio = r.max_overlap_ratio;
+    e.note = r.references > 0
+                 ? "the study's finest setting (its reference) for " +
+                       std::to_string(r.references) + " of " + std::to_string(r.materials) +
+                       " materials: deviations there are 0 by definition"
+                 : "measured on the study scene (docs/accuracy-cost.md)";
+    return e;
   }
+  e.note =
+      "the study has no row for this setting (rayleigh_fraction, stiffness_scale): see "
+      "docs/accuracy-cost.md";
   return e;
+}
+
+ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy) {
+  const AccuracyPreset p = PresetValues(accuracy);
+  return ExpectedAccuracyFor(p.rayleigh_fraction, p.stiffness_scale);
 }
 
 std::string AccuracyName(v1::Accuracy accuracy) {

@@ -31,8 +31,11 @@ struct ExpectedAccuracy {
   std::string note;                // one line for users
 };
 
-// The study's numbers for a preset (as resolved: explicit values that differ
-// from the preset's give measured = false and a note saying so).
+// The study's numbers for a resolved (rayleigh_fraction, stiffness_scale):
+// measured = false, with a note, for a setting the study did not run.
+ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_scale);
+
+// The same for a preset's values.
 ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy);
 
 // "draft", "standard", "fine", "unspecified".

@@ -10,9 +10,9 @@ namespace segfill {
 
 namespace {
 
-// s: the longest time a bed of the study (bench/accuracy) took, after the
-// fall of the last particle, to hold the rest criterion for hold_time.
-constexpr double kRestAfterFall = 0.5;
+// s: the median time the beds of the study (bench/accuracy, 18 runs: 0.32 to
+// 0.99 s) took after the fall of the last particle to end at rest.
+constexpr double kRestAfterFall = 0.6;
 
 }  // namespace
 
@@ -36,12 +36,9 @@ bool EstimateRun(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   const v1::Numerics& given = scene.numerics();
   e.preset_as_is = !given.has_time_step() && num.rayleigh_fraction() == preset.rayleigh_fraction &&
                    num.stiffness_scale() == preset.stiffness_scale;
-  e.expected = ExpectedAccuracyOf(e.accuracy);
-  if (!e.preset_as_is && e.expected.measured) {
-    e.expected.measured = false;
-    e.expected.note = "explicit numerics differ from the " + AccuracyName(e.accuracy) +
-                      " preset: the study has no row for them";
-  }
+  e.expected = given.has_time_step()
+                   ? ExpectedAccuracyFor(-1.0, num.stiffness_scale())
+                   : ExpectedAccuracyFor(num.rayleigh_fraction(), num.stiffness_scale());
 
   const double max_time = model.numerics.max_time;
   const std::vector<double>& release = model.feeder.release_time;

@@ -66,6 +66,7 @@ const std::map<std::string, Setter>& Options() {
       {"threads-per-job", Number(&CoreOptions::threads_per_job, 0)},
       {"checkpoint-interval", Number(&CoreOptions::checkpoint_interval_s, 0.0)},
       {"progress-interval", Number(&CoreOptions::progress_interval_s, 0.01)},
+      {"calibrate", Number(&CoreOptions::calibrate, 0)},
       {"max-particles", LimitNumber(&Limits::max_particles, int64_t{1})},
       {"max-simulated-time", LimitNumber(&Limits::max_simulated_time, 0.0)},
       {"max-message-bytes", LimitNumber(&Limits::max_message_bytes, int64_t{1024})},
@@ -154,6 +155,8 @@ SQLite result database. Every option may also be set in the config file as
   --threads-per-job T        engine threads per job (default 0 = cores / workers)
   --checkpoint-interval S    wall seconds between checkpoints (default 30)
   --progress-interval S      wall seconds between progress updates (default 0.5)
+  --calibrate 0|1            a short throughput run at start, for estimates before
+                             any job has run (default 1)
   --tls-cert FILE            PEM certificate chain; required off loopback
   --tls-key FILE             PEM private key; required off loopback
   --tokens FILE              "TOKEN USER [admin]" lines; required off loopback,

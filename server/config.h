@@ -18,6 +18,7 @@ struct ServeConfig {
   std::string tokens;     // tokens file; required off loopback
   std::string port_file;  // written with the bound port once serving
   CoreOptions core;
+  ServeConfig() { core.calibrate = 1; }  // --calibrate
 };
 
 // Parses argv (after "serve"); a --config FILE is read first.

@@ -21,6 +21,13 @@ class RealEngine : public EnginePort {
   void WriteOutputs(const std::filesystem::path& dir, const RunOutcome& outcome) override {
     WriteRunOutputs(dir, outcome);
   }
+  bool Estimate(const v1::Scene& scene, RunEstimate* estimate, std::string* error) override {
+    std::vector<SceneIssue> issues;
+    if (EstimateRun(scene, ".", estimate, &issues)) return true;
+    *error = FormatIssues(issues);
+    return false;
+  }
+  v1::Scene CalibrationScene() override { return segfill::CalibrationScene(); }
 };
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/estimate.h"
 #include "engine/runner.h"
 #include "segfill/v1/scene.pb.h"
 #include "server/status.h"
@@ -22,6 +23,16 @@ class EnginePort {
   virtual RunOutcome Run(const v1::Scene& scene, const RunControl& control) = 0;
   // bed.csv (and the rest of the runner's files) into dir.
   virtual void WriteOutputs(const std::filesystem::path& dir, const RunOutcome& outcome) = 0;
+  // The cost of a run before it runs (engine/estimate.h); false (with the
+  // reason) when there is none, which is all a scripted engine gives.
+  virtual bool Estimate(const v1::Scene& scene, RunEstimate* estimate, std::string* error) {
+    (void)scene;
+    (void)estimate;
+    *error = "this engine gives no estimates";
+    return false;
+  }
+  // The scene of the throughput calibration; empty (none) by default.
+  virtual v1::Scene CalibrationScene() { return v1::Scene(); }
 };
 
 // The engine of segfilld run (engine/runner.h).

@@ -1,5 +1,7 @@
 #include "server/job_manager.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -50,9 +52,86 @@ Status JobManager::Start() {
   int64_t requeued = 0;
   if (Status s = store_->RequeueRunning(&requeued); !s.ok()) return s;
   if (requeued > 0) Log(std::to_string(requeued) + " interrupted job(s) back in the queue");
+  if (options_.calibrate) calibration_ = std::thread([this] { Calibrate(); });
   for (int k = 0; k < options_.workers; ++k) {
     workers_.emplace_back([this] { WorkerLoop(); });
   }
+  return OkStatus();
+}
+
+int JobManager::JobThreads() const {
+  // workers x threads stays within the cores: oversubscribed OpenMP teams crawl
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return options_.threads_per_job > 0 ? options_.threads_per_job
+                                      : std::max(1, cores / std::max(1, options_.workers));
+}
+
+void JobManager::Calibrate() {
+  RunControl control;
+  control.threads = JobThreads();
+  control.cancel = &stopping_;
+  const v1::Scene scene = engine_->CalibrationScene();
+  if (!scene.has_chute() && scene.particles_size() == 0) return;
+  RunOutcome out = engine_->Run(scene, control);
+  if (out.status != RunStatus::kCompleted || !(out.summary.particle_steps_per_second() > 0)) {
+    if (!stopping_) Log("throughput calibration did not complete: " + out.error.message());
+    return;
+  }
+  const v1::RunSummary& sum = out.summary;
+  {
+    std::lock_guard lock(mu_);
+    calibrated_pss_ = sum.particle_steps_per_second();
+  }
+  if (Status s = store_->PutCalibration(control.threads, sum.particles(),
+                                        sum.particle_steps_per_second(), sum.wall_time());
+      !s.ok()) {
+    Log("calibration: " + s.message());
+  }
+  char line[160];
+  std::snprintf(line, sizeof line,
+                "throughput calibration: %.3g particle-steps/s on %d thread(s) (%.1f s)",
+                sum.particle_steps_per_second(), control.threads, sum.wall_time());
+  Log(line);
+}
+
+Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
+  RunEstimate e;
+  std::string error;
+  if (!engine_->Estimate(scene, &e, &error)) return InvalidArgument("no estimate: " + error, {});
+  *out = v1::JobEstimate();
+  out->set_particles(e.particles);
+  out->set_time_step(e.time_step);
+  out->set_feed_time(e.feed_time);
+  out->set_simulated_time(e.simulated_time);
+  out->set_ends_at_max_time(e.ends_at_max_time);
+  out->set_steps(e.steps);
+  out->set_particle_steps(e.particle_steps);
+  const int threads = options_.threads_per_job > 0 || scene.numerics().threads() <= 0
+                          ? JobThreads()
+                          : scene.numerics().threads();
+  out->set_threads(threads);
+  double pss = 0.0;
+  int jobs = 0;
+  if (Status s = store_->RecentThroughput(threads, 20, &pss, &jobs); !s.ok()) return s;
+  if (jobs > 0) {
+    out->set_throughput_source("past_jobs");
+  } else {
+    std::lock_guard lock(mu_);
+    pss = calibrated_pss_;
+    if (pss > 0) out->set_throughput_source("calibration");
+  }
+  out->set_particle_steps_per_second(pss);
+  out->set_wall_seconds(pss > 0 ? e.particle_steps / pss : 0.0);
+  out->set_accuracy(e.accuracy);
+  out->set_rayleigh_fraction(e.resolved.rayleigh_fraction);
+  out->set_stiffness_scale(e.resolved.stiffness_scale);
+  out->set_accuracy_measured(e.expected.measured);
+  out->set_expected_iseg_deviation(e.expected.iseg_deviation);
+  out->set_expected_a_deviation(e.expected.a_deviation);
+  out->set_iseg_seed_noise(e.expected.iseg_seed_noise);
+  out->set_a_seed_noise(e.expected.a_seed_noise);
+  out->set_expected_max_overlap_ratio(e.expected.max_overlap_ratio);
+  out->set_accuracy_note(e.expected.note);
   return OkStatus();
 }
 
@@ -70,6 +149,7 @@ void JobManager::Shutdown() {
     if (t.joinable()) t.join();
   }
   workers_.clear();
+  if (calibration_.joinable()) calibration_.join();
 }
 
 void JobManager::Bump() {
@@ -156,8 +236,18 @@ Status JobManager::Submit(const std::vector<v1::SubmitJobRequest>& requests, boo
   }
   work_.notify_all();
   out->clear();
-  for (auto& o : outcomes) {
+  for (size_t k = 0; k < outcomes.size(); ++k) {
+    SubmitOutcome& o = outcomes[k];
     v1::SubmitJobResponse& r = out->emplace_back();
+    if (!o.cached && !o.duplicate_request) {
+      // what the new job should cost, kept to compare with what it takes
+      v1::JobEstimate estimate;
+      if (Estimate(requests[k].scene(), &estimate).ok()) {
+        if (Status s = store_->PutEstimate(o.job.id(), estimate); !s.ok())
+          Log("estimate: " + s.message());
+        *r.mutable_estimate() = std::move(estimate);
+      }
+    }
     *r.mutable_job() = std::move(o.job);
     r.set_cached(o.cached);
     r.set_duplicate_request(o.duplicate_request);
@@ -241,7 +331,12 @@ Status JobManager::Cancel(int64_t id, const Caller& caller, v1::Job* job) {
 }
 
 Status JobManager::GetResult(int64_t id, v1::Result* result) {
-  return store_->GetResult(id, result);
+  if (Status s = store_->GetResult(id, result); !s.ok()) return s;
+  bool found = false;
+  v1::JobEstimate estimate;
+  if (Status s = store_->GetEstimate(id, &estimate, &found); !s.ok()) return s;
+  if (found) *result->mutable_estimate() = std::move(estimate);
+  return OkStatus();
 }
 
 Status JobManager::Info(const Caller& caller, v1::ServerInfo* info) {
@@ -318,11 +413,7 @@ void JobManager::WorkerLoop() {
 void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& live) {
   const int64_t id = claimed.job.id();
   RunControl control;
-  // workers x threads stays within the cores: oversubscribed OpenMP teams crawl
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  control.threads = options_.threads_per_job > 0
-                        ? options_.threads_per_job
-                        : std::max(1, cores / std::max(1, options_.workers));
+  control.threads = JobThreads();
   control.progress_interval_s = options_.progress_interval_s;
   control.cancel = &live->cancel;
   control.checkpoint_path = CheckpointPath(id);

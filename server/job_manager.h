@@ -37,6 +37,10 @@ struct CoreOptions {
   double checkpoint_interval_s = 30.0;  // wall s
   double progress_interval_s = 0.5;     // wall s
   Limits limits;
+  // 1: a throughput calibration at Start (engine/estimate.h CalibrationScene,
+  // on a job's threads, in the background, a few CPU seconds) for estimates
+  // before any job has run; 0: past jobs only.
+  int calibrate = 0;
 };
 
 class JobManager {
@@ -64,6 +68,10 @@ class JobManager {
   Status Cancel(int64_t id, const Caller& caller, v1::Job* job);
   Status GetResult(int64_t id, v1::Result* result);
   Status Info(const Caller& caller, v1::ServerInfo* info);
+  // Steps, particle-steps and wall time on this daemon's workers (throughput
+  // of past jobs on the same threads, else the start calibration), and the
+  // accuracy the scene's preset was measured to give.
+  Status Estimate(const v1::Scene& scene, v1::JobEstimate* estimate);
 
   // Waits until anything changed since *version (or timeout, or shutdown),
   // then returns the job's progress and the new version.
@@ -86,6 +94,11 @@ class JobManager {
   Status StoreCompleted(int64_t id, const RunOutcome& outcome);
   std::filesystem::path CheckpointPath(int64_t id) const;
   void Bump();  // under mu_: version_ + 1 and wake every waiter
+  int JobThreads() const;  // threads a worker gives one job
+  void Calibrate();
+
+  double calibrated_pss_ = 0.0;  // under mu_: particle-steps/s of the start calibration
+  std::thread calibration_;
 
   Store* store_;
   EnginePort* engine_;

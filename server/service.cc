@@ -122,4 +122,16 @@ grpc::Status FillingServiceImpl::GetServerInfo(grpc::ServerContext* ctx,
   return Handle(ctx, [&](const Caller& caller) { return core_->Info(caller, resp); });
 }
 
+grpc::Status FillingServiceImpl::EstimateJob(grpc::ServerContext* ctx,
+                                             const v1::EstimateJobRequest* req,
+                                             v1::JobEstimate* resp) {
+  return Handle(ctx, [&](const Caller&) {
+    v1::SubmitJobRequest as_job;
+    *as_job.mutable_scene() = req->scene();
+    std::vector<FieldError> issues = core_->CheckRequest(as_job, "");
+    if (!issues.empty()) return InvalidArgument("invalid scene", std::move(issues));
+    return core_->Estimate(req->scene(), resp);
+  });
+}
+
 }  // namespace segfill::server

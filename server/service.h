@@ -33,6 +33,8 @@ class FillingServiceImpl final : public v1::FillingService::Service {
                          v1::Result* resp) override;
   grpc::Status GetServerInfo(grpc::ServerContext* ctx, const v1::GetServerInfoRequest* req,
                              v1::ServerInfo* resp) override;
+  grpc::Status EstimateJob(grpc::ServerContext* ctx, const v1::EstimateJobRequest* req,
+                           v1::JobEstimate* resp) override;
 
   // Waits until no handler runs (after JobManager::BeginShutdown they all
   // end within about a second); false on timeout. grpc::Server::Shutdown

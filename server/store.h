@@ -113,6 +113,17 @@ class Store {
   // FAILED_PRECONDITION unless the job completed.
   Status GetResult(int64_t job_id, v1::Result* result);
 
+  // The estimate made at submission (estimates table); FinishCompleted adds
+  // the actual steps and times to it.
+  Status PutEstimate(int64_t job_id, const v1::JobEstimate& estimate);
+  // false in *found when the job has none.
+  Status GetEstimate(int64_t job_id, v1::JobEstimate* estimate, bool* found);
+  // Median particle-steps per second of the last `limit` completed jobs that
+  // ran on `threads` threads (*jobs = how many; 0 leaves *median at 0).
+  Status RecentThroughput(int threads, int limit, double* median, int* jobs);
+  Status PutCalibration(int threads, int64_t particles, double particle_steps_per_second,
+                        double wall_time);
+
   // "ok" when PRAGMA integrity_check passes, else its first message.
   Status IntegrityCheck(std::string* report);
   // A PRAGMA's value on the writer connection (diagnostics, tests).

@@ -134,6 +134,40 @@ CREATE TABLE mean_concentrations (
   PRIMARY KEY (job_id, class_index, x_section)
 );
 )sql",
+      // 2: what each job was expected to cost and what it took; throughput calibrations
+      R"sql(
+CREATE TABLE estimates (
+  job_id                    INTEGER PRIMARY KEY REFERENCES jobs(id) ON DELETE CASCADE,
+  accuracy                  TEXT NOT NULL,  -- 'draft', 'standard', 'fine', 'unspecified'
+  rayleigh_fraction         REAL NOT NULL,
+  stiffness_scale           REAL NOT NULL,
+  time_step                 REAL NOT NULL,  -- s
+  particles                 INTEGER NOT NULL,
+  steps                     INTEGER NOT NULL,
+  particle_steps            REAL NOT NULL,
+  simulated_time            REAL NOT NULL,  -- s, expected
+  threads                   INTEGER NOT NULL,
+  particle_steps_per_second REAL,           -- assumed throughput; NULL = unknown
+  throughput_source         TEXT NOT NULL,  -- 'past_jobs', 'calibration' or ''
+  wall_time                 REAL,           -- s, expected; NULL = unknown
+  estimate                  BLOB NOT NULL,  -- serialized segfill.v1.JobEstimate
+  created_at                TEXT NOT NULL,
+  actual_steps              INTEGER,        -- filled when the job completes
+  actual_particle_steps     REAL,
+  actual_simulated_time     REAL,           -- s
+  actual_wall_time          REAL,           -- s
+  wall_time_ratio           REAL            -- actual / expected wall time
+);
+
+CREATE TABLE calibrations (
+  id                        INTEGER PRIMARY KEY,
+  measured_at               TEXT NOT NULL,
+  threads                   INTEGER NOT NULL,
+  particles                 INTEGER NOT NULL,
+  particle_steps_per_second REAL NOT NULL,
+  wall_time                 REAL NOT NULL   -- s the calibration run took
+);
+)sql",
   };
   return kMigrations;
 }

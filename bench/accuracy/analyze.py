@@ -133,10 +133,15 @@ def main(out):
 
 
 def plot(out, rows, noise):
-    W, H = 900, 420
+    W, H = 900, 440
     panels = [("d_iseg_mean", "mean |ΔI_seg| over classes (pp)", "iseg_std_mean"),
               ("d_a_mean", "mean |Δa_ij| over indices", "a_std_mean")]
-    pts = [r for r in rows if not r["reference"]]
+    pts = [r for r in rows if not r["reference"] and not r["same_as"]]
+    # a run that stands for several fractions (same resolved dt) is labelled with all of them
+    labels = {}
+    for r in rows:
+        src = r["same_as"] or "%s_f%g_s%g_seed1" % (r["material"], r["f"], r["s"])
+        labels.setdefault(src, []).append("%g" % r["f"])
     cpu = [r["cpu_s"] for r in rows] or [1.0]
     x0, x1 = math.log10(min(cpu) * 0.8), math.log10(max(cpu) * 1.25)
     svg = ['<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d" font-family="sans-serif" '
@@ -158,7 +163,7 @@ def plot(out, rows, noise):
         svg.append('<text x="%d" y="%d" text-anchor="middle">CPU seconds of the run (log)</text>' %
                    (left + pw / 2, top + ph + 35))
         for e in range(int(math.floor(x0)), int(math.ceil(x1)) + 1):
-            for mul in (1, 2, 5):
+            for mul in (1, 2, 3, 5):
                 c = mul * 10 ** e
                 if x0 <= math.log10(c) <= x1:
                     svg.append('<line x1="%.1f" y1="%d" x2="%.1f" y2="%d" stroke="#ddd"/>' % (X(c), top, X(c), top + ph))
@@ -182,15 +187,17 @@ def plot(out, rows, noise):
             else:
                 svg.append('<polygon points="%.1f,%.1f %.1f,%.1f %.1f,%.1f %.1f,%.1f" fill="%s"/>' % (
                     x, y - 7, x + 7, y, x, y + 7, x - 7, y, c))
-            svg.append('<text x="%.1f" y="%.1f" font-size="9">f%g</text>' % (x + 7, y - 5, r["f"]))
-    ly = H - 25
+            key_name = "%s_f%g_s%g_seed1" % (r["material"], r["f"], r["s"])
+            svg.append('<text x="%.1f" y="%.1f" font-size="9">f%s</text>' % (
+                x + 7, y - 5, "/".join(labels.get(key_name, ["%g" % r["f"]]))))
+    ly = H - 40
     lx = 70
     for m in MATERIALS:
         svg.append('<circle cx="%d" cy="%d" r="5" fill="%s"/><text x="%d" y="%d">%s</text>' % (
             lx, ly, COLORS[m], lx + 10, ly + 4, m))
         lx += 110
-    svg.append('<text x="%d" y="%d">circle E/1000, square E/100, diamond E/10; dashed: std over seeds; '
-               'labels: rayleigh_fraction</text>' % (lx, ly + 4))
+    svg.append('<text x="70" y="%d">circle E/1000, square E/100, diamond E/10; dashed: std over seeds at '
+               '(0.2, E/1000); labels: rayleigh_fraction; reference not drawn</text>' % (ly + 22))
     svg.append("</svg>")
     with open(os.path.join(out, "accuracy-cost.svg"), "w") as fh:
         fh.write("\n".join(svg) + "\n")

@@ -2,6 +2,7 @@
 # cancel, sweep): a thin gRPC client of segfilld. client/main.cc dispatches.
 add_library(segfill_cli_service STATIC
     connection.cc
+    estimate.cc
     jobs.cc
     present.cc
     scene_input.cc

@@ -2,7 +2,10 @@
 // for where the address and token come from).
 #pragma once
 
+#include <ostream>
+
 #include "offline/cli.h"
+#include "segfill/v1/service.pb.h"
 
 namespace segfill::cli {
 
@@ -18,6 +21,10 @@ int RunList(std::span<const std::string> args, std::ostream& out, std::ostream& 
 int RunResult(std::span<const std::string> args, std::ostream& out, std::ostream& err);
 // segfill cancel JOB...
 int RunCancel(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill estimate SCENE.json... [--json]
+int RunEstimate(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// the lines of an estimate (estimate, submit)
+void PrintEstimate(const v1::JobEstimate& estimate, std::ostream& out);
 // segfill sweep SWEEP.json [--json]
 int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream& err);
 

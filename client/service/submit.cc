@@ -126,6 +126,7 @@ int RunSubmit(std::span<const std::string> args, std::ostream& out, std::ostream
     if (r.cached()) out << "  (cached: identical scene)";
     if (r.duplicate_request()) out << "  (same request id as before)";
     out << "\n";
+    if (r.has_estimate()) PrintEstimate(r.estimate(), out);
   }
   if (!parsed.Has("wait")) return kExitOk;
   int worst = kExitOk;

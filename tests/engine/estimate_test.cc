@@ -66,11 +66,13 @@ TEST(Estimate, AccuracyOfThePresetAndOffIt) {
   ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
   EXPECT_TRUE(e.preset_as_is);
   EXPECT_EQ(e.resolved.stiffness_scale, 1e-3);
-  EXPECT_EQ(e.expected.measured, ExpectedAccuracyOf(v1::ACCURACY_DRAFT).measured);
+  EXPECT_TRUE(e.expected.measured);  // the study ran the draft setting
+  EXPECT_EQ(e.expected.iseg_deviation, ExpectedAccuracyOf(v1::ACCURACY_DRAFT).iseg_deviation);
   scene.mutable_numerics()->set_stiffness_scale(0.5);
   ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
   EXPECT_FALSE(e.preset_as_is);
   EXPECT_FALSE(e.expected.measured);
+  EXPECT_NE(e.expected.note.find("no row"), std::string::npos) << e.expected.note;
 }
 
 TEST(Estimate, WallTimeFromThroughput) {
