@@ -59,7 +59,7 @@ def read_run(d):
         key = (p["i"], p["j"])
         (out["a1"] if p["first"] == 1 else out["a2"])[key] = p["a"]
     out["angle"] = angle_of_repose(os.path.join(d, "bed.csv"), seg["x_max"])
-    out["particles"] = rep["summary"]["particles"]
+    out["particles"] = float(rep["summary"]["particles"])
     out["energy_error"] = rep["summary"]["energy"]["relative_error"]
     return out
 

@@ -109,7 +109,7 @@ TEST(SizeRatio, BigSphereOnABedOfSmallOnesNeitherPassesThroughNorOverlapsDeeply)
   Simulation sim(CompileOrDie(scene), 2);
   const size_t ball = sim.state.size() - 1;
   sim.Run(StepsFor(sim, 0.06));
-  RecordProperty("max_overlap_ratio", sim.state.max_overlap_ratio);
+  RecordProperty("max_overlap_ratio", testing::Num(sim.state.max_overlap_ratio));
   EXPECT_LT(sim.state.max_overlap_ratio, 0.01);
   EXPECT_EQ(OutsideBox(sim.state, width, width, 0.01), 0);
   EXPECT_EQ(DeepOverlaps(sim.state, 0.01), 0);
@@ -138,7 +138,7 @@ TEST(SizeRatio, PapersDistributionPiledInABoxComesToRestWithinOnePercentOverlap)
   ASSERT_LT(d_min, 0.004);
   Simulation sim(CompileOrDie(scene), 2);
   sim.Run(StepsFor(sim, 0.25));
-  RecordProperty("max_overlap_ratio", sim.state.max_overlap_ratio);
+  RecordProperty("max_overlap_ratio", testing::Num(sim.state.max_overlap_ratio));
   EXPECT_LT(sim.state.max_overlap_ratio, 0.01);
   EXPECT_EQ(OutsideBox(sim.state, width, depth, 0.01), 0);
   EXPECT_EQ(DeepOverlaps(sim.state, 0.01), 0);
@@ -176,7 +176,7 @@ TEST(RealStiffness, TenMetresPerSecondImpactsStayBoundedWithTheAutomaticStep) {
     sim.Run(StepsFor(sim, 5 * contact::HertzContactDuration(m_star, e_star, r_star, v)));
     SCOPED_TRACE(wall ? "wall" : "pair");
     RecordProperty(std::string(wall ? "wall" : "pair") + "_peak_over_hertz",
-                   sim.state.max_overlap_ratio * 2 * r / peak);
+                   testing::Num(sim.state.max_overlap_ratio * 2 * r / peak));
     EXPECT_LE(sim.state.max_overlap_ratio * 2 * r, 1.01 * peak);
     EXPECT_GT(sim.state.max_overlap_ratio * 2 * r, 0.5 * peak);
     EXPECT_LE(MaxSpeed(sim.state), (wall ? 1.0 : 0.5) * v * 0.3);  // e = 0.18 / 0.08: well below
@@ -220,8 +220,8 @@ TEST(RealStiffness, SandwichedSmallSphereStaysWithinTheSeriesHertzBound) {
     peak_wall = std::max(peak_wall, 0.5 * d - sim.state.x[0].z());
     peak_pair = std::max(peak_pair, 0.5 * (d + big) - (sim.state.x[1] - sim.state.x[0]).norm());
   }
-  RecordProperty("pair_overlap_over_theory", peak_pair / pair_overlap);
-  RecordProperty("wall_overlap_over_theory", peak_wall / wall_overlap);
+  RecordProperty("pair_overlap_over_theory", testing::Num(peak_pair / pair_overlap));
+  RecordProperty("wall_overlap_over_theory", testing::Num(peak_wall / wall_overlap));
   EXPECT_NEAR(peak_pair, pair_overlap, 0.05 * pair_overlap);
   EXPECT_NEAR(peak_wall, wall_overlap, 0.05 * wall_overlap);
   EXPECT_GT(sim.state.v[1].z(), 0.0);  // rebounded
@@ -266,7 +266,8 @@ TEST_P(LowRestitution, NeverPullsNeverSticksAndRestsStably) {
     }
     ASSERT_TRUE(separated) << "stuck";
     const double approach = wall ? -sim.state.v[0].z() : sim.state.v[0].z() - sim.state.v[1].z();
-    RecordProperty(std::string(wall ? "wall" : "pair") + "_restitution", -approach / v);
+    RecordProperty(std::string(wall ? "wall" : "pair") + "_restitution",
+                   testing::Num(-approach / v));
     EXPECT_NEAR(-approach / v, e, std::max(0.03 * e, 1e-3));
   }
   // resting on the floor under gravity: Hertz's static overlap, no creep
@@ -371,7 +372,7 @@ TEST(InitialOverlap, RefusedWithTheOverlapOrReleasedAtABoundedSpeed) {
       sim.Run(1);
       fastest = std::max(fastest, (sim.state.v[1] - sim.state.v[0]).norm());
     }
-    RecordProperty("speed_over_bound_" + std::to_string(allowed), fastest / bound);
+    RecordProperty("speed_over_bound_" + std::to_string(allowed), testing::Num(fastest / bound));
     EXPECT_LE(fastest, 1.01 * bound);
     EXPECT_GT((sim.state.x[1] - sim.state.x[0]).norm(), d);  // released
   }
@@ -416,8 +417,8 @@ TEST(RestingPile, HeldForTenSecondsNeverGainsEnergyCreepsOrLeaks) {
   }
   // energy: a rise of 1e-9 of m g d of the smallest particle at most
   EXPECT_LE(worst_rise, 1e-9 * 2650 * std::numbers::pi / 6 * std::pow(0.002, 4) * kG);
-  RecordProperty("worst_rise_J", worst_rise);
-  RecordProperty("creep_m", creep);
+  RecordProperty("worst_rise_J", testing::Num(worst_rise));
+  RecordProperty("creep_m", testing::Num(creep));
   EXPECT_LT(creep, 1e-3 * d_min);
   EXPECT_EQ(OutsideBox(sim.state, width, depth, 0.01), 0);
 }
@@ -439,7 +440,7 @@ TEST(EnergyBalance, RunSummaryBalancesWithinTwoPercent) {
   const RunOutcome out = RunScene(scene, control);
   ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
   const auto& e = out.summary.energy();
-  RecordProperty("relative_error", e.relative_error());
+  RecordProperty("relative_error", testing::Num(e.relative_error()));
   EXPECT_LT(e.relative_error(), 0.02)
       << "injected " << e.injected() << " J, potential " << e.potential() << " J, damping "
       << e.dissipated_damping() << " J, friction " << e.dissipated_friction() << " J, rolling "

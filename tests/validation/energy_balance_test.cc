@@ -47,7 +47,7 @@ TEST(EnergyBalance, BouncingSphereLosesEverythingInTheNormalDashpot) {
     const int64_t steps = static_cast<int64_t>(std::ceil(0.5 / sim.model.numerics.time_step));
     sim.Run(steps);
     const auto b = MeasureBalance(sim);
-    RecordProperty("error_e" + std::to_string(e), b.error());
+    RecordProperty("error_e" + std::to_string(e), testing::Num(b.error()));
     EXPECT_NEAR(b.error(), 0.0, 0.01) << "e = " << e << ": input " << b.input << " J, now "
                                       << b.mechanical << " J, dissipated " << b.dissipated << " J";
     EXPECT_EQ(sim.state.energy.dissipated_friction, 0.0);
@@ -70,8 +70,9 @@ TEST(EnergyBalance, SlipPhaseLosesTwoSeventhsOfTheKineticEnergyToFriction) {
   EXPECT_NEAR(a.dissipated_friction + a.dissipated_damping, expected, 0.02 * expected)
       << "friction " << a.dissipated_friction << " J, damping " << a.dissipated_damping << " J";
   const auto b = MeasureBalance(sim);
-  RecordProperty("loss_over_theory", (a.dissipated_friction + a.dissipated_damping) / expected);
-  RecordProperty("error", b.error());
+  RecordProperty("loss_over_theory",
+                 testing::Num((a.dissipated_friction + a.dissipated_damping) / expected));
+  RecordProperty("error", testing::Num(b.error()));
   EXPECT_NEAR(b.error(), 0.0, 0.01) << "input " << b.input << " J, now " << b.mechanical
                                     << " J, dissipated " << b.dissipated << " J";
 }
@@ -91,8 +92,8 @@ TEST(EnergyBalance, RollingResistanceTakesTheRollingEnergy) {
   const double v = v0 / (1 + k * v0 / kRadius * sim.state.time);
   const double lost = 0.7 * SphereMass() * (v0 * v0 - v * v);
   const auto& a = sim.state.energy;
-  RecordProperty("rolling_loss_over_theory", a.dissipated_rolling / lost);
-  RecordProperty("error", MeasureBalance(sim).error());
+  RecordProperty("rolling_loss_over_theory", testing::Num(a.dissipated_rolling / lost));
+  RecordProperty("error", testing::Num(MeasureBalance(sim).error()));
   EXPECT_NEAR(a.dissipated_rolling, lost, 0.02 * lost)
       << "damping " << a.dissipated_damping << " J, friction " << a.dissipated_friction << " J";
   const auto b = MeasureBalance(sim);
@@ -121,7 +122,7 @@ TEST_P(ObliqueBalance, OneObliqueImpactBalances) {
   ASSERT_TRUE(touched);
   const auto b = MeasureBalance(sim);
   const auto& a = sim.state.energy;
-  RecordProperty("error", b.error());
+  RecordProperty("error", testing::Num(b.error()));
   EXPECT_NEAR(b.error(), 0.0, 0.01)
       << "input " << b.input << " J, now " << b.mechanical << " J, damping " << a.dissipated_damping
       << " J, friction " << a.dissipated_friction << " J";
@@ -160,7 +161,7 @@ TEST_P(PileBalance, SettlingPileBalances) {
   sim.Run(static_cast<int64_t>(std::llround(0.4 / sim.model.numerics.time_step)));
   const auto b = MeasureBalance(sim);
   const auto& a = sim.state.energy;
-  RecordProperty("error", b.error());
+  RecordProperty("error", testing::Num(b.error()));
   EXPECT_NEAR(b.error(), 0.0, 0.01)
       << "input " << b.input << " J, now " << b.mechanical << " J, damping " << a.dissipated_damping
       << " J, friction " << a.dissipated_friction << " J, rolling " << a.dissipated_rolling

@@ -5,11 +5,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <string>
 
 #include "step.h"
 #include "test_scenes.h"
 
 namespace segfill::testing {
+
+// A measured value for RecordProperty (which would round a double to an integer).
+inline std::string Num(double value) {
+  std::ostringstream out;
+  out.precision(6);
+  out << value;
+  return out.str();
+}
 
 struct Balance {
   double input = 0.0;       // J, initial + injected

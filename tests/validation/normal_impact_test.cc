@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "contact_laws.h"
+#include "energy_helpers.h"
 #include "test_scenes.h"
 
 namespace segfill {
@@ -61,8 +62,8 @@ TEST_P(AutomaticStepRestitution, ReboundsAtTheInputRestitution) {
   // velocity, is first-order in the step: -4 to -11 % with the automatic step
   // (impact_test.cc: within 2 % at t_c / 400). 12 % is the measured accuracy
   // of the automatic step, an open issue, not a target: docs/validation.md
-  RecordProperty("restitution", measured);
-  RecordProperty("time_step", sim.model.numerics.time_step);
+  RecordProperty("restitution", testing::Num(measured));
+  RecordProperty("time_step", testing::Num(sim.model.numerics.time_step));
   const double tolerance = e < 0.2 ? 0.12 : 0.03;
   EXPECT_NEAR(measured, e, tolerance * e) << "time step " << sim.model.numerics.time_step << " s";
   EXPECT_LE(measured, 1.0 + 1e-3);
@@ -135,10 +136,11 @@ TEST(UnequalSpheres, ElasticImpactMatchesHertzWithEffectiveMassAndRadius) {
   const double r_star = contact::EffectiveRadius(0.5 * kBig, 0.5 * kSmall);
   const double e_star = contact::EffectiveYoungsModulus(youngs, 0.25, youngs, 0.25);
   const double peak = contact::HertzPeakOverlap(m_star, e_star, r_star, kU);
-  RecordProperty("peak_overlap_ratio", m.peak_overlap / peak);
-  RecordProperty("peak_force_ratio", m.peak_force / contact::HertzForce(e_star, r_star, peak));
-  RecordProperty("duration_ratio",
-                 m.duration / contact::HertzContactDuration(m_star, e_star, r_star, kU));
+  RecordProperty("peak_overlap_ratio", testing::Num(m.peak_overlap / peak));
+  RecordProperty("peak_force_ratio",
+                 testing::Num(m.peak_force / contact::HertzForce(e_star, r_star, peak)));
+  RecordProperty("duration_ratio", testing::Num(m.duration / contact::HertzContactDuration(
+                                                                 m_star, e_star, r_star, kU)));
   EXPECT_NEAR(m.peak_overlap, peak, 0.02 * peak);
   const double force = contact::HertzForce(e_star, r_star, peak);
   EXPECT_NEAR(m.peak_force, force, 0.02 * force);
@@ -155,7 +157,7 @@ TEST(UnequalSpheres, DampedImpactConservesMomentumAtTheInputRestitution) {
     const UnequalImpact m = RunUnequal(e, 4.9e9, &m1, &m2);
     EXPECT_NEAR(m1 * m.v1 + m2 * m.v2, m1 * kU, 1e-9 * m1 * kU) << "e = " << e;
     EXPECT_NEAR((m.v2 - m.v1) / kU, e, 0.02 * e) << "e = " << e;
-    RecordProperty("restitution_" + std::to_string(e), (m.v2 - m.v1) / kU);
+    RecordProperty("restitution_" + std::to_string(e), testing::Num((m.v2 - m.v1) / kU));
   }
 }
 

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "energy_helpers.h"
 #include "test_scenes.h"
 
 namespace segfill {
@@ -90,12 +91,12 @@ TEST_P(ObliqueImpact, MatchesTheStickingOrSlidingLimitAndNeverGainsEnergy) {
   const double rebound_angle = std::atan2(r.v_t, r.v_n) * 180 / std::numbers::pi;
   SCOPED_TRACE(::testing::Message() << "theta " << GetParam() << " deg: e_t " << e_t << ", w' "
                                     << r.w << " rad/s, rebound angle " << rebound_angle << " deg");
-  RecordProperty("e_t", e_t);
-  RecordProperty("w_after", r.w);
-  RecordProperty("rebound_angle_deg", rebound_angle);
-  RecordProperty("e_t_sliding_theory", 1 - impulse / v_t);
-  RecordProperty("w_sliding_theory", 2.5 * impulse / kRadius);
-  RecordProperty("energy_ratio", r.energy_after / r.energy_before);
+  RecordProperty("e_t", testing::Num(e_t));
+  RecordProperty("w_after", testing::Num(r.w));
+  RecordProperty("rebound_angle_deg", testing::Num(rebound_angle));
+  RecordProperty("e_t_sliding_theory", testing::Num(1 - impulse / v_t));
+  RecordProperty("w_sliding_theory", testing::Num(2.5 * impulse / kRadius));
+  RecordProperty("energy_ratio", testing::Num(r.energy_after / r.energy_before));
   EXPECT_NEAR(r.v_n, kRestitution * v_n, 0.02 * kRestitution * v_n);
   // Coulomb bounds hold at every angle
   EXPECT_GE(e_t, 1 - impulse / v_t - 0.01);
@@ -133,8 +134,8 @@ TEST(SpinningImpact, BackspinIsConvertedByTheSlidingImpulse) {
   const Rebound r = Impact(0.0, v_n, w0);
   const double impulse = kFriction * (1 + kRestitution) * v_n;
   ASSERT_GT(w0 * kRadius, 3.5 * impulse);
-  RecordProperty("v_t", r.v_t);
-  RecordProperty("w_after", r.w);
+  RecordProperty("v_t", testing::Num(r.v_t));
+  RecordProperty("w_after", testing::Num(r.w));
   EXPECT_NEAR(r.v_t, impulse, 0.01 * impulse);
   EXPECT_NEAR(r.w, w0 - 2.5 * impulse / kRadius, 0.01 * 2.5 * impulse / kRadius);
   EXPECT_NEAR(r.v_n, kRestitution * v_n, 0.02 * kRestitution * v_n);
@@ -147,8 +148,8 @@ TEST(SpinningImpact, SlowSpinEndsNearTheRollingLimit) {
   const double v_n = 1.0, w0 = 40.0;
   const Rebound r = Impact(0.0, v_n, w0);
   ASSERT_LT(w0 * kRadius, 3.5 * kFriction * (1 + kRestitution) * v_n);
-  RecordProperty("v_t", r.v_t);
-  RecordProperty("v_t_rolling_limit", 2.0 / 7.0 * w0 * kRadius);
+  RecordProperty("v_t", testing::Num(r.v_t));
+  RecordProperty("v_t_rolling_limit", testing::Num(2.0 / 7.0 * w0 * kRadius));
   EXPECT_NEAR(r.v_t, 2.0 / 7.0 * w0 * kRadius, 0.3 * 2.0 / 7.0 * w0 * kRadius);
   EXPECT_LE(std::abs(r.v_t), kFriction * (1 + kRestitution) * v_n);
   EXPECT_LE(r.energy_after, r.energy_before);

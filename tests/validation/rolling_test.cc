@@ -14,6 +14,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "energy_helpers.h"
 #include "test_scenes.h"
 
 namespace segfill {
@@ -67,8 +68,8 @@ TEST(Rolling, WithoutRollingFrictionRollsOnAtFiveSeventhsOfTheSlidingSpeed) {
     const double slip = sim.state.v[0].x() - sim.state.w[0].y() * kRadius;
     if (slip_end < 0 && slip < 1e-3 * v0) slip_end = sim.state.time;
   }
-  RecordProperty("slip_end_over_theory", slip_end / t_slip);
-  RecordProperty("v_over_v0", sim.state.v[0].x() / v0);
+  RecordProperty("slip_end_over_theory", testing::Num(slip_end / t_slip));
+  RecordProperty("v_over_v0", testing::Num(sim.state.v[0].x() / v0));
   EXPECT_NEAR(slip_end, t_slip, 0.03 * t_slip);
   EXPECT_NEAR(sim.state.v[0].x(), 5.0 / 7.0 * v0, 0.005 * v0);
   EXPECT_NEAR(sim.state.w[0].y() * kRadius, 5.0 / 7.0 * v0, 0.005 * v0);
@@ -90,7 +91,8 @@ TEST(Rolling, PaperModelDeceleratesAsOneOverTimeAndNeverReverses) {
       ASSERT_GT(sim.state.w[0].y(), 0.0) << "spin reversed at t = " << sim.state.time;
     }
     const double expected = w0 / (1.0 + k * w0 * sim.state.time);
-    RecordProperty("w_over_theory_t" + std::to_string(t), sim.state.w[0].y() / expected);
+    RecordProperty("w_over_theory_t" + std::to_string(t),
+                   testing::Num(sim.state.w[0].y() / expected));
     EXPECT_NEAR(sim.state.w[0].y(), expected, 0.02 * expected) << "t = " << t;
     EXPECT_NEAR(sim.state.v[0].x(), expected * kRadius, 0.02 * expected * kRadius) << "t = " << t;
     EXPECT_LT(sim.state.w[0].y(), previous);
@@ -118,8 +120,8 @@ TEST(Rolling, EpsdModelStopsAtTheConstantDecelerationAndHolds) {
     ASSERT_GT(sim.state.w[0].y(), -1.05 * recoil) << "reversed at t = " << sim.state.time;
     if (stopped_at < 0 && sim.state.w[0].y() <= 0.0) stopped_at = sim.state.time;
   }
-  RecordProperty("stop_over_theory", stopped_at / t_stop);
-  RecordProperty("v_final", sim.state.v[0].x());
+  RecordProperty("stop_over_theory", testing::Num(stopped_at / t_stop));
+  RecordProperty("v_final", testing::Num(sim.state.v[0].x()));
   EXPECT_NEAR(stopped_at, t_stop, 0.03 * t_stop);
   EXPECT_LT(std::abs(sim.state.v[0].x()), 1e-3 * v0);
 }
