@@ -201,6 +201,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   sum.set_max_overlap_ratio(state.max_overlap_ratio);
   sum.set_neighbor_rebuilds(state.neighbor_rebuilds);
   sum.set_rayleigh_time(model.numerics.rayleigh_time);
+  sum.set_feed_blocked_time(state.feed_blocked_time);
+  sum.set_particles_unreleased(static_cast<int64_t>(model.feeder.column.size()) - state.next_feed);
   const EnergySnapshot e = MeasureEnergy(model, state);
   auto* balance = sum.mutable_energy();
   balance->set_kinetic(e.kinetic);

@@ -55,6 +55,8 @@ struct State {
   int64_t step = 0;
   double time = 0.0;               // s
   int64_t next_feed = 0;           // index into Model::feeder.column
+  double feed_clock = 0.0;         // s the chute column has moved (it waits while blocked)
+  double feed_blocked_time = 0.0;  // s of simulated time the outlet was blocked by the heap
   double rest_since = -1.0;        // s, start of the current at-rest period (-1: moving)
   double max_overlap_ratio = 0.0;  // largest overlap / smaller diameter seen
   int64_t neighbor_rebuilds = 0;

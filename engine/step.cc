@@ -398,6 +398,18 @@ double MechanicalEnergy(const Model& model, const State& s, size_t i) {
          0.5 / s.inv_inertia[i] * s.w[i].squaredNorm() - s.mass[i] * model.gravity.dot(s.x[i]);
 }
 
+// True when a chute particle about to be released at p would overlap a free
+// particle (only those within d_max of it in height can).
+bool OutletBlocked(const InitialParticle& p, double d_max, const State& s) {
+  const double r = 0.5 * p.diameter;
+  for (size_t j = 0; j < s.size(); ++j) {
+    if (std::abs(s.x[j].z() - p.position.z()) >= d_max) continue;
+    const double reach = r + s.radius[j];
+    if ((s.x[j] - p.position).squaredNorm() < reach * reach) return true;
+  }
+  return false;
+}
+
 void RebuildContacts(const Model& model, State* s, int threads, bool force_general) {
   ContactList fresh;
   HistoryKinds kinds;
@@ -462,17 +474,32 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
                        s.x[i].allFinite() ? "angular_velocity" : "position"};
   }
 
-  // feed: the column has moved to exit + (z0 - exit) - v t
+  // feed: the column moves down at the feed velocity while its outlet is
+  // free; a heap grown up to the exit blocks it (the column waits, as a real
+  // chute stops discharging), so no particle is released into another
   bool released = false;
   const Feeder& feeder = model.feeder;
-  while (s.next_feed < static_cast<int64_t>(feeder.column.size()) &&
-         feeder.release_time[static_cast<size_t>(s.next_feed)] <= s.time) {
-    InitialParticle p = feeder.column[static_cast<size_t>(s.next_feed)];
-    p.position.z() -= feeder.feed_velocity * s.time;
-    AppendParticle(p, model, static_cast<int64_t>(model.particles.size()) + s.next_feed, &s);
-    s.energy.injected += MechanicalEnergy(model, s, s.size() - 1);
-    ++s.next_feed;
-    released = true;
+  if (s.next_feed < static_cast<int64_t>(feeder.column.size())) {
+    const double clock = s.feed_clock + dt;
+    bool blocked = false;
+    while (s.next_feed < static_cast<int64_t>(feeder.column.size()) &&
+           feeder.release_time[static_cast<size_t>(s.next_feed)] <= clock) {
+      InitialParticle p = feeder.column[static_cast<size_t>(s.next_feed)];
+      p.position.z() -= feeder.feed_velocity * clock;
+      if (OutletBlocked(p, model.d_max, s)) {
+        blocked = true;
+        break;
+      }
+      AppendParticle(p, model, static_cast<int64_t>(model.particles.size()) + s.next_feed, &s);
+      s.energy.injected += MechanicalEnergy(model, s, s.size() - 1);
+      ++s.next_feed;
+      released = true;
+    }
+    if (blocked) {
+      s.feed_blocked_time += dt;
+    } else {
+      s.feed_clock = clock;
+    }
   }
 
   // neighbours

@@ -127,6 +127,20 @@ TEST(Runner, CheckpointOfAnotherSceneIsRefused) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Runner, HeapAtTheChuteExitBlocksTheFeedInsteadOfOverlapping) {
+  // a low chute exit over a narrow box: the heap reaches the outlet
+  v1::Scene scene = TinyFilling();
+  scene.mutable_container()->set_width(0.05);
+  scene.mutable_chute()->set_exit_height(0.03);
+  scene.mutable_numerics()->mutable_end()->set_max_time(1.5);
+  RunControl control;
+  control.threads = 2;
+  const RunOutcome out = RunScene(scene, control);
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  EXPECT_GT(out.summary.feed_blocked_time(), 0.0);
+  EXPECT_LT(out.summary.max_overlap_ratio(), 0.25);
+}
+
 TEST(Runner, CancelStopsTheRun) {
   std::atomic<bool> cancel{true};
   RunControl control;
