@@ -16,7 +16,7 @@ AccuracyPreset PresetValues(v1::Accuracy accuracy) {
       p.stiffness_scale = 1e-2;
       break;
     case v1::ACCURACY_FINE:
-      p.rayleigh_fraction = 0.1;
+      p.rayleigh_fraction = 0.2;
       p.stiffness_scale = 1e-1;
       break;
     default:
@@ -41,14 +41,16 @@ struct StudyRow {
 // bench/accuracy/to_cc.py out/results.json
 constexpr StudyRow kStudy[] = {
     // STUDY_ROWS_BEGIN
-    {0.1, 0.01, 0.00, 0.000, 0.043, 2, 2},    // glass-beads, ise-sand
-    {0.2, 0.01, 1.03, 0.114, 0.069, 3, 0},    // alumina, glass-beads, ise-sand
-    {0.35, 0.01, 1.03, 0.114, 0.069, 3, 1},   // alumina, glass-beads, ise-sand
-    {0.05, 0.001, 0.92, 0.188, 0.161, 3, 0},  // alumina, glass-beads, ise-sand
-    {0.1, 0.001, 1.00, 0.129, 0.108, 3, 0},   // alumina, glass-beads, ise-sand
-    {0.2, 0.001, 1.01, 0.186, 0.155, 3, 0},   // alumina, glass-beads, ise-sand
-    {0.35, 0.001, 1.01, 0.186, 0.155, 3, 0},  // alumina, glass-beads, ise-sand
-    // STUDY_ROWS_END
+    {0.35, 0.1, 0.00, 0.000, 0.019, 3, 3},    // alumina, glass-beads, ise-sand
+    {0.05, 0.01, 1.13, 0.162, 0.059, 3, 0},   // alumina, glass-beads, ise-sand
+    {0.1, 0.01, 1.32, 0.169, 0.046, 3, 0},    // alumina, glass-beads, ise-sand
+    {0.2, 0.01, 0.74, 0.178, 0.069, 3, 0},    // alumina, glass-beads, ise-sand
+    {0.35, 0.01, 0.74, 0.178, 0.069, 3, 0},   // alumina, glass-beads, ise-sand
+    {0.05, 0.001, 0.82, 0.174, 0.161, 3, 0},  // alumina, glass-beads, ise-sand
+    {0.1, 0.001, 1.28, 0.173, 0.108, 3, 0},   // alumina, glass-beads, ise-sand
+    {0.2, 0.001, 0.99, 0.173, 0.155, 3, 0},   // alumina, glass-beads, ise-sand
+    {0.35, 0.001, 0.99, 0.173, 0.155, 3, 0},  // alumina, glass-beads, ise-sand
+                                              // STUDY_ROWS_END
 };
 // std over seeds 1-3 at (0.2, 1/1000), mean over classes / indices and materials
 constexpr double kSeedNoiseIseg = 1.11;
