@@ -60,6 +60,8 @@ segfill::v1::Scene BedScene(const std::string& rolling = "paper", double frictio
                                                          : segfill::v1::ROLLING_PAPER);
   scene.mutable_rolling()->set_epsd_damping_ratio(0.3);
   scene.mutable_numerics()->set_time_step(1e-5);
+  // the settled bed's deepest contacts overlap slightly more than 1 %
+  scene.mutable_numerics()->set_max_initial_overlap(0.05);
   scene.mutable_numerics()->mutable_end()->set_max_time(1.0);
   return scene;
 }
@@ -155,7 +157,8 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double n = static_cast<double>(state.size());
   const long rss = PeakRssKib();
   int64_t contacts = 0;
@@ -166,11 +169,12 @@ int main(int argc, char** argv) {
     }
   }
   std::printf(
-      "rolling %s friction %g particles %.0f threads %d steps %d wall %.2f s particle_steps_per_s %.4g "
+      "rolling %s friction %g particles %.0f threads %d steps %d wall %.2f s particle_steps_per_s "
+      "%.4g "
       "peak_rss_per_particle_bytes %.0f (engine share %.0f) candidate_pairs_per_particle %.2f "
       "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g\n",
-      rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall, 1024.0 * static_cast<double>(rss) / n,
-      1024.0 * static_cast<double>(rss - rss_before) / n,
+      rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall,
+      1024.0 * static_cast<double>(rss) / n, 1024.0 * static_cast<double>(rss - rss_before) / n,
       static_cast<double>(state.contacts.partner.size()) / n, static_cast<double>(contacts) / n,
       static_cast<long long>(state.neighbor_rebuilds), segfill::MeanKineticEnergy(state));
   return 0;
