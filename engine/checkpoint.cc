@@ -105,8 +105,10 @@ bool WriteCheckpoint(const std::filesystem::path& path, const Model& model, cons
   w.PutString(SceneFingerprint(model));
   State& s = const_cast<State&>(state);
   VisitState(s, [&](auto& vec) { w.PutVector(vec); });
-  w.Put(s.step), w.Put(s.time), w.Put(s.next_feed), w.Put(s.feed_clock), w.Put(s.feed_blocked_time), w.Put(s.rest_since), w.Put(s.max_overlap_ratio);
-  w.Put(s.neighbor_rebuilds), w.Put(s.particle_steps), w.Put(s.next_snapshot_time), w.Put(s.snapshot_index), w.Put(s.energy);
+  w.Put(s.step), w.Put(s.time), w.Put(s.next_feed), w.Put(s.feed_clock), w.Put(s.feed_blocked_time),
+      w.Put(s.rest_since), w.Put(s.max_overlap_ratio);
+  w.Put(s.neighbor_rebuilds), w.Put(s.particle_steps), w.Put(s.next_snapshot_time),
+      w.Put(s.snapshot_index), w.Put(s.energy);
 
   const std::filesystem::path tmp = path.string() + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -160,8 +162,9 @@ bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State
   State s;
   bool ok = true;
   VisitState(s, [&](auto& vec) { ok = ok && r.GetVector(&vec); });
-  ok = ok && r.Get(&s.step) && r.Get(&s.time) && r.Get(&s.next_feed) && r.Get(&s.feed_clock) && r.Get(&s.feed_blocked_time) && r.Get(&s.rest_since) &&
-       r.Get(&s.max_overlap_ratio) && r.Get(&s.neighbor_rebuilds) && r.Get(&s.particle_steps) && r.Get(&s.next_snapshot_time) &&
+  ok = ok && r.Get(&s.step) && r.Get(&s.time) && r.Get(&s.next_feed) && r.Get(&s.feed_clock) &&
+       r.Get(&s.feed_blocked_time) && r.Get(&s.rest_since) && r.Get(&s.max_overlap_ratio) &&
+       r.Get(&s.neighbor_rebuilds) && r.Get(&s.particle_steps) && r.Get(&s.next_snapshot_time) &&
        r.Get(&s.snapshot_index) && r.Get(&s.energy) && r.AtEnd();
   if (!ok) {
     *error = path.string() + ": checkpoint is truncated or corrupt";

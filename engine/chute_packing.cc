@@ -18,13 +18,16 @@ PackingResult PackSpheres(const Vec3& lo, const Vec3& hi, std::vector<double> di
   const double cell = std::max(diameters[diameters.size() * 3 / 4], 1e-6);
   const Vec3 extent = hi - lo;
   int64_t dims[3];
-  for (int a = 0; a < 3; ++a) dims[a] = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(extent[a] / cell)));
+  for (int a = 0; a < 3; ++a)
+    dims[a] = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(extent[a] / cell)));
   std::vector<int32_t> head(static_cast<size_t>(dims[0] * dims[1] * dims[2]), -1);
   std::vector<int32_t> next_entry;
   std::vector<int32_t> entry_sphere;
   auto cell_range = [&](double c, double r, int a, int64_t* c0, int64_t* c1) {
-    *c0 = std::clamp<int64_t>(static_cast<int64_t>(std::floor((c - r - lo[a]) / cell)), 0, dims[a] - 1);
-    *c1 = std::clamp<int64_t>(static_cast<int64_t>(std::floor((c + r - lo[a]) / cell)), 0, dims[a] - 1);
+    *c0 = std::clamp<int64_t>(static_cast<int64_t>(std::floor((c - r - lo[a]) / cell)), 0,
+                              dims[a] - 1);
+    *c1 = std::clamp<int64_t>(static_cast<int64_t>(std::floor((c + r - lo[a]) / cell)), 0,
+                              dims[a] - 1);
   };
   auto for_cells = [&](const Vec3& p, double r, auto&& visit) {
     int64_t x0, x1, y0, y1, z0, z1;

@@ -13,7 +13,7 @@
 namespace segfill {
 
 struct PackingResult {
-  std::vector<Vec3> centres;     // m, in placement order (largest first)
+  std::vector<Vec3> centres;      // m, in placement order (largest first)
   std::vector<double> diameters;  // m
   double packing_fraction = 0.0;  // solid volume / box volume, as placed
   std::string error;              // set when a sphere found no free spot

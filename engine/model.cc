@@ -33,7 +33,8 @@ std::string Number(double v) {
   return out.str();
 }
 
-void AddPlane(Model* model, const Vec3& point, const Vec3& normal, int material, std::string label) {
+void AddPlane(Model* model, const Vec3& point, const Vec3& normal, int material,
+              std::string label) {
   WallPlane wall;
   wall.point = point;
   wall.normal = normal.normalized();
@@ -91,7 +92,8 @@ v1::Scene NormalizeScene(const v1::Scene& in) {
       r2->set_last(an->x_sections());
     }
   }
-  if (an->normalization() == v1::NORMALIZATION_UNSPECIFIED) an->set_normalization(v1::NORMALIZATION_ROW);
+  if (an->normalization() == v1::NORMALIZATION_UNSPECIFIED)
+    an->set_normalization(v1::NORMALIZATION_ROW);
   if (scene.has_container()) {
     if (!an->has_x_min()) an->set_x_min(0.0);
     if (!an->has_x_max()) an->set_x_max(scene.container().width());
@@ -127,10 +129,10 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
     const MaterialProperties& ma = model->materials[static_cast<size_t>(a)];
     const MaterialProperties& mb = model->materials[static_cast<size_t>(b)];
     PairCoefficients c;
-    c.youngs_star = contact::EffectiveYoungsModulus(ma.youngs_modulus, ma.poisson_ratio, mb.youngs_modulus,
-                                                    mb.poisson_ratio);
-    c.shear_star = contact::EffectiveShearModulus(ma.youngs_modulus, ma.poisson_ratio, mb.youngs_modulus,
-                                                  mb.poisson_ratio);
+    c.youngs_star = contact::EffectiveYoungsModulus(ma.youngs_modulus, ma.poisson_ratio,
+                                                    mb.youngs_modulus, mb.poisson_ratio);
+    c.shear_star = contact::EffectiveShearModulus(ma.youngs_modulus, ma.poisson_ratio,
+                                                  mb.youngs_modulus, mb.poisson_ratio);
     c.restitution = restitution;
     c.damping_prefactor = contact::PrefactorForRestitution(restitution);
     c.friction = friction;
@@ -142,7 +144,8 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
     if (particle_pair) model->pair_table[static_cast<size_t>(b) * nm + static_cast<size_t>(a)] = c;
   };
   for (const auto& p : scene.pairs()) {
-    fill_pair(index[p.material_a()], index[p.material_b()], p.restitution(), p.sliding_friction(), true);
+    fill_pair(index[p.material_a()], index[p.material_b()], p.restitution(), p.sliding_friction(),
+              true);
   }
   for (const auto& p : scene.wall_pairs()) {
     fill_pair(index[p.particle_material()], index[p.wall_material()], p.restitution(),
@@ -188,7 +191,8 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
       const auto& p = explicit_particles[i];
       const std::string f = "particles_csv row " + std::to_string(i - before + 1);
       if (!(p.diameter() > 0.0)) issues->push_back({f, "d must be > 0"});
-      if (!index.count(p.material())) issues->push_back({f, "unknown material '" + p.material() + "'"});
+      if (!index.count(p.material()))
+        issues->push_back({f, "unknown material '" + p.material() + "'"});
     }
     if (!issues->empty()) return false;
   }
@@ -221,7 +225,8 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
         SampleDiameters(sizes, ch.packing_fraction() * box_volume, ch.particle_count(), rng);
     PackingResult packing = PackSpheres(lo, hi, diameters, rng);
     if (!packing.error.empty()) {
-      issues->push_back({"chute.packing_fraction", "cannot pack " + Number(100 * ch.packing_fraction()) +
+      issues->push_back({"chute.packing_fraction", "cannot pack " +
+                                                       Number(100 * ch.packing_fraction()) +
                                                        " % at random: " + packing.error});
       return false;
     }
@@ -298,12 +303,13 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   }
   for (const auto& w : model->walls) bottom = std::min(bottom, w.point.z());
   const double fall = std::max(0.0, top - bottom);
-  n.max_impact_speed = num.has_max_impact_speed()
-                           ? num.max_impact_speed()
-                           : std::max(0.1, max_speed + std::sqrt(2.0 * model->gravity.norm() * fall));
-  const TimeStepLimits limits = ComputeTimeStepLimits(*model, particle_materials, wall_materials,
-                                                      model->d_min, n.max_impact_speed,
-                                                      num.rayleigh_fraction());
+  n.max_impact_speed =
+      num.has_max_impact_speed()
+          ? num.max_impact_speed()
+          : std::max(0.1, max_speed + std::sqrt(2.0 * model->gravity.norm() * fall));
+  const TimeStepLimits limits =
+      ComputeTimeStepLimits(*model, particle_materials, wall_materials, model->d_min,
+                            n.max_impact_speed, num.rayleigh_fraction());
   n.rayleigh_time = limits.rayleigh_time;
   n.stability_bound = limits.stability_bound;
   if (num.has_time_step()) {
@@ -320,11 +326,13 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   } else {
     n.time_step = limits.automatic;
   }
-  n.neighbor_skin = num.has_neighbor_skin() ? num.neighbor_skin()
-                                            : PresetValues(num.accuracy()).skin_fraction * model->d_min;
+  n.neighbor_skin = num.has_neighbor_skin()
+                        ? num.neighbor_skin()
+                        : PresetValues(num.accuracy()).skin_fraction * model->d_min;
   n.max_time = num.end().max_time();
-  n.rest_kinetic_energy = num.end().has_rest_kinetic_energy() ? num.end().rest_kinetic_energy()
-                                                              : 0.5 * rest_mass * kRestSpeed * kRestSpeed;
+  n.rest_kinetic_energy = num.end().has_rest_kinetic_energy()
+                              ? num.end().rest_kinetic_energy()
+                              : 0.5 * rest_mass * kRestSpeed * kRestSpeed;
   n.hold_time = num.end().hold_time();
   n.epsd_damping_ratio = scene.rolling().epsd_damping_ratio();
   n.snapshot_interval = scene.output().snapshot_interval();
@@ -334,7 +342,8 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
 
   // explicit particles may start overlapping only as little as a settled bed
   {
-    const double allowed = num.has_max_initial_overlap() ? num.max_initial_overlap() : kDefaultInitialOverlap;
+    const double allowed =
+        num.has_max_initial_overlap() ? num.max_initial_overlap() : kDefaultInitialOverlap;
     std::vector<Vec3> x;
     std::vector<double> r;
     for (const auto& p : model->particles) {
@@ -348,11 +357,12 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
         const auto j = static_cast<size_t>(list.partner[static_cast<size_t>(k)]);
         const double overlap = r[i] + r[j] - (x[j] - x[i]).norm();
         if (overlap > allowed * 2.0 * std::min(r[i], r[j]) + 1e-15) {
-          issues->push_back({"particles[" + std::to_string(i) + "]",
-                             "overlaps particles[" + std::to_string(j) + "] by " + Number(overlap) + " m (" +
-                                 Number(100 * overlap / (2 * std::min(r[i], r[j]))) +
-                                 " % of the smaller diameter, above numerics.max_initial_overlap = " +
-                                 Number(100 * allowed) + " %)"});
+          issues->push_back(
+              {"particles[" + std::to_string(i) + "]",
+               "overlaps particles[" + std::to_string(j) + "] by " + Number(overlap) + " m (" +
+                   Number(100 * overlap / (2 * std::min(r[i], r[j]))) +
+                   " % of the smaller diameter, above numerics.max_initial_overlap = " +
+                   Number(100 * allowed) + " %)"});
         }
       }
       for (int32_t k = list.wall_row[i]; k < list.wall_row[i + 1]; ++k) {

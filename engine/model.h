@@ -27,13 +27,13 @@ struct Effects {
 // Contact coefficients of one pair of materials (particle-particle or
 // particle-wall), derived once at compile time.
 struct PairCoefficients {
-  double youngs_star = 0.0;      // E*, Pa (stiffness scale applied)
-  double shear_star = 0.0;       // G*, Pa
-  double restitution = 1.0;      // -
+  double youngs_star = 0.0;        // E*, Pa (stiffness scale applied)
+  double shear_star = 0.0;         // G*, Pa
+  double restitution = 1.0;        // -
   double damping_prefactor = 0.0;  // c0 in eta = c0 sqrt(S m*), normal and tangential
-  double friction = 0.0;         // Coulomb coefficient
-  double alpha = 0.0;            // s^2, paper rolling: mu_rol = alpha w^2
-  double rolling_friction = 0.0;  // EPSD rolling coefficient
+  double friction = 0.0;           // Coulomb coefficient
+  double alpha = 0.0;              // s^2, paper rolling: mu_rol = alpha w^2
+  double rolling_friction = 0.0;   // EPSD rolling coefficient
 };
 
 struct MaterialProperties {
@@ -47,10 +47,10 @@ struct MaterialProperties {
 
 // An infinite plane wall: particles on the side of the unit normal.
 struct WallPlane {
-  Vec3 point = Vec3::Zero();   // m
+  Vec3 point = Vec3::Zero();    // m
   Vec3 normal = Vec3::UnitZ();  // unit
-  int material = 0;            // index into Model::materials
-  std::string label;           // e.g. "container.floor"
+  int material = 0;             // index into Model::materials
+  std::string label;            // e.g. "container.floor"
 };
 
 // A particle as it starts: explicit ones free at t = 0, chute ones released
@@ -67,22 +67,22 @@ struct Feeder {
   bool active = false;
   // packed column at t = 0, sorted by release time (lowest centre first)
   std::vector<InitialParticle> column;
-  std::vector<double> release_time;  // s, when each centre reaches exit_height
-  double exit_height = 0.0;          // m
-  double feed_velocity = 0.0;        // m/s, downward
-  double packing_fraction = 0.0;     // as achieved
+  std::vector<double> release_time;        // s, when each centre reaches exit_height
+  double exit_height = 0.0;                // m
+  double feed_velocity = 0.0;              // m/s, downward
+  double packing_fraction = 0.0;           // as achieved
   double x_min = 0, x_max = 0, y_max = 0;  // chute cross-section, m
 };
 
 struct Numerics {
-  double time_step = 0.0;          // s
-  double rayleigh_time = 0.0;      // s, smallest particle, scaled stiffness
-  double stability_bound = 0.0;    // s, largest stable step
-  double max_impact_speed = 0.0;   // m/s
-  double neighbor_skin = 0.0;      // m
-  double max_time = 0.0;           // s
+  double time_step = 0.0;            // s
+  double rayleigh_time = 0.0;        // s, smallest particle, scaled stiffness
+  double stability_bound = 0.0;      // s, largest stable step
+  double max_impact_speed = 0.0;     // m/s
+  double neighbor_skin = 0.0;        // m
+  double max_time = 0.0;             // s
   double rest_kinetic_energy = 0.0;  // J per particle
-  double hold_time = 0.0;          // s
+  double hold_time = 0.0;            // s
   double epsd_damping_ratio = 0.0;
   double snapshot_interval = 0.0;  // s, 0 = none
   bool write_vtk = false;

@@ -41,7 +41,8 @@ void ToCsr(size_t rows, const std::vector<std::pair<int32_t, int32_t>>& entries,
   for (size_t i = 0; i < rows; ++i) (*row)[i + 1] += (*row)[i];
   column->resize(entries.size());
   std::vector<int32_t> fill(row->begin(), row->end() - 1);
-  for (const auto& [key, value] : entries) (*column)[static_cast<size_t>(fill[static_cast<size_t>(key)]++)] = value;
+  for (const auto& [key, value] : entries)
+    (*column)[static_cast<size_t>(fill[static_cast<size_t>(key)]++)] = value;
   for (size_t i = 0; i < rows; ++i) {
     std::sort(column->begin() + (*row)[i], column->begin() + (*row)[i + 1]);
   }
@@ -79,7 +80,8 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   std::vector<double> level_r_max(static_cast<size_t>(levels), 0.0);
   std::vector<int64_t> level_count(static_cast<size_t>(levels), 0);
   for (size_t i = 0; i < n; ++i) {
-    const int l = std::min(levels - 1, static_cast<int>(std::floor(std::log2(radius[i] / r_min) + 1e-12)));
+    const int l =
+        std::min(levels - 1, static_cast<int>(std::floor(std::log2(radius[i] / r_min) + 1e-12)));
     level_of[i] = static_cast<int8_t>(l);
     level_r_max[static_cast<size_t>(l)] = std::max(level_r_max[static_cast<size_t>(l)], radius[i]);
     ++level_count[static_cast<size_t>(l)];
@@ -93,12 +95,16 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     if (level_count[ul] == 0) continue;
     g.cell = 2.0 * level_r_max[ul] + skin;
     // coarsen the grid when the particles span a huge box (a stray particle)
-    const int64_t cap = std::min<int64_t>(kMaxCellsPerLevel, std::max<int64_t>(64, 8 * level_count[ul]));
+    const int64_t cap =
+        std::min<int64_t>(kMaxCellsPerLevel, std::max<int64_t>(64, 8 * level_count[ul]));
     const double volume_cells = extent.x() * extent.y() * extent.z() / std::pow(g.cell, 3);
-    if (volume_cells > static_cast<double>(cap)) g.cell *= std::cbrt(volume_cells / static_cast<double>(cap)) * 1.01;
+    if (volume_cells > static_cast<double>(cap))
+      g.cell *= std::cbrt(volume_cells / static_cast<double>(cap)) * 1.01;
     for (int a = 0; a < 3; ++a) {
-      g.dims[static_cast<size_t>(a)] = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(extent[a] / g.cell)) + 1);
-      g.dims[static_cast<size_t>(a)] = std::min<int64_t>(g.dims[static_cast<size_t>(a)], kMaxCellsPerLevel);
+      g.dims[static_cast<size_t>(a)] =
+          std::max<int64_t>(1, static_cast<int64_t>(std::ceil(extent[a] / g.cell)) + 1);
+      g.dims[static_cast<size_t>(a)] =
+          std::min<int64_t>(g.dims[static_cast<size_t>(a)], kMaxCellsPerLevel);
     }
     const int64_t cells = g.dims[0] * g.dims[1] * g.dims[2];
     g.cell_start.assign(static_cast<size_t>(cells) + 1, 0);
@@ -110,7 +116,8 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
                   cz = g.Clamp(x[i].z(), lo.z(), 2);
     cell_of[i] = (cz * g.dims[1] + cy) * g.dims[0] + cx;
   }
-  for (size_t i = 0; i < n; ++i) ++grid[static_cast<size_t>(level_of[i])].cell_start[static_cast<size_t>(cell_of[i]) + 1];
+  for (size_t i = 0; i < n; ++i)
+    ++grid[static_cast<size_t>(level_of[i])].cell_start[static_cast<size_t>(cell_of[i]) + 1];
   for (auto& g : grid) {
     for (size_t c = 1; c < g.cell_start.size(); ++c) g.cell_start[c] += g.cell_start[c - 1];
     g.members.resize(g.cell_start.empty() ? 0 : static_cast<size_t>(g.cell_start.back()));
@@ -123,7 +130,8 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     }
     for (size_t i = 0; i < n; ++i) {
       auto& slot = fill[static_cast<size_t>(level_of[i])][static_cast<size_t>(cell_of[i])];
-      grid[static_cast<size_t>(level_of[i])].members[static_cast<size_t>(slot++)] = static_cast<int32_t>(i);
+      grid[static_cast<size_t>(level_of[i])].members[static_cast<size_t>(slot++)] =
+          static_cast<int32_t>(i);
     }
   }
 
@@ -140,7 +148,8 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
           const int64_t base = (z * g.dims[1] + y) * g.dims[0];
           const int64_t c0 = base + std::max<int64_t>(0, cx - 1);
           const int64_t c1 = base + std::min(g.dims[0] - 1, cx + 1);
-          for (int32_t m = g.cell_start[static_cast<size_t>(c0)]; m < g.cell_start[static_cast<size_t>(c1) + 1]; ++m) {
+          for (int32_t m = g.cell_start[static_cast<size_t>(c0)];
+               m < g.cell_start[static_cast<size_t>(c1) + 1]; ++m) {
             const auto j = static_cast<size_t>(g.members[static_cast<size_t>(m)]);
             if (l == own && j <= i) continue;
             const double reach = radius[i] + radius[j] + skin;
@@ -171,7 +180,8 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
 
   // transposed index: pairs by partner, ascending pair order
   std::vector<std::pair<int32_t, int32_t>> by_partner(list->partner.size());
-  for (size_t k = 0; k < list->partner.size(); ++k) by_partner[k] = {list->partner[k], static_cast<int32_t>(k)};
+  for (size_t k = 0; k < list->partner.size(); ++k)
+    by_partner[k] = {list->partner[k], static_cast<int32_t>(k)};
   ToCsr(n, by_partner, &list->partner_row, &list->partner_pair);
 
   // wall candidates
@@ -186,7 +196,8 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   ToCsr(n, wall_found, &list->wall_row, &list->wall);
   list->degree.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    list->degree[i] = (list->row[i + 1] - list->row[i]) + (list->partner_row[i + 1] - list->partner_row[i]) +
+    list->degree[i] = (list->row[i + 1] - list->row[i]) +
+                      (list->partner_row[i + 1] - list->partner_row[i]) +
                       (list->wall_row[i + 1] - list->wall_row[i]);
   }
   ZeroHistory(kinds, list);
@@ -205,8 +216,11 @@ void CarryRows(const std::vector<int32_t>& old_row, const std::vector<int32_t>& 
   for (size_t i = 0; i + 1 < rows; ++i) {
     int32_t o = old_row[i];
     for (int32_t k = new_row[i]; k < new_row[i + 1]; ++k) {
-      while (o < old_row[i + 1] && old_key[static_cast<size_t>(o)] < new_key[static_cast<size_t>(k)]) ++o;
-      if (o < old_row[i + 1] && old_key[static_cast<size_t>(o)] == new_key[static_cast<size_t>(k)]) {
+      while (o < old_row[i + 1] &&
+             old_key[static_cast<size_t>(o)] < new_key[static_cast<size_t>(k)])
+        ++o;
+      if (o < old_row[i + 1] &&
+          old_key[static_cast<size_t>(o)] == new_key[static_cast<size_t>(k)]) {
         if (copy_a) (*new_a)[static_cast<size_t>(k)] = old_a[static_cast<size_t>(o)];
         if (copy_b) (*new_b)[static_cast<size_t>(k)] = old_b[static_cast<size_t>(o)];
       }

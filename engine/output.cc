@@ -25,8 +25,9 @@ std::string BedCsv(const std::vector<BedRecord>& bed) {
   std::string out = "id,x,y,z,vx,vy,vz,wx,wy,wz,d,material\n";
   char line[512];
   for (const BedRecord& p : bed) {
-    std::snprintf(line, sizeof line, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,",
-                  static_cast<long long>(p.id), p.x, p.y, p.z, p.vx, p.vy, p.vz, p.wx, p.wy, p.wz, p.d);
+    std::snprintf(
+        line, sizeof line, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,",
+        static_cast<long long>(p.id), p.x, p.y, p.z, p.vx, p.vy, p.vz, p.wx, p.wy, p.wz, p.d);
     out += line;
     out += p.material;
     out += '\n';
@@ -106,11 +107,13 @@ std::string StateVtp(const Model& model, const State& s, const std::vector<doubl
 }
 
 std::string PvdCollection(const std::vector<std::pair<double, std::string>>& entries) {
-  std::string out = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+  std::string out =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
   char buf[64];
   for (const auto& [time, file] : entries) {
     std::snprintf(buf, sizeof buf, "%.9g", time);
-    out += "    <DataSet timestep=\"" + std::string(buf) + "\" part=\"0\" file=\"" + file + "\"/>\n";
+    out +=
+        "    <DataSet timestep=\"" + std::string(buf) + "\" part=\"0\" file=\"" + file + "\"/>\n";
   }
   out += "  </Collection>\n</VTKFile>\n";
   return out;

@@ -22,7 +22,8 @@ std::string BedCsv(const std::vector<BedRecord>& bed);
 
 // The particles of a state as one VTK PolyData document; class_edges (m)
 // give the size_class point array (1-based, 0 outside every class).
-std::string StateVtp(const Model& model, const State& state, const std::vector<double>& class_edges);
+std::string StateVtp(const Model& model, const State& state,
+                     const std::vector<double>& class_edges);
 
 // A ParaView collection of (time s, file name) entries.
 std::string PvdCollection(const std::vector<std::pair<double, std::string>>& entries);

@@ -10,8 +10,8 @@ namespace {
 // F = delta^(3/2) and eta = c0 sqrt(S_n) = c0 sqrt(1.5) delta^(1/4).
 double Acceleration(double prefactor, double overlap, double rate) {
   if (overlap <= 0.0) return 0.0;
-  const double force =
-      overlap * std::sqrt(overlap) + prefactor * std::sqrt(1.5) * std::sqrt(std::sqrt(overlap)) * rate;
+  const double force = overlap * std::sqrt(overlap) +
+                       prefactor * std::sqrt(1.5) * std::sqrt(std::sqrt(overlap)) * rate;
   return force > 0.0 ? -force : 0.0;
 }
 

@@ -42,7 +42,8 @@ RunOutcome Failure(std::string code, std::string message, int64_t step = 0, int6
 double ExpectedDuration(const Model& model) {
   if (!model.feeder.active) return model.numerics.max_time;
   const double feed = model.feeder.release_time.empty() ? 0.0 : model.feeder.release_time.back();
-  const double fall = std::sqrt(2.0 * model.feeder.exit_height / std::max(model.gravity.norm(), 1e-9));
+  const double fall =
+      std::sqrt(2.0 * model.feeder.exit_height / std::max(model.gravity.norm(), 1e-9));
   return std::min(model.numerics.max_time, feed + fall + 0.5);
 }
 
@@ -65,9 +66,9 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     out.normalized_scene = NormalizeScene(scene);
     return out;
   }
-  const int threads = control.threads > 0            ? control.threads
-                      : model.numerics.threads > 0   ? model.numerics.threads
-                                                     : omp_get_num_procs();
+  const int threads = control.threads > 0          ? control.threads
+                      : model.numerics.threads > 0 ? model.numerics.threads
+                                                   : omp_get_num_procs();
   State state;
   Workspace ws;
   ws.threads = threads;
@@ -150,7 +151,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     if (Seconds(now - last_poll) < 0.05) continue;
     last_poll = now;
     if (control.on_progress && Seconds(now - last_progress) >= control.progress_interval_s) {
-      const double rate = static_cast<double>(state.step - steps_at_progress) / Seconds(now - last_progress);
+      const double rate =
+          static_cast<double>(state.step - steps_at_progress) / Seconds(now - last_progress);
       progress(rate);
       last_progress = now;
       steps_at_progress = state.step;
@@ -159,7 +161,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     const bool periodic = control.checkpoint_interval_s > 0.0 &&
                           Seconds(now - last_checkpoint) >= control.checkpoint_interval_s;
     if (requested || periodic) {
-      if (!write_checkpoint()) return Failure("io", "cannot write checkpoint " + control.checkpoint_path.string());
+      if (!write_checkpoint())
+        return Failure("io", "cannot write checkpoint " + control.checkpoint_path.string());
       last_checkpoint = now;
       if (requested) {
         control.checkpoint_request->store(false);

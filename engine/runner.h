@@ -17,8 +17,8 @@ namespace segfill {
 
 // Progress of a run, reported at most every RunControl::progress_interval_s.
 struct Progress {
-  double fraction = 0.0;          // -, of the expected simulated time
-  double simulated_time = 0.0;    // s
+  double fraction = 0.0;        // -, of the expected simulated time
+  double simulated_time = 0.0;  // s
   int64_t step = 0;
   int64_t particles_released = 0;
   int64_t particles_total = 0;
@@ -64,13 +64,13 @@ struct BedRecord {
 
 struct RunOutcome {
   RunStatus status = RunStatus::kFailed;
-  v1::RunError error;          // set when kFailed
-  v1::RunSummary summary;      // set when kCompleted
+  v1::RunError error;           // set when kFailed
+  v1::RunSummary summary;       // set when kCompleted
   v1::Segregation segregation;  // set when kCompleted
-  std::vector<BedRecord> bed;  // final particles (kCompleted)
-  v1::Scene normalized_scene;  // the scene with every default filled in
-  std::string final_vtp;       // the final bed as .vtp when output.write_vtk
-  bool resumed = false;        // started from a checkpoint
+  std::vector<BedRecord> bed;   // final particles (kCompleted)
+  v1::Scene normalized_scene;   // the scene with every default filled in
+  std::string final_vtp;        // the final bed as .vtp when output.write_vtk
+  bool resumed = false;         // started from a checkpoint
 };
 
 // Runs the scene. Never throws for bad input: an invalid scene returns

@@ -25,8 +25,8 @@ double MeanSphereVolume(const LogNormalSizes& sizes);
 
 // Draws diameters from rng until their total sphere volume reaches
 // solid_volume (m^3), or exactly count diameters when count > 0.
-std::vector<double> SampleDiameters(const LogNormalSizes& sizes, double solid_volume,
-                                    int64_t count, std::mt19937_64& rng);
+std::vector<double> SampleDiameters(const LogNormalSizes& sizes, double solid_volume, int64_t count,
+                                    std::mt19937_64& rng);
 
 // Standard normal CDF and its inverse (Acklam's rational fit plus one Newton
 // step, |error| < 1e-12).

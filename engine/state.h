@@ -14,10 +14,10 @@ namespace segfill {
 // partners of particle i are partner[row[i] .. row[i+1]) in ascending order.
 // Wall candidates likewise, one entry per (particle, wall) pair.
 struct ContactList {
-  std::vector<int32_t> row;       // size n + 1
-  std::vector<int32_t> partner;   // particle j > i
-  std::vector<Vec3> tangential;   // Mindlin spring displacement, m (friction)
-  std::vector<Vec3> rolling;      // EPSD spring moment, N m (EPSD only)
+  std::vector<int32_t> row;      // size n + 1
+  std::vector<int32_t> partner;  // particle j > i
+  std::vector<Vec3> tangential;  // Mindlin spring displacement, m (friction)
+  std::vector<Vec3> rolling;     // EPSD spring moment, N m (EPSD only)
   // transposed index: the pairs in which particle j is the partner, in
   // ascending pair order, so forces gather in a fixed order
   std::vector<int32_t> partner_row;
@@ -43,7 +43,7 @@ struct EnergyAccounts {
 
 struct State {
   // particles, in the order they became free
-  std::vector<Vec3> x, v, w;  // m, m/s, rad/s
+  std::vector<Vec3> x, v, w;        // m, m/s, rad/s
   std::vector<Vec3> force, torque;  // N, N m, from the last force computation
   std::vector<double> radius, mass, inv_mass, inv_inertia;  // m, kg, 1/kg, 1/(kg m^2)
   std::vector<int32_t> material;
@@ -60,7 +60,7 @@ struct State {
   double rest_since = -1.0;        // s, start of the current at-rest period (-1: moving)
   double max_overlap_ratio = 0.0;  // largest overlap / smaller diameter seen
   int64_t neighbor_rebuilds = 0;
-  double particle_steps = 0.0;     // sum over steps of the free particles
+  double particle_steps = 0.0;      // sum over steps of the free particles
   double next_snapshot_time = 0.0;  // s
   int32_t snapshot_index = 0;
   EnergyAccounts energy;

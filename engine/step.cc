@@ -32,14 +32,14 @@ struct Dissipation {
 
 // The geometry and kinematics of one contact, from body i's side.
 struct ContactInput {
-  Vec3 normal;            // unit, from i towards j (or the wall)
-  double overlap;         // m, > 0
-  Vec3 v_rel;             // v_i - v_j (centres), m/s
-  Vec3 v_spin;            // tangential contact-point velocity from spin, m/s (friction)
-  Vec3 w_rel;             // w_i - w_j, rad/s
-  double r_star;          // m
-  double m_star;          // kg
-  double r_roll;          // m, arm of the paper's rolling moment
+  Vec3 normal;             // unit, from i towards j (or the wall)
+  double overlap;          // m, > 0
+  Vec3 v_rel;              // v_i - v_j (centres), m/s
+  Vec3 v_spin;             // tangential contact-point velocity from spin, m/s (friction)
+  Vec3 w_rel;              // w_i - w_j, rad/s
+  double r_star;           // m
+  double m_star;           // kg
+  double r_roll;           // m, arm of the paper's rolling moment
   double inv_inertia_sum;  // 1/I_i + 1/I_j, 1/(kg m^2)
   double limit_share;      // 1 / contacts of the busier body: the limiter's share
   double arm_inertia;      // r_i / I_i - r_j / I_j: spin change per unit n x F_t, 1/(kg m)
@@ -63,9 +63,9 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
   ContactOutput out;
   const Vec3& n = in.normal;
   const double sqrt_rd = std::sqrt(in.r_star * in.overlap);
-  const double s_n = 2.0 * c.youngs_star * sqrt_rd;   // N/m
+  const double s_n = 2.0 * c.youngs_star * sqrt_rd;       // N/m
   const double f_elastic = 2.0 / 3.0 * s_n * in.overlap;  // (4/3) E* sqrt(R*) delta^1.5
-  const double v_n = in.v_rel.dot(n);                   // approach speed, m/s
+  const double v_n = in.v_rel.dot(n);                     // approach speed, m/s
   const double eta_n = c.damping_prefactor * std::sqrt(s_n * in.m_star);
   const double f_n = std::max(0.0, f_elastic + eta_n * v_n);
   out.force = -f_n * n;
@@ -132,9 +132,11 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
         const double projected2 = rolling_spring.squaredNorm();
         if (projected2 > 0.0) rolling_spring *= std::sqrt(length2 / projected2);
       }
-      const double k_r = 2.25 * s_n * c.rolling_friction * c.rolling_friction * in.r_star * in.r_star;
+      const double k_r =
+          2.25 * s_n * c.rolling_friction * c.rolling_friction * in.r_star * in.r_star;
       const double k_r_before = k_r * sqrt_rd_before / sqrt_rd;
-      const double stored_before = k_r_before > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r_before : 0.0;
+      const double stored_before =
+          k_r_before > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r_before : 0.0;
       rolling_spring -= k_r * dt * w_r;
       const double m_max = c.rolling_friction * in.r_star * f_n;
       const double m2 = rolling_spring.squaredNorm();
@@ -145,7 +147,8 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
         const double eta_r = 2.0 * epsd_damping * std::sqrt(in.rolling_inertia * k_r);
         out.rolling = rolling_spring - eta_r * w_r;
       }
-      work.rolling_stored = (k_r > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r : 0.0) - stored_before;
+      work.rolling_stored =
+          (k_r > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r : 0.0) - stored_before;
     }
     work.rolling = out.rolling;
   }
@@ -301,11 +304,14 @@ using ForceStage = void (*)(const Model&, State&, Workspace&);
 ForceStage SelectForceStage(const Effects& e) {
   switch (e.rolling) {
     case RollingKind::kNone:
-      return e.friction ? &ComputeForces<true, RollingKind::kNone> : &ComputeForces<false, RollingKind::kNone>;
+      return e.friction ? &ComputeForces<true, RollingKind::kNone>
+                        : &ComputeForces<false, RollingKind::kNone>;
     case RollingKind::kPaper:
-      return e.friction ? &ComputeForces<true, RollingKind::kPaper> : &ComputeForces<false, RollingKind::kPaper>;
+      return e.friction ? &ComputeForces<true, RollingKind::kPaper>
+                        : &ComputeForces<false, RollingKind::kPaper>;
     case RollingKind::kEpsd:
-      return e.friction ? &ComputeForces<true, RollingKind::kEpsd> : &ComputeForces<false, RollingKind::kEpsd>;
+      return e.friction ? &ComputeForces<true, RollingKind::kEpsd>
+                        : &ComputeForces<false, RollingKind::kEpsd>;
   }
   return nullptr;
 }
@@ -314,7 +320,8 @@ Effects EffectiveEffects(const Model& model, const Workspace& ws) {
   if (!ws.force_general) return model.effects;
   Effects all;
   all.friction = true;
-  all.rolling = model.effects.rolling == RollingKind::kNone ? RollingKind::kPaper : model.effects.rolling;
+  all.rolling =
+      model.effects.rolling == RollingKind::kNone ? RollingKind::kPaper : model.effects.rolling;
   return all;
 }
 
@@ -394,8 +401,8 @@ void AppendParticle(const InitialParticle& p, const Model& model, int64_t id, St
 }
 
 double MechanicalEnergy(const Model& model, const State& s, size_t i) {
-  return 0.5 * s.mass[i] * s.v[i].squaredNorm() +
-         0.5 / s.inv_inertia[i] * s.w[i].squaredNorm() - s.mass[i] * model.gravity.dot(s.x[i]);
+  return 0.5 * s.mass[i] * s.v[i].squaredNorm() + 0.5 / s.inv_inertia[i] * s.w[i].squaredNorm() -
+         s.mass[i] * model.gravity.dot(s.x[i]);
 }
 
 // True when a chute particle about to be released at p would overlap a free
@@ -429,7 +436,8 @@ double DeterministicSum(const std::vector<double>& values) {
   double total = 0.0;
   for (size_t b = 0; b < BlockCount(values.size()); ++b) {
     double block = 0.0;
-    for (size_t i = b * kBlock; i < std::min(values.size(), (b + 1) * kBlock); ++i) block += values[i];
+    for (size_t i = b * kBlock; i < std::min(values.size(), (b + 1) * kBlock); ++i)
+      block += values[i];
     total += block;
   }
   return total;
@@ -459,7 +467,10 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   // kick and drift
   double max_moved2 = 0.0;
   int64_t bad = std::numeric_limits<int64_t>::max();
-#pragma omp parallel for schedule(static) num_threads(ws->threads) reduction(max : max_moved2) reduction(min : bad)
+#pragma omp parallel for schedule(static) num_threads(ws->threads) reduction(max           \
+                                                                             : max_moved2) \
+    reduction(min                                                                          \
+              : bad)
   for (size_t i = 0; i < n; ++i) {
     s.v[i] += 0.5 * dt * s.inv_mass[i] * s.force[i];
     if (rotation) s.w[i] += 0.5 * dt * s.inv_inertia[i] * s.torque[i];
@@ -503,7 +514,8 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   }
 
   // neighbours
-  if (released || max_moved2 > half_skin2) RebuildContacts(model, &s, ws->threads, ws->force_general);
+  if (released || max_moved2 > half_skin2)
+    RebuildContacts(model, &s, ws->threads, ws->force_general);
 
   // forces and the closing kick
   ComputeAllForces(model, s, *ws);
@@ -538,14 +550,16 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
         }
       }
       for (int32_t kk = s.contacts.wall_row[i]; kk < s.contacts.wall_row[i + 1]; ++kk) {
-        const WallPlane& wall = model.walls[static_cast<size_t>(s.contacts.wall[static_cast<size_t>(kk)])];
+        const WallPlane& wall =
+            model.walls[static_cast<size_t>(s.contacts.wall[static_cast<size_t>(kk)])];
         const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
         if (overlap > 0.5 * s.radius[i]) {
           return HealthError{"overlap",
-                             "particle " + std::to_string(s.id[i]) + " overlaps wall " + wall.label +
-                                 " by " + std::to_string(overlap) + " m, beyond half its radius (" +
-                                 std::to_string(s.radius[i]) + " m), at t = " + std::to_string(s.time) +
-                                 " s moving at " + std::to_string(s.v[i].norm()) + " m/s",
+                             "particle " + std::to_string(s.id[i]) + " overlaps wall " +
+                                 wall.label + " by " + std::to_string(overlap) +
+                                 " m, beyond half its radius (" + std::to_string(s.radius[i]) +
+                                 " m), at t = " + std::to_string(s.time) + " s moving at " +
+                                 std::to_string(s.v[i].norm()) + " m/s",
                              s.step, s.id[i], "overlap"};
         }
       }
@@ -557,7 +571,8 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
 EnergySnapshot MeasureEnergy(const Model& model, const State& s) {
   EnergySnapshot e;
   for (size_t i = 0; i < s.size(); ++i) {
-    e.kinetic += 0.5 * s.mass[i] * s.v[i].squaredNorm() + 0.5 / s.inv_inertia[i] * s.w[i].squaredNorm();
+    e.kinetic +=
+        0.5 * s.mass[i] * s.v[i].squaredNorm() + 0.5 / s.inv_inertia[i] * s.w[i].squaredNorm();
     e.potential -= s.mass[i] * model.gravity.dot(s.x[i]);
   }
   const ContactList& cl = s.contacts;
@@ -600,7 +615,8 @@ double MeanKineticEnergy(const State& s) {
   if (s.size() == 0) return 0.0;
   std::vector<double> kinetic(s.size());
   for (size_t i = 0; i < s.size(); ++i) {
-    kinetic[i] = 0.5 * s.mass[i] * s.v[i].squaredNorm() + 0.5 / s.inv_inertia[i] * s.w[i].squaredNorm();
+    kinetic[i] =
+        0.5 * s.mass[i] * s.v[i].squaredNorm() + 0.5 / s.inv_inertia[i] * s.w[i].squaredNorm();
   }
   return DeterministicSum(kinetic) / static_cast<double>(s.size());
 }

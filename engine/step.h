@@ -42,14 +42,14 @@ struct ContactWork {
 
 // Per-pair results of the force stage; transient, not part of State.
 struct Workspace {
-  std::vector<Vec3> pair_force;    // N, on the first particle of the pair
-  std::vector<Vec3> pair_tangent;  // n x F_t, N (torque per unit arm)
-  std::vector<Vec3> pair_rolling;  // rolling moment on the first particle, N m
-  std::vector<double> pair_dissipation;  // J this step
+  std::vector<Vec3> pair_force;              // N, on the first particle of the pair
+  std::vector<Vec3> pair_tangent;            // n x F_t, N (torque per unit arm)
+  std::vector<Vec3> pair_rolling;            // rolling moment on the first particle, N m
+  std::vector<double> pair_dissipation;      // J this step
   std::vector<double> particle_dissipation;  // J this step, wall contacts + gathered
   std::vector<double> dissipation_by_kind;   // unused scratch
-  std::vector<ContactWork> pair_work;  // per pair candidate
-  std::vector<ContactWork> wall_work;  // per wall candidate
+  std::vector<ContactWork> pair_work;        // per pair candidate
+  std::vector<ContactWork> wall_work;        // per wall candidate
   int threads = 1;
   // testing: run the general (all effects) force stage regardless of Effects
   bool force_general = false;
@@ -65,9 +65,9 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
 
 // Energy of the current state, J.
 struct EnergySnapshot {
-  double kinetic = 0.0;      // translational + rotational
-  double potential = 0.0;    // -m g.x, relative to the origin
-  double elastic = 0.0;      // Hertz + tangential springs
+  double kinetic = 0.0;    // translational + rotational
+  double potential = 0.0;  // -m g.x, relative to the origin
+  double elastic = 0.0;    // Hertz + tangential springs
 };
 EnergySnapshot MeasureEnergy(const Model& model, const State& state);
 

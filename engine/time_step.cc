@@ -24,7 +24,8 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
     const PairCoefficients& c = model.Pair(a, b);
     const double t_c = contact::HertzContactDuration(m_star, c.youngs_star, r_star, v);
     const double peak = contact::HertzPeakOverlap(m_star, c.youngs_star, r_star, v);
-    const double omega = std::sqrt(contact::HertzNormalStiffness(c.youngs_star, r_star, peak) / m_star);
+    const double omega =
+        std::sqrt(contact::HertzNormalStiffness(c.youngs_star, r_star, peak) / m_star);
     // damped oscillator under velocity Verlet: dt < 2/omega (sqrt(1 + z^2) - z), z = c0 / 2
     const double zeta = 0.5 * c.damping_prefactor;
     const double bound = 2.0 / omega * (std::sqrt(1.0 + zeta * zeta) - zeta);
@@ -34,11 +35,12 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
   for (int a : particle_materials) {
     const MaterialProperties& m = model.materials[static_cast<size_t>(a)];
     limits.rayleigh_time =
-        std::min(limits.rayleigh_time, contact::RayleighTime(r, m.density, m.youngs_modulus, m.poisson_ratio));
+        std::min(limits.rayleigh_time,
+                 contact::RayleighTime(r, m.density, m.youngs_modulus, m.poisson_ratio));
     const double mass = m.density * std::numbers::pi / 6.0 * d_min * d_min * d_min;
     for (int b : particle_materials) {
-      const double mass_b = model.materials[static_cast<size_t>(b)].density * std::numbers::pi / 6.0 *
-                            d_min * d_min * d_min;
+      const double mass_b = model.materials[static_cast<size_t>(b)].density * std::numbers::pi /
+                            6.0 * d_min * d_min * d_min;
       impact(a, b, 0.5 * r, mass * mass_b / (mass + mass_b));
     }
     for (int b : wall_materials) impact(a, b, r, mass);

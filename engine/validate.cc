@@ -23,7 +23,9 @@ std::string Index(const std::string& list, int i) { return list + "[" + std::to_
 class Checker {
  public:
   explicit Checker(std::vector<SceneIssue>* issues) : issues_(issues) {}
-  void Add(const std::string& field, const std::string& reason) { issues_->push_back({field, reason}); }
+  void Add(const std::string& field, const std::string& reason) {
+    issues_->push_back({field, reason});
+  }
   bool Finite(const std::string& field, double v) {
     if (std::isfinite(v)) return true;
     Add(field, "must be a finite number");
@@ -35,12 +37,13 @@ class Checker {
   void NonNegative(const std::string& field, double v) {
     if (Finite(field, v) && v < 0.0) Add(field, "must be >= 0 (got " + Number(v) + ")");
   }
-  void InRange(const std::string& field, double v, double lo, double hi, bool lo_open, bool hi_open) {
+  void InRange(const std::string& field, double v, double lo, double hi, bool lo_open,
+               bool hi_open) {
     if (!Finite(field, v)) return;
     const bool ok = (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
     if (!ok) {
-      Add(field, std::string("must be in ") + (lo_open ? "(" : "[") + Number(lo) + ", " + Number(hi) +
-                     (hi_open ? ")" : "]") + " (got " + Number(v) + ")");
+      Add(field, std::string("must be in ") + (lo_open ? "(" : "[") + Number(lo) + ", " +
+                     Number(hi) + (hi_open ? ")" : "]") + " (got " + Number(v) + ")");
     }
   }
   void Vector(const std::string& field, const v1::Vec3& v) {
@@ -115,7 +118,8 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
     known(f + ".wall_material", p.wall_material());
     CheckRestitutionAndFriction(check, f, p.restitution(), p.sliding_friction());
     if (!wall_pairs_seen.insert({p.particle_material(), p.wall_material()}).second) {
-      check.Add(f, "pair '" + p.particle_material() + "'-'" + p.wall_material() + "' is defined twice");
+      check.Add(
+          f, "pair '" + p.particle_material() + "'-'" + p.wall_material() + "' is defined twice");
     }
   }
   for (const auto& a : particle_materials) {
@@ -127,7 +131,8 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
     }
     for (const auto& w : wall_materials) {
       if (names.count(w) && !wall_pairs_seen.count({a, w})) {
-        check.Add("wall_pairs", "no entry for particle material '" + a + "' on wall material '" + w + "'");
+        check.Add("wall_pairs",
+                  "no entry for particle material '" + a + "' on wall material '" + w + "'");
       }
     }
   }
@@ -155,8 +160,10 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
     known("chute.material", ch.material());
     const auto& sd = ch.size_distribution();
     check.Positive("chute.size_distribution.geometric_mean", sd.geometric_mean());
-    if (check.Finite("chute.size_distribution.geometric_std", sd.geometric_std()) && sd.geometric_std() < 1.0) {
-      check.Add("chute.size_distribution.geometric_std", "must be >= 1 (got " + Number(sd.geometric_std()) + ")");
+    if (check.Finite("chute.size_distribution.geometric_std", sd.geometric_std()) &&
+        sd.geometric_std() < 1.0) {
+      check.Add("chute.size_distribution.geometric_std",
+                "must be >= 1 (got " + Number(sd.geometric_std()) + ")");
     }
     check.Positive("chute.size_distribution.d_min", sd.d_min());
     check.Positive("chute.size_distribution.d_max", sd.d_max());
@@ -168,15 +175,16 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
       const double depth = ch.depth() > 0.0 ? ch.depth() : c.depth();
       if (ch.x_offset() + ch.width() > c.width() + 1e-12) {
         check.Add("chute.x_offset", "chute spans x up to " + Number(ch.x_offset() + ch.width()) +
-                                        " m, beyond the container width " + Number(c.width()) + " m");
+                                        " m, beyond the container width " + Number(c.width()) +
+                                        " m");
       }
       if (depth > c.depth() + 1e-12) {
         check.Add("chute.depth", "must not exceed the container depth " + Number(c.depth()) + " m");
       }
       if (sd.d_max() > 0.0 && (sd.d_max() >= ch.width() || sd.d_max() >= depth)) {
-        check.Add("chute.size_distribution.d_max", "a " + Number(sd.d_max()) +
-                                                       " m sphere does not fit the chute cross-section " +
-                                                       Number(ch.width()) + " x " + Number(depth) + " m");
+        check.Add("chute.size_distribution.d_max",
+                  "a " + Number(sd.d_max()) + " m sphere does not fit the chute cross-section " +
+                      Number(ch.width()) + " x " + Number(depth) + " m");
       }
       if (ch.has_exit_height() && ch.exit_height() <= 0.0) {
         check.Add("chute.exit_height", "must be > 0 (above the container floor)");
@@ -193,18 +201,22 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
                                  : chute_solid;
         if (ch.particle_count() > 0 && solid > chute_solid * 1.0001) {
           check.Add("chute.particle_count",
-                    std::to_string(ch.particle_count()) + " particles of this size distribution are about " +
-                        Number(solid) + " m^3 of solid, but the chute (" + Number(ch.height()) + " x " +
+                    std::to_string(ch.particle_count()) +
+                        " particles of this size distribution are about " + Number(solid) +
+                        " m^3 of solid, but the chute (" + Number(ch.height()) + " x " +
                         Number(ch.width()) + " x " + Number(depth) + " m) at " +
-                        Number(100 * ch.packing_fraction()) + " % packing holds " + Number(chute_solid) +
-                        " m^3 (about " + std::to_string(static_cast<int64_t>(chute_solid / mean_volume)) +
+                        Number(100 * ch.packing_fraction()) + " % packing holds " +
+                        Number(chute_solid) + " m^3 (about " +
+                        std::to_string(static_cast<int64_t>(chute_solid / mean_volume)) +
                         " particles)");
         }
         const double exit = ch.has_exit_height() ? ch.exit_height() : c.height();
         const double capacity = 0.6 * c.width() * c.depth() * std::min(exit, c.height());
         if (c.width() > 0 && c.depth() > 0 && solid > capacity) {
-          check.Add("chute", "the fed solid, " + Number(solid) + " m^3, exceeds what the container holds below the "
-                             "chute exit at 60 % packing, " + Number(capacity) + " m^3");
+          check.Add("chute", "the fed solid, " + Number(solid) +
+                                 " m^3, exceeds what the container holds below the "
+                                 "chute exit at 60 % packing, " +
+                                 Number(capacity) + " m^3");
         }
       }
     }
@@ -228,7 +240,8 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
       check.Vector(f + ".plane.point", w.plane().point());
       check.Vector(f + ".plane.normal", w.plane().normal());
       const auto& n = w.plane().normal();
-      if (n.x() == 0 && n.y() == 0 && n.z() == 0) check.Add(f + ".plane.normal", "must not be zero");
+      if (n.x() == 0 && n.y() == 0 && n.z() == 0)
+        check.Add(f + ".plane.normal", "must not be zero");
     } else if (w.has_box()) {
       const auto& b = w.box();
       check.Vector(f + ".box.min", b.min());
@@ -245,20 +258,26 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
   }
 
   // rolling and numerics
-  if (!v1::RollingModel_IsValid(scene.rolling().model())) check.Add("rolling.model", "unknown rolling model");
-  check.InRange("rolling.epsd_damping_ratio", scene.rolling().epsd_damping_ratio(), 0.0, 1.0, false, false);
+  if (!v1::RollingModel_IsValid(scene.rolling().model()))
+    check.Add("rolling.model", "unknown rolling model");
+  check.InRange("rolling.epsd_damping_ratio", scene.rolling().epsd_damping_ratio(), 0.0, 1.0, false,
+                false);
   const auto& num = scene.numerics();
-  if (!v1::Accuracy_IsValid(num.accuracy())) check.Add("numerics.accuracy", "unknown accuracy preset");
+  if (!v1::Accuracy_IsValid(num.accuracy()))
+    check.Add("numerics.accuracy", "unknown accuracy preset");
   if (num.has_time_step()) check.Positive("numerics.time_step", num.time_step());
   if (num.has_rayleigh_fraction()) {
     check.InRange("numerics.rayleigh_fraction", num.rayleigh_fraction(), 0.0, 1.0, true, false);
   }
-  if (num.has_stiffness_scale()) check.InRange("numerics.stiffness_scale", num.stiffness_scale(), 0.0, 1.0, true, false);
+  if (num.has_stiffness_scale())
+    check.InRange("numerics.stiffness_scale", num.stiffness_scale(), 0.0, 1.0, true, false);
   if (num.has_neighbor_skin()) check.Positive("numerics.neighbor_skin", num.neighbor_skin());
   if (num.threads() < 0) check.Add("numerics.threads", "must be >= 0 (0 = all cores)");
-  if (num.has_max_impact_speed()) check.Positive("numerics.max_impact_speed", num.max_impact_speed());
+  if (num.has_max_impact_speed())
+    check.Positive("numerics.max_impact_speed", num.max_impact_speed());
   if (num.has_max_initial_overlap()) {
-    check.InRange("numerics.max_initial_overlap", num.max_initial_overlap(), 0.0, 0.1, false, false);
+    check.InRange("numerics.max_initial_overlap", num.max_initial_overlap(), 0.0, 0.1, false,
+                  false);
   }
   check.NonNegative("numerics.end.max_time", num.end().max_time());
   if (num.end().max_time() == 0.0 && !scene.has_chute()) {
@@ -286,8 +305,8 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
     const auto& r = an.ranges(i);
     const std::string f = Index("analysis.ranges", i);
     if (r.first() < 1 || r.last() > x_sections || r.first() >= r.last()) {
-      check.Add(f, "must satisfy 1 <= first < last <= x_sections (" + std::to_string(x_sections) + "), got " +
-                       std::to_string(r.first()) + "-" + std::to_string(r.last()));
+      check.Add(f, "must satisfy 1 <= first < last <= x_sections (" + std::to_string(x_sections) +
+                       "), got " + std::to_string(r.first()) + "-" + std::to_string(r.last()));
     }
   }
   if (an.has_x_min() && an.has_x_max() && !(an.x_min() < an.x_max())) {

@@ -93,7 +93,7 @@ class JobManager {
   void RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& live);
   Status StoreCompleted(int64_t id, const RunOutcome& outcome);
   std::filesystem::path CheckpointPath(int64_t id) const;
-  void Bump();  // under mu_: version_ + 1 and wake every waiter
+  void Bump();             // under mu_: version_ + 1 and wake every waiter
   int JobThreads() const;  // threads a worker gives one job
   void Calibrate();
 

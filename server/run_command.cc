@@ -107,8 +107,9 @@ int RunMain(int argc, char** argv) {
     std::fprintf(stderr, "segfilld run: %s: %s", outcome.error.code().c_str(),
                  outcome.error.message().c_str());
     if (outcome.error.step() > 0) {
-      std::fprintf(stderr, " (step %lld, particle %lld, %s)", static_cast<long long>(outcome.error.step()),
-                   static_cast<long long>(outcome.error.particle()), outcome.error.quantity().c_str());
+      std::fprintf(
+          stderr, " (step %lld, particle %lld, %s)", static_cast<long long>(outcome.error.step()),
+          static_cast<long long>(outcome.error.particle()), outcome.error.quantity().c_str());
     }
     std::fputs("\n", stderr);
     return kExitFailed;
@@ -123,12 +124,14 @@ int RunMain(int argc, char** argv) {
   for (int c = 0; c < outcome.segregation.classes_size(); ++c) {
     const auto& cls = outcome.segregation.classes(c);
     if (cls.has_segregation_index()) {
-      std::printf("  I_seg Dp%d (%.0f-%.0f mm, %lld particles) = %.3f %%\n", c + 1, 1e3 * cls.d_low(),
-                  1e3 * cls.d_high(), static_cast<long long>(cls.count()), cls.segregation_index());
+      std::printf("  I_seg Dp%d (%.0f-%.0f mm, %lld particles) = %.3f %%\n", c + 1,
+                  1e3 * cls.d_low(), 1e3 * cls.d_high(), static_cast<long long>(cls.count()),
+                  cls.segregation_index());
     }
   }
   for (const auto& p : outcome.segregation.percolation()) {
-    if (p.has_a()) std::printf("  a(%d,%d) over %d-%d = %.3f\n", p.i(), p.j(), p.first(), p.last(), p.a());
+    if (p.has_a())
+      std::printf("  a(%d,%d) over %d-%d = %.3f\n", p.i(), p.j(), p.first(), p.last(), p.a());
   }
   return kExitOk;
 }

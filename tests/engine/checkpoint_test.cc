@@ -29,7 +29,8 @@ v1::Scene Bouncing() {
 }
 
 TEST(Checkpoint, RoundTripContinuesBitwiseIdentically) {
-  const auto path = std::filesystem::temp_directory_path() / ("segfill_state_" + std::to_string(::getpid()));
+  const auto path =
+      std::filesystem::temp_directory_path() / ("segfill_state_" + std::to_string(::getpid()));
   Simulation a(CompileOrDie(Bouncing()));
   a.Run(3000);
   std::string error;
@@ -50,7 +51,8 @@ TEST(Checkpoint, RoundTripContinuesBitwiseIdentically) {
 }
 
 TEST(Checkpoint, TruncatedFileIsRefused) {
-  const auto path = std::filesystem::temp_directory_path() / ("segfill_trunc_" + std::to_string(::getpid()));
+  const auto path =
+      std::filesystem::temp_directory_path() / ("segfill_trunc_" + std::to_string(::getpid()));
   Simulation a(CompileOrDie(Bouncing()));
   std::string error;
   ASSERT_TRUE(WriteCheckpoint(path, a.model, a.state, &error));

@@ -17,9 +17,9 @@ using testing::Simulation;
 using testing::TwoMaterialScene;
 
 struct ImpactCase {
-  bool wall;         // sphere on a floor, else two equal spheres head on
-  double youngs;     // Pa
-  double speed;      // m/s, approach speed
+  bool wall;      // sphere on a floor, else two equal spheres head on
+  double youngs;  // Pa
+  double speed;   // m/s, approach speed
   double restitution;
 };
 
@@ -92,8 +92,10 @@ TEST_P(ElasticImpact, MatchesHertzTheory) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Hertz, ElasticImpact,
-                         ::testing::Values(ImpactCase{false, 7e10, 0.2, 1.0}, ImpactCase{false, 7e10, 10.0, 1.0},
-                                           ImpactCase{true, 7e10, 1.0, 1.0}, ImpactCase{true, 2e11, 5.0, 1.0},
+                         ::testing::Values(ImpactCase{false, 7e10, 0.2, 1.0},
+                                           ImpactCase{false, 7e10, 10.0, 1.0},
+                                           ImpactCase{true, 7e10, 1.0, 1.0},
+                                           ImpactCase{true, 2e11, 5.0, 1.0},
                                            ImpactCase{false, 4.9e6, 1.0, 1.0}));
 
 class DampedImpact : public ::testing::TestWithParam<ImpactCase> {};

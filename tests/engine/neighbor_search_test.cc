@@ -29,7 +29,8 @@ Cloud RandomCloud(int n, double r_min, double r_max, double side, uint64_t seed)
 std::set<std::pair<int, int>> ListedPairs(const ContactList& list) {
   std::set<std::pair<int, int>> pairs;
   for (size_t i = 0; i + 1 < list.row.size(); ++i) {
-    for (int32_t k = list.row[i]; k < list.row[i + 1]; ++k) pairs.emplace(static_cast<int>(i), list.partner[static_cast<size_t>(k)]);
+    for (int32_t k = list.row[i]; k < list.row[i + 1]; ++k)
+      pairs.emplace(static_cast<int>(i), list.partner[static_cast<size_t>(k)]);
   }
   return pairs;
 }
@@ -50,16 +51,19 @@ TEST_P(NeighborSearch, FindsExactlyTheBruteForcePairs) {
   ASSERT_EQ(list.partner_pair.size(), list.partner.size());
   for (size_t j = 0; j + 1 < list.partner_row.size(); ++j) {
     for (int32_t q = list.partner_row[j]; q < list.partner_row[j + 1]; ++q) {
-      EXPECT_EQ(list.partner[static_cast<size_t>(list.partner_pair[static_cast<size_t>(q)])], static_cast<int32_t>(j));
+      EXPECT_EQ(list.partner[static_cast<size_t>(list.partner_pair[static_cast<size_t>(q)])],
+                static_cast<int32_t>(j));
       if (q > list.partner_row[j]) {
-        EXPECT_LT(list.partner_pair[static_cast<size_t>(q) - 1], list.partner_pair[static_cast<size_t>(q)]);
+        EXPECT_LT(list.partner_pair[static_cast<size_t>(q) - 1],
+                  list.partner_pair[static_cast<size_t>(q)]);
       }
     }
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(SizeRatios, NeighborSearch,
-                         ::testing::Combine(::testing::Values(1.0, 2.0, 5.0, 10.0), ::testing::Values(1, 2)));
+                         ::testing::Combine(::testing::Values(1.0, 2.0, 5.0, 10.0),
+                                            ::testing::Values(1, 2)));
 
 TEST(NeighborSearchEdge, StrayParticleFarAwayDoesNotHideNeighbours) {
   Cloud c = RandomCloud(400, 0.001, 0.01, 0.05, 7);
@@ -82,8 +86,10 @@ TEST(NeighborSearchEdge, WallCandidatesAndHistoryCarryOver) {
   size_t expected_walls = 0;
   for (size_t i = 0; i < c.x.size(); ++i) expected_walls += c.x[i].z() < c.r[i] + skin;
   EXPECT_EQ(a.wall.size(), expected_walls);
-  for (size_t k = 0; k < a.tangential.size(); ++k) a.tangential[k] = Vec3(static_cast<double>(k), 0, 0);
-  for (size_t k = 0; k < a.wall_tangential.size(); ++k) a.wall_tangential[k] = Vec3(0, static_cast<double>(k), 0);
+  for (size_t k = 0; k < a.tangential.size(); ++k)
+    a.tangential[k] = Vec3(static_cast<double>(k), 0, 0);
+  for (size_t k = 0; k < a.wall_tangential.size(); ++k)
+    a.wall_tangential[k] = Vec3(0, static_cast<double>(k), 0);
   ContactList b;
   BuildContactList(c.x, c.r, {floor}, skin, 2, {}, &b);
   CarryHistory(a, &b);

@@ -21,7 +21,8 @@ TEST(Restitution, ClassicBetaFormulaOverestimatesWithTheClamp) {
   // eta = 2 sqrt(5/6) |beta| sqrt(S m*), beta = ln e / sqrt(ln^2 e + pi^2): with a
   // force that never pulls, input e = 0.0799 rebounds at 0.238 (NOTES-physics)
   const double e = 0.0799;
-  const double beta = std::log(e) / std::sqrt(std::log(e) * std::log(e) + std::numbers::pi * std::numbers::pi);
+  const double beta =
+      std::log(e) / std::sqrt(std::log(e) * std::log(e) + std::numbers::pi * std::numbers::pi);
   EXPECT_NEAR(RestitutionForPrefactor(2.0 * std::sqrt(5.0 / 6.0) * std::abs(beta)), 0.238, 0.003);
 }
 

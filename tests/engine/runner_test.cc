@@ -74,7 +74,8 @@ TEST(Runner, BitwiseIdenticalOnOneAndTwoThreads) {
 }
 
 TEST(Runner, CheckpointResumeIsBitwiseIdentical) {
-  const auto dir = std::filesystem::temp_directory_path() / ("segfill_ckpt_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("segfill_ckpt_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   RunControl plain;
   plain.threads = 2;
@@ -104,12 +105,14 @@ TEST(Runner, CheckpointResumeIsBitwiseIdentical) {
   EXPECT_TRUE(resumed.resumed);
   ExpectSameBed(reference, resumed);
   EXPECT_EQ(reference.summary.steps(), resumed.summary.steps());
-  EXPECT_FALSE(std::filesystem::exists(first.checkpoint_path)) << "finished runs remove their checkpoint";
+  EXPECT_FALSE(std::filesystem::exists(first.checkpoint_path))
+      << "finished runs remove their checkpoint";
   std::filesystem::remove_all(dir);
 }
 
 TEST(Runner, CheckpointOfAnotherSceneIsRefused) {
-  const auto dir = std::filesystem::temp_directory_path() / ("segfill_ckpt2_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("segfill_ckpt2_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::atomic<bool> request{true};
   RunControl first;
@@ -161,12 +164,14 @@ TEST(Runner, InvalidSceneIsAFailureWithEveryProblem) {
 }
 
 TEST(Runner, OutputsRoundTripAndRestartFromTheBed) {
-  const auto dir = std::filesystem::temp_directory_path() / ("segfill_out_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("segfill_out_" + std::to_string(::getpid()));
   RunControl control;
   const RunOutcome out = RunScene(TinyFilling(), control);
   ASSERT_EQ(out.status, RunStatus::kCompleted);
   WriteRunOutputs(dir, out);
-  for (const char* f : {"bed.csv", "scene.json", "summary.json"}) EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  for (const char* f : {"bed.csv", "scene.json", "summary.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
   // the normalised scene parses back
   v1::Scene again;
   std::string error;

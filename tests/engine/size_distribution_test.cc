@@ -23,7 +23,8 @@ TEST(SizeDistribution, PaperClassSharesAndMeanVolume) {
   const double edges[] = {0.0, 0.004, 0.008, 0.012, 0.016, 0.020};
   const double shares[] = {0.01067, 0.4307, 0.4276, 0.1118, 0.01925};
   for (int c = 0; c < 5; ++c) {
-    EXPECT_NEAR(SizeCdf(kPaper, edges[c + 1]) - SizeCdf(kPaper, edges[c]), shares[c], 0.0005) << "Dp" << c + 1;
+    EXPECT_NEAR(SizeCdf(kPaper, edges[c + 1]) - SizeCdf(kPaper, edges[c]), shares[c], 0.0005)
+        << "Dp" << c + 1;
   }
   EXPECT_NEAR(MeanSphereVolume(kPaper), 4.76e-7, 0.01e-7);
 }

@@ -22,7 +22,8 @@ v1::Scene Pile(int n, double friction, double alpha, v1::RollingModel rolling) {
   v1::Scene scene = TwoMaterialScene(5e6, 0.3, friction, alpha);
   scene.mutable_gravity()->set_z(-9.81);
   scene.mutable_rolling()->set_model(rolling);
-  for (auto& m : *scene.mutable_materials()) m.set_epsd_rolling_friction(rolling == v1::ROLLING_EPSD ? 0.1 : 0.0);
+  for (auto& m : *scene.mutable_materials())
+    m.set_epsd_rolling_friction(rolling == v1::ROLLING_EPSD ? 0.1 : 0.0);
   auto* box = scene.add_walls();
   box->set_material("wall");
   box->mutable_box()->mutable_max()->set_x(0.05);

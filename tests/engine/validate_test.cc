@@ -23,17 +23,19 @@ std::string CompileIssues(const v1::Scene& scene) {
 v1::Scene PaperScene() {
   v1::Scene scene;
   std::string error;
-  EXPECT_TRUE(LoadSceneFile(std::string(SEGFILL_SOURCE_DIR) + "/scenes/paper-glass-beads.json", &scene, &error))
+  EXPECT_TRUE(LoadSceneFile(std::string(SEGFILL_SOURCE_DIR) + "/scenes/paper-glass-beads.json",
+                            &scene, &error))
       << error;
   return scene;
 }
 
 TEST(Validate, ShippedScenesAreValid) {
-  for (const char* name : {"paper-glass-beads", "paper-ise-sand", "paper-alumina", "demo-glass-beads",
-                           "demo-ise-sand", "demo-alumina"}) {
+  for (const char* name : {"paper-glass-beads", "paper-ise-sand", "paper-alumina",
+                           "demo-glass-beads", "demo-ise-sand", "demo-alumina"}) {
     v1::Scene scene;
     std::string error;
-    ASSERT_TRUE(LoadSceneFile(std::string(SEGFILL_SOURCE_DIR) + "/scenes/" + name + ".json", &scene, &error))
+    ASSERT_TRUE(LoadSceneFile(std::string(SEGFILL_SOURCE_DIR) + "/scenes/" + name + ".json", &scene,
+                              &error))
         << error;
     EXPECT_EQ(AllIssues(scene), "") << name;
   }
@@ -48,8 +50,10 @@ TEST(Validate, ReportsEveryBadValueWithItsFieldPath) {
   scene.mutable_chute()->set_material("unobtainium");
   scene.mutable_numerics()->set_rayleigh_fraction(2);
   const std::string text = AllIssues(scene);
-  EXPECT_NE(text.find("materials[1].youngs_modulus: must be > 0 (got 0)"), std::string::npos) << text;
-  EXPECT_NE(text.find("materials[0].poisson_ratio: must be in (-1, 0.5)"), std::string::npos) << text;
+  EXPECT_NE(text.find("materials[1].youngs_modulus: must be > 0 (got 0)"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("materials[0].poisson_ratio: must be in (-1, 0.5)"), std::string::npos)
+      << text;
   EXPECT_NE(text.find("pairs[0].restitution: must be in (0, 1]"), std::string::npos) << text;
   EXPECT_NE(text.find("wall_pairs[0].sliding_friction: must be >= 0"), std::string::npos) << text;
   EXPECT_NE(text.find("chute.material: unknown material 'unobtainium'"), std::string::npos) << text;
@@ -73,18 +77,23 @@ TEST(Validate, MissingPairsAndGeometryErrors) {
   scene.mutable_chute()->set_x_offset(0.74);
   scene.mutable_chute()->mutable_size_distribution()->set_d_max(0.05);
   const std::string text = AllIssues(scene);
-  EXPECT_NE(text.find("pairs: no entry for particle materials 'glass_beads' and 'glass_beads'"), std::string::npos)
-      << text;
-  EXPECT_NE(text.find("chute.x_offset: chute spans x up to 0.77 m, beyond the container width 0.75 m"),
+  EXPECT_NE(text.find("pairs: no entry for particle materials 'glass_beads' and 'glass_beads'"),
             std::string::npos)
       << text;
-  EXPECT_NE(text.find("chute.size_distribution.d_max: a 0.05 m sphere does not fit"), std::string::npos) << text;
+  EXPECT_NE(
+      text.find("chute.x_offset: chute spans x up to 0.77 m, beyond the container width 0.75 m"),
+      std::string::npos)
+      << text;
+  EXPECT_NE(text.find("chute.size_distribution.d_max: a 0.05 m sphere does not fit"),
+            std::string::npos)
+      << text;
 }
 
 TEST(Validate, UnknownJsonFieldIsAParseError) {
   v1::Scene scene;
   std::string error;
-  EXPECT_FALSE(ParseSceneJson(R"({"materials": [{"name": "a", "youngs_modulos": 1}]})", &scene, &error));
+  EXPECT_FALSE(
+      ParseSceneJson(R"({"materials": [{"name": "a", "youngs_modulos": 1}]})", &scene, &error));
   EXPECT_NE(error.find("youngs_modulos"), std::string::npos) << error;
 }
 
@@ -93,7 +102,9 @@ TEST(Validate, ExplicitTimeStepAboveTheStabilityBoundIsRefused) {
   testing::AddParticle(&scene, 0, 0, 0.01, 0.002);
   scene.mutable_numerics()->set_time_step(1e-3);
   const std::string text = CompileIssues(scene);
-  EXPECT_NE(text.find("numerics.time_step: 0.001 s is above the stability bound"), std::string::npos) << text;
+  EXPECT_NE(text.find("numerics.time_step: 0.001 s is above the stability bound"),
+            std::string::npos)
+      << text;
   EXPECT_NE(text.find("Rayleigh time"), std::string::npos) << text;
 }
 
@@ -102,8 +113,9 @@ TEST(Validate, OverlappingStartIsRefusedWithTheOverlap) {
   testing::AddParticle(&scene, 0, 0, 0, 0.01);
   testing::AddParticle(&scene, 0.008, 0, 0, 0.01);  // 2 mm = 20 % overlap
   const std::string text = CompileIssues(scene);
-  EXPECT_NE(text.find("particles[0]: overlaps particles[1] by 0.002 m (20 % of the smaller diameter"),
-            std::string::npos)
+  EXPECT_NE(
+      text.find("particles[0]: overlaps particles[1] by 0.002 m (20 % of the smaller diameter"),
+      std::string::npos)
       << text;
   // a settled bed's small overlaps are accepted
   scene.mutable_particles(1)->mutable_position()->set_x(0.00999);
@@ -113,7 +125,8 @@ TEST(Validate, OverlappingStartIsRefusedWithTheOverlap) {
 }
 
 TEST(Validate, ParticlesCsvErrorsNameTheFileAndLine) {
-  const auto path = std::filesystem::temp_directory_path() / ("segfill_bad_" + std::to_string(::getpid()) + ".csv");
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("segfill_bad_" + std::to_string(::getpid()) + ".csv");
   std::ofstream(path) << "x,y,z,d\n0,0,0,0.01\n0,0,abc,0.01\n";
   v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 0.0);
   scene.set_particles_csv(path.string());
