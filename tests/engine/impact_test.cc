@@ -58,21 +58,10 @@ Measured RunImpact(const ImpactCase& c) {
     const State& s = sim.state;
     return c.wall ? -s.v[0].z() : s.v[0].x() - s.v[1].x();
   };
-  bool touched = false;
-  int64_t steps_in_contact = 0;
-  for (int i = 0; i < 4000; ++i) {
-    sim.Run(1);
-    const double o = overlap();
-    if (o > 0) {
-      touched = true;
-      ++steps_in_contact;
-      m.peak_overlap = std::max(m.peak_overlap, o);
-      m.peak_force = std::max(m.peak_force, sim.state.force[0].norm());
-    } else if (touched) {
-      break;
-    }
-  }
-  m.duration = static_cast<double>(steps_in_contact) * sim.model.numerics.time_step;
+  const testing::ImpactTrace trace = testing::TraceImpact(sim, overlap, 0);
+  m.peak_overlap = trace.peak_overlap;
+  m.peak_force = trace.peak_force;
+  m.duration = trace.duration;
   m.restitution = -approach() / c.speed;
   return m;
 }

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "scene_io.h"
 
 namespace segfill::testing {
@@ -69,6 +71,27 @@ void Simulation::Run(int64_t steps) {
     auto error = Step(model, &state, &ws);
     ASSERT_FALSE(error.has_value()) << error->message;
   }
+}
+
+ImpactTrace TraceImpact(Simulation& sim, const std::function<double()>& overlap,
+                        size_t force_particle, int max_steps) {
+  ImpactTrace trace;
+  bool touched = false;
+  int64_t steps_in_contact = 0;
+  for (int i = 0; i < max_steps; ++i) {
+    sim.Run(1);
+    const double o = overlap();
+    if (o > 0) {
+      touched = true;
+      ++steps_in_contact;
+      trace.peak_overlap = std::max(trace.peak_overlap, o);
+      trace.peak_force = std::max(trace.peak_force, sim.state.force[force_particle].norm());
+    } else if (touched) {
+      break;
+    }
+  }
+  trace.duration = static_cast<double>(steps_in_contact) * sim.model.numerics.time_step;
+  return trace;
 }
 
 }  // namespace segfill::testing

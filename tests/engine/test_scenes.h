@@ -1,6 +1,7 @@
 // Small scenes for engine tests, written as JSON like a user would.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "model.h"
@@ -30,5 +31,15 @@ struct Simulation {
   explicit Simulation(Model m, int threads = 1, bool force_general = false);
   void Run(int64_t steps);
 };
+
+// One impact followed step by step until the bodies separate: peak overlap
+// (m), peak force on one particle (N), and time in contact (s).
+struct ImpactTrace {
+  double peak_overlap = 0.0;
+  double peak_force = 0.0;
+  double duration = 0.0;
+};
+ImpactTrace TraceImpact(Simulation& sim, const std::function<double()>& overlap,
+                        size_t force_particle, int max_steps = 4000);
 
 }  // namespace segfill::testing

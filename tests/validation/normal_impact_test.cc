@@ -108,21 +108,11 @@ UnequalImpact RunUnequal(double restitution, double youngs, double* m_big, doubl
       contact::HertzContactDuration(m_star, e_star, r_star, kU) / 400);
   Simulation sim(CompileOrDie(scene));
   UnequalImpact out;
-  bool touched = false;
-  int64_t in_contact = 0;
-  for (int i = 0; i < 4000; ++i) {
-    sim.Run(1);
-    const double overlap = 0.5 * (kBig + kSmall) - (sim.state.x[1] - sim.state.x[0]).norm();
-    if (overlap > 0) {
-      touched = true;
-      ++in_contact;
-      out.peak_overlap = std::max(out.peak_overlap, overlap);
-      out.peak_force = std::max(out.peak_force, sim.state.force[1].norm());
-    } else if (touched) {
-      break;
-    }
-  }
-  out.duration = static_cast<double>(in_contact) * sim.model.numerics.time_step;
+  const testing::ImpactTrace trace = testing::TraceImpact(
+      sim, [&] { return 0.5 * (kBig + kSmall) - (sim.state.x[1] - sim.state.x[0]).norm(); }, 1);
+  out.peak_overlap = trace.peak_overlap;
+  out.peak_force = trace.peak_force;
+  out.duration = trace.duration;
   out.v1 = sim.state.v[0].x();
   out.v2 = sim.state.v[1].x();
   return out;
