@@ -7,6 +7,7 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libeigen3-dev libsqlite3-dev sqlite3 libgtest-dev libgmock-dev libbenchmark-dev
   librsvg2-bin
+  slurm-wlm munge  # the slurm executor's tests run a single-node cluster (deploy/slurm/)
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -18,3 +18,17 @@ target_link_libraries(segfill_engine_port PUBLIC segfill_server_core segfill_eng
 add_executable(segfilld segfilld_main.cc run_command.cc serve.cc config.cc)
 target_link_libraries(segfilld PRIVATE segfill_engine_port segfill_engine
                       gRPC::grpc++_reflection segfill_warnings)
+
+# The slurm executor (slurm_executor.h) and the runner's status file it reads.
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/gen/server)
+add_library(segfill_runner_status STATIC runner_status.proto)
+target_link_libraries(segfill_runner_status PUBLIC segfill_grpc)
+target_include_directories(segfill_runner_status PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
+protobuf_generate(TARGET segfill_runner_status LANGUAGE cpp
+                  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/proto
+                  PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen/server)
+
+add_library(segfill_slurm STATIC slurm.cc slurm_executor.cc subprocess.cc)
+target_link_libraries(segfill_slurm PUBLIC segfill_server_core segfill_runner_status
+                      PRIVATE segfill_warnings)
+target_link_libraries(segfilld PRIVATE segfill_slurm)

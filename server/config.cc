@@ -26,29 +26,44 @@ bool ParseNumber(const std::string& text, T* out) {
   }
 }
 
-template <typename T>
-Setter Number(T CoreOptions::*field, T min) {
+// a number >= min into the field that at(config) returns
+template <typename T, typename At>
+Setter NumberAt(At at, T min) {
   return [=](ServeConfig* c, const std::string& v) {
     T x{};
     if (!ParseNumber(v, &x) || x < min) return false;
-    c->core.*field = x;
+    at(c) = x;
     return true;
   };
 }
 
 template <typename T>
+Setter Number(T CoreOptions::*field, T min) {
+  return NumberAt([field](ServeConfig* c) -> T& { return c->core.*field; }, min);
+}
+
+template <typename T>
 Setter LimitNumber(T Limits::*field, T min) {
-  return [=](ServeConfig* c, const std::string& v) {
-    T x{};
-    if (!ParseNumber(v, &x) || x < min) return false;
-    c->core.limits.*field = x;
-    return true;
-  };
+  return NumberAt([field](ServeConfig* c) -> T& { return c->core.limits.*field; }, min);
+}
+
+template <typename T>
+Setter SlurmNumber(T SlurmOptions::*field, T min) {
+  return NumberAt([field](ServeConfig* c) -> T& { return c->slurm.*field; }, min);
 }
 
 Setter Text(std::string ServeConfig::*field) {
   return [=](ServeConfig* c, const std::string& v) {
     c->*field = v;
+    return true;
+  };
+}
+
+// a slurm resource, empty allowed (the cluster's default), else checked
+Setter SlurmText(std::string SlurmResources::*field, std::string (*check)(const std::string&)) {
+  return [=](ServeConfig* c, const std::string& v) {
+    if (!v.empty() && !check(v).empty()) return false;
+    c->slurm.resources.*field = v;
     return true;
   };
 }
@@ -71,6 +86,31 @@ const std::map<std::string, Setter>& Options() {
       {"max-simulated-time", LimitNumber(&Limits::max_simulated_time, 0.0)},
       {"max-message-bytes", LimitNumber(&Limits::max_message_bytes, int64_t{1024})},
       {"max-batch-jobs", LimitNumber(&Limits::max_batch_jobs, 1)},
+      {"executor",
+       [](ServeConfig* c, const std::string& v) {
+         c->executor = v;
+         return v == "local" || v == "slurm";
+       }},
+      {"slurm-partition", SlurmText(&SlurmResources::partition, &CheckSlurmName)},
+      {"slurm-account", SlurmText(&SlurmResources::account, &CheckSlurmName)},
+      {"slurm-time", SlurmText(&SlurmResources::time_limit, &CheckTimeLimit)},
+      {"slurm-mem", SlurmText(&SlurmResources::mem, &CheckMemory)},
+      {"slurm-cpus-per-task",
+       NumberAt([](ServeConfig* c) -> int& { return c->slurm.resources.cpus_per_task; }, 1)},
+      {"slurm-shared-dir",
+       [](ServeConfig* c, const std::string& v) {
+         c->slurm.shared_dir = v;
+         return !v.empty();
+       }},
+      {"slurm-runner",
+       [](ServeConfig* c, const std::string& v) {
+         c->slurm.runner = v;
+         return !v.empty();
+       }},
+      {"slurm-signal-seconds", SlurmNumber(&SlurmOptions::signal_seconds, 0)},
+      {"slurm-poll-interval", SlurmNumber(&SlurmOptions::poll_interval_s, 0.05)},
+      {"slurm-max-resubmits", SlurmNumber(&SlurmOptions::max_resubmits, 0)},
+      {"slurm-command-timeout", SlurmNumber(&SlurmOptions::command_timeout_s, 1.0)},
   };
   return kOptions;
 }
@@ -137,6 +177,9 @@ Status ParseServeArgs(int argc, char** argv, ServeConfig* config) {
     if (Status s = Set(config, key, value, ""); !s.ok()) return s;
   }
   if (config->db.empty()) config->db = config->data_dir + "/segfill.db";
+  if (config->slurm.shared_dir.empty()) {
+    config->slurm.shared_dir = std::filesystem::path(config->data_dir) / "slurm";
+  }
   config->core.data_dir = config->data_dir;
   return OkStatus();
 }
@@ -166,6 +209,23 @@ SQLite result database. Every option may also be set in the config file as
   --max-message-bytes N      largest request (default 67108864)
   --max-batch-jobs N         jobs per SubmitJobs call (default 10000)
   --port-file FILE           write the bound port here once serving
+  --executor local|slurm     where jobs run: here (default) or as Slurm jobs; with
+                             slurm, --workers is the number of Slurm jobs at once
+                             (deploy/slurm/README.md)
+
+With --executor slurm (every value may be overridden per job by the labels
+slurm.partition, slurm.account, slurm.time, slurm.cpus-per-task, slurm.mem):
+  --slurm-partition P        sbatch --partition (default: the cluster's)
+  --slurm-account A          sbatch --account (default: the user's)
+  --slurm-time T             sbatch --time, e.g. 04:00:00 (default: the partition's)
+  --slurm-cpus-per-task N    sbatch --cpus-per-task = the job's threads (default 1)
+  --slurm-mem M              sbatch --mem, e.g. 2G (default: the cluster's)
+  --slurm-shared-dir DIR     seen by the daemon and every node (default DATA_DIR/slurm)
+  --slurm-runner PATH        segfilld on the nodes (default: this binary)
+  --slurm-signal-seconds S   SIGTERM (a checkpoint) S s before the time limit (default 120)
+  --slurm-poll-interval S    wall s between looks at the jobs' files and squeue (default 2)
+  --slurm-max-resubmits N    new Slurm jobs after ones that ended without a result (default 3)
+  --slurm-command-timeout S  for one sbatch/squeue/scancel (default 60)
 
 SIGTERM or SIGINT: running jobs checkpoint and go back to the queue, watch
 streams end, the daemon exits 0. After SIGKILL, a restart resumes them.

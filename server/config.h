@@ -5,6 +5,7 @@
 #include <string>
 
 #include "server/job_manager.h"
+#include "server/slurm.h"
 #include "server/status.h"
 
 namespace segfill::server {
@@ -18,6 +19,8 @@ struct ServeConfig {
   std::string tokens;     // tokens file; required off loopback
   std::string port_file;  // written with the bound port once serving
   CoreOptions core;
+  std::string executor = "local";        // local | slurm
+  SlurmOptions slurm;                    // --slurm-*; shared_dir default DATA_DIR/slurm
   ServeConfig() { core.calibrate = 1; }  // --calibrate
 };
 

@@ -35,9 +35,10 @@ void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.
 
 }  // namespace
 
-JobManager::JobManager(Store* store, EnginePort* engine, CoreOptions options)
+JobManager::JobManager(Store* store, EnginePort* engine, CoreOptions options, Executor* executor)
     : store_(store),
       engine_(engine),
+      executor_(executor),
       options_(std::move(options)),
       engine_version_(engine->Version()) {}
 
@@ -192,6 +193,9 @@ std::vector<FieldError> JobManager::CheckRequest(const v1::SubmitJobRequest& req
     if (key.empty()) add("labels", "a label key must not be empty");
   }
   if (request.name().size() > 256) add("name", "longer than 256 characters");
+  if (executor_) {
+    for (FieldError& e : executor_->CheckRequest(request, prefix)) issues.push_back(std::move(e));
+  }
   return issues;
 }
 
@@ -436,9 +440,14 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
   };
   if (stopping_) live->checkpoint_request = true;
 
-  RunOutcome outcome;
+  Execution done;
+  RunOutcome& outcome = done.run;
   try {
-    outcome = engine_->Run(claimed.scene, control);
+    if (executor_) {
+      done = executor_->Run(claimed, control);
+    } else {
+      outcome = engine_->Run(claimed.scene, control);
+    }
   } catch (const std::exception& e) {
     outcome = RunOutcome();
     outcome.status = RunStatus::kFailed;
@@ -455,7 +464,7 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
   bool final = true;
   switch (outcome.status) {
     case RunStatus::kCompleted:
-      s = StoreCompleted(id, outcome);
+      s = StoreCompleted(id, done);
       if (!s.ok()) {
         v1::RunError error;
         error.set_code("io");
@@ -480,34 +489,46 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
   if (final && s.ok()) {
     std::error_code ec;
     fs::remove(CheckpointPath(id), ec);
+    if (executor_) executor_->Cleanup(id);
   }
   std::lock_guard lock(mu_);
   live_.erase(id);
   Bump();
 }
 
-Status JobManager::StoreCompleted(int64_t id, const RunOutcome& outcome) {
+Status JobManager::StoreCompleted(int64_t id, const Execution& done) {
+  const RunOutcome& outcome = done.run;
   const fs::path tmp = options_.data_dir / "tmp" / ("job-" + std::to_string(id));
   std::error_code ec;
   fs::remove_all(tmp, ec);
   fs::create_directories(tmp, ec);
   if (ec) return Internal("cannot create " + tmp.string() + ": " + ec.message());
-  try {
-    engine_->WriteOutputs(tmp, outcome);
-  } catch (const std::exception& e) {
-    return Internal(std::string("writing the run's files: ") + e.what());
+  fs::path bed = tmp / "bed.csv";
+  int64_t bed_particles = static_cast<int64_t>(outcome.bed.size());
+  if (!done.bed_csv.empty()) {
+    // written by the run elsewhere (a Slurm job): copied in, so a failed move
+    // never leaves half a bed under its final name
+    fs::copy_file(done.bed_csv, bed, ec);
+    if (ec) return Internal("cannot copy " + done.bed_csv.string() + ": " + ec.message());
+    bed_particles = done.bed_particles;
+  } else {
+    try {
+      engine_->WriteOutputs(tmp, outcome);
+    } catch (const std::exception& e) {
+      return Internal(std::string("writing the run's files: ") + e.what());
+    }
   }
-  const auto hash = Sha256FileHex(tmp / "bed.csv");
+  const auto hash = Sha256FileHex(bed);
   if (!hash) return Internal("no bed.csv in " + tmp.string());
   CompletedRun run;
   run.summary = outcome.summary;
   run.segregation = outcome.segregation;
   run.bed_sha256 = *hash;
   run.bed_file = "beds/" + *hash + ".csv";
-  run.bed_particles = static_cast<int64_t>(outcome.bed.size());
+  run.bed_particles = bed_particles;
   const fs::path dest = options_.data_dir / run.bed_file;
   if (!fs::exists(dest)) {
-    fs::rename(tmp / "bed.csv", dest, ec);
+    fs::rename(bed, dest, ec);
     if (ec) return Internal("cannot move the bed to " + dest.string() + ": " + ec.message());
   }
   fs::remove_all(tmp, ec);

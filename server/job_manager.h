@@ -17,6 +17,7 @@
 #include "segfill/v1/service.pb.h"
 #include "server/auth.h"
 #include "server/engine_port.h"
+#include "server/executor.h"
 #include "server/status.h"
 #include "server/store.h"
 
@@ -45,7 +46,8 @@ struct CoreOptions {
 
 class JobManager {
  public:
-  JobManager(Store* store, EnginePort* engine, CoreOptions options);
+  // executor: where jobs run; nullptr = the engine, in the worker threads.
+  JobManager(Store* store, EnginePort* engine, CoreOptions options, Executor* executor = nullptr);
   ~JobManager();
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
@@ -91,7 +93,7 @@ class JobManager {
 
   void WorkerLoop();
   void RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& live);
-  Status StoreCompleted(int64_t id, const RunOutcome& outcome);
+  Status StoreCompleted(int64_t id, const Execution& done);
   std::filesystem::path CheckpointPath(int64_t id) const;
   void Bump();             // under mu_: version_ + 1 and wake every waiter
   int JobThreads() const;  // threads a worker gives one job
@@ -102,6 +104,7 @@ class JobManager {
 
   Store* store_;
   EnginePort* engine_;
+  Executor* executor_;
   CoreOptions options_;
   std::string engine_version_;
 

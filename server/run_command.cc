@@ -1,14 +1,20 @@
 #include "server/run_command.h"
 
+#include <google/protobuf/util/json_util.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <string>
 
 #include "engine/runner.h"
 #include "engine/scene_io.h"
+#include "server/runner_status.pb.h"
+#include "server/sha256.h"
 
 namespace segfill::server {
 namespace {
@@ -19,12 +25,17 @@ constexpr int kExitUsage = 2;
 
 const char* const kUsage = R"(usage: segfilld run SCENE.json --out DIR [--threads N]
                     [--checkpoint FILE [--checkpoint-interval S]]
+                    [--status FILE [--status-interval S]]
 
 Runs one scene to a settled bed and writes bed.csv, scene.json and
 summary.json into DIR (bed.vtp with output.write_vtk; DIR/snapshots/*.vtp and
 snapshots.pvd, ParaView's time series, with output.snapshot_interval). With
 --checkpoint, resumes from FILE when it exists and writes it every S wall
-seconds (the way a cluster job runs); SIGTERM writes it and stops.
+seconds (the way a cluster job runs); SIGTERM writes it and stops. With
+--status, keeps FILE (JSON, replaced atomically, at most every S wall seconds,
+default 2) saying how far the run got and how it ended: RUNNING, COMPLETED
+(after DIR is complete, with the bed's SHA-256), FAILED or STOPPED; this is
+what a Slurm job tells the daemon (deploy/slurm/README.md).
 Exit: 0 completed, 1 the run failed, 2 usage.
 )";
 
@@ -32,12 +43,73 @@ Exit: 0 completed, 1 the run failed, 2 usage.
 std::atomic<bool> g_stop_request{false};
 void OnStopSignal(int) { g_stop_request.store(true); }
 
+// --status FILE: the runner's state for whoever watches the run (the daemon's
+// slurm executor); each write replaces FILE atomically.
+class StatusFile {
+ public:
+  StatusFile(std::string path, double interval_s)
+      : path_(std::move(path)), interval_s_(interval_s) {
+    char host[256] = {};
+    gethostname(host, sizeof host - 1);
+    status_.set_host(host);
+    status_.set_pid(getpid());
+    if (const char* id = std::getenv("SLURM_JOB_ID")) status_.set_slurm_job_id(id);
+    status_.set_engine_version(EngineVersion());
+  }
+  bool enabled() const { return !path_.empty(); }
+  server::RunnerStatus& status() { return status_; }
+
+  void Progress(const segfill::Progress& p) {
+    if (!enabled()) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (written_ && std::chrono::duration<double>(now - last_).count() < interval_s_) return;
+    auto* out = status_.mutable_progress();
+    out->set_state(v1::JOB_STATE_RUNNING);
+    out->set_fraction(p.fraction);
+    out->set_simulated_time(p.simulated_time);
+    out->set_step(p.step);
+    out->set_particles_released(p.particles_released);
+    out->set_particles_total(p.particles_total);
+    out->set_steps_per_second(p.steps_per_second);
+    out->set_eta_seconds(p.eta_seconds);
+    Write(server::RunnerStatus::RUNNING);
+    last_ = now;
+  }
+
+  void Write(server::RunnerStatus::State state) {
+    if (!enabled()) return;
+    status_.set_state(state);
+    status_.set_updated_at_ms(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                  std::chrono::system_clock::now().time_since_epoch())
+                                  .count());
+    google::protobuf::util::JsonPrintOptions options;
+    options.add_whitespace = true;
+    options.preserve_proto_field_names = true;
+    std::string json;
+    (void)google::protobuf::util::MessageToJsonString(status_, &json, options);
+    const std::string tmp = path_ + ".tmp";
+    std::ofstream(tmp, std::ios::binary | std::ios::trunc) << json;
+    if (std::rename(tmp.c_str(), path_.c_str()) != 0) {
+      std::fprintf(stderr, "segfilld run: cannot write %s\n", path_.c_str());
+    }
+    written_ = true;
+  }
+
+ private:
+  std::string path_;
+  double interval_s_;
+  server::RunnerStatus status_;
+  bool written_ = false;
+  std::chrono::steady_clock::time_point last_;
+};
+
 }  // namespace
 
 int RunMain(int argc, char** argv) {
-  std::string scene_path, out, checkpoint;
+  std::string scene_path, out, checkpoint, status_path;
   int threads = 0;
   double interval = 0.0;
+  double status_interval = 2.0;
   for (int k = 0; k < argc; ++k) {
     const std::string arg = argv[k];
     auto value = [&]() -> const char* { return k + 1 < argc ? argv[++k] : nullptr; };
@@ -53,6 +125,10 @@ int RunMain(int argc, char** argv) {
       checkpoint = v;
     } else if (arg == "--checkpoint-interval" && (v = value())) {
       interval = std::atof(v);
+    } else if (arg == "--status" && (v = value())) {
+      status_path = v;
+    } else if (arg == "--status-interval" && (v = value())) {
+      status_interval = std::atof(v);
     } else if (!arg.starts_with("--") && scene_path.empty()) {
       scene_path = arg;
     } else {
@@ -64,12 +140,21 @@ int RunMain(int argc, char** argv) {
     std::fputs(kUsage, stderr);
     return kExitUsage;
   }
+  StatusFile status(status_path, status_interval);
   v1::Scene scene;
   std::string error;
   if (!LoadSceneFile(scene_path, &scene, &error)) {
     std::fprintf(stderr, "segfilld run: %s\n", error.c_str());
+    status.status().mutable_error()->set_code("invalid_scene");
+    status.status().mutable_error()->set_message(error);
+    status.status().mutable_error()->set_particle(-1);
+    status.Write(server::RunnerStatus::FAILED);
     return kExitFailed;
   }
+  status.status().set_scene_sha256(server::Sha256Hex(CanonicalSceneJson(scene)));
+  status.status().set_threads(threads);
+  status.status().set_resumed(!checkpoint.empty() && std::filesystem::exists(checkpoint));
+  status.Write(server::RunnerStatus::RUNNING);
   RunControl control;
   control.threads = threads;
   control.scene_dir = std::filesystem::path(scene_path).parent_path();
@@ -85,7 +170,8 @@ int RunMain(int argc, char** argv) {
     control.cancel = &g_stop_request;
   }
   const bool tty = isatty(STDERR_FILENO);
-  control.on_progress = [tty](const Progress& p) {
+  control.on_progress = [tty, &status](const Progress& p) {
+    status.Progress(p);
     std::fprintf(stderr, "%st = %.4f s  %5.1f %%  %lld/%lld released  %.0f steps/s  ~%.0f s left%s",
                  tty ? "\r" : "", p.simulated_time, 100.0 * p.fraction,
                  static_cast<long long>(p.particles_released),
@@ -101,6 +187,7 @@ int RunMain(int argc, char** argv) {
       std::fprintf(stderr, "segfilld run: stopped; checkpoint in %s (the same command resumes)\n",
                    checkpoint.c_str());
     }
+    status.Write(server::RunnerStatus::STOPPED);
     return kExitFailed;
   }
   if (outcome.status != RunStatus::kCompleted) {
@@ -112,9 +199,20 @@ int RunMain(int argc, char** argv) {
           static_cast<long long>(outcome.error.particle()), outcome.error.quantity().c_str());
     }
     std::fputs("\n", stderr);
+    *status.status().mutable_error() = outcome.error;
+    status.Write(server::RunnerStatus::FAILED);
     return kExitFailed;
   }
   WriteRunOutputs(out, outcome);
+  if (status.enabled()) {
+    // last: COMPLETED promises that DIR is whole
+    const auto bed_hash = server::Sha256FileHex(std::filesystem::path(out) / "bed.csv");
+    status.status().set_bed_sha256(bed_hash.value_or(""));
+    status.status().set_bed_particles(static_cast<int64_t>(outcome.bed.size()));
+    status.status().mutable_progress()->set_fraction(1.0);
+    status.status().mutable_progress()->set_simulated_time(outcome.summary.simulated_time());
+    status.Write(server::RunnerStatus::COMPLETED);
+  }
   const auto& sum = outcome.summary;
   std::printf("%lld particles, %lld steps, %.4f s simulated in %.2f s (%s); wrote %s\n",
               static_cast<long long>(sum.particles()), static_cast<long long>(sum.steps()),

@@ -12,6 +12,7 @@
 
 #include "server/config.h"
 #include "server/service.h"
+#include "server/slurm_executor.h"
 
 namespace segfill::server {
 namespace {
@@ -51,6 +52,26 @@ Status Credentials(const ServeConfig& cfg, std::shared_ptr<grpc::ServerCredentia
   grpc::SslServerCredentialsOptions options;
   options.pem_key_cert_pairs.push_back(pair);
   *creds = grpc::SslServerCredentials(options);
+  return OkStatus();
+}
+
+// --executor slurm: the runner on the nodes, the shared dir, sbatch in PATH.
+Status MakeSlurmSetup(ServeConfig* cfg, std::unique_ptr<SlurmClient>* slurm,
+                      std::unique_ptr<Executor>* executor, Store* store) {
+  SlurmOptions& o = cfg->slurm;
+  std::error_code ec;
+  if (o.runner.empty()) o.runner = std::filesystem::read_symlink("/proc/self/exe", ec).string();
+  if (o.runner.empty())
+    return FailedPrecondition("cannot tell this binary's path: set --slurm-runner");
+  o.shared_dir = std::filesystem::absolute(o.shared_dir, ec);
+  std::filesystem::create_directories(o.shared_dir / "jobs", ec);
+  if (ec) {
+    return FailedPrecondition("cannot create --slurm-shared-dir " + o.shared_dir.string() + ": " +
+                              ec.message());
+  }
+  *slurm = MakeSlurmCommands(o.poll_interval_s, o.command_timeout_s);
+  *executor =
+      std::make_unique<SlurmExecutor>(store, slurm->get(), o, cfg->core.checkpoint_interval_s);
   return OkStatus();
 }
 
@@ -96,7 +117,14 @@ int ServeMain(int argc, char** argv) {
   std::unique_ptr<Store> store;
   if (Status s = Store::Open(cfg.db, &store); !s.ok()) return Fail(s.message());
   std::unique_ptr<EnginePort> engine = MakeEngine();
-  JobManager core(store.get(), engine.get(), cfg.core);
+  std::unique_ptr<SlurmClient> slurm;
+  std::unique_ptr<Executor> executor;
+  if (cfg.executor == "slurm") {
+    if (Status s = MakeSlurmSetup(&cfg, &slurm, &executor, store.get()); !s.ok()) {
+      return Fail(s.message());
+    }
+  }
+  JobManager core(store.get(), engine.get(), cfg.core, executor.get());
   if (Status s = core.Start(); !s.ok()) return Fail(s.message());
   FillingServiceImpl service(&core, &auth);
 
@@ -123,8 +151,11 @@ int ServeMain(int argc, char** argv) {
     std::ofstream(tmp) << port << "\n";
     std::filesystem::rename(tmp, cfg.port_file, ec);
   }
-  std::fprintf(stderr, "segfilld: serving on %s (port %d), database %s, %d worker(s)%s\n",
+  std::fprintf(stderr, "segfilld: serving on %s (port %d), database %s, %d %s%s\n",
                cfg.listen.c_str(), port, cfg.db.c_str(), cfg.core.workers,
+               executor
+                   ? ("Slurm job(s) at once, shared dir " + cfg.slurm.shared_dir.string()).c_str()
+                   : "worker(s)",
                auth.requires_tokens() ? ", tokens required" : "");
 
   int sig = 0;

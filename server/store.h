@@ -77,6 +77,20 @@ struct CompletedRun {
   int64_t bed_particles = 0;
 };
 
+// One Slurm job that ran (part of) a job: a row of slurm_jobs.
+struct SlurmRecord {
+  int64_t id = 0;  // slurm_jobs.id
+  int64_t job_id = 0;
+  int64_t slurm_job_id = 0;
+  std::string state;  // Slurm's, as last seen; VANISHED when Slurm no longer knows it
+  std::string node;
+  std::string partition, account, time_limit, mem;  // as submitted; empty = default
+  int cpus_per_task = 1;
+  bool active = true;   // the daemon still follows it
+  std::string outcome;  // when inactive: completed, failed, cancelled, resubmitted
+  std::string reason;   // why it ended so
+};
+
 class Store {
  public:
   // Opens (creating if needed) and migrates the database.
@@ -97,7 +111,8 @@ class Store {
   Status CountByState(std::map<v1::JobState, int64_t>* counts);
 
   // Takes the queued job of highest priority, then oldest, and marks it
-  // running (attempts + 1). nullopt when the queue is empty.
+  // running (attempts + 1); jobs whose Slurm job is still followed come
+  // first (a restarted daemon re-attaches to them). nullopt when empty.
   Status ClaimNext(std::optional<ClaimedJob>* claimed);
   // Running jobs of a previous process go back to the queue (at start).
   Status RequeueRunning(int64_t* requeued);
@@ -123,6 +138,15 @@ class Store {
   Status RecentThroughput(int threads, int limit, double* median, int* jobs);
   Status PutCalibration(int threads, int64_t particles, double particle_steps_per_second,
                         double wall_time);
+
+  // slurm_jobs: a new submission (*id set), its state as Slurm reports it,
+  // and the end of the daemon following it (active = 0, outcome, reason).
+  Status AddSlurmJob(SlurmRecord* record);
+  Status UpdateSlurmState(int64_t id, const std::string& state, const std::string& node);
+  Status EndSlurmJob(int64_t id, const std::string& state, const std::string& outcome,
+                     const std::string& reason);
+  // Every Slurm job of a job, oldest first.
+  Status SlurmJobsOf(int64_t job_id, std::vector<SlurmRecord>* records);
 
   // "ok" when PRAGMA integrity_check passes, else its first message.
   Status IntegrityCheck(std::string* report);

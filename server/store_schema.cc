@@ -168,6 +168,29 @@ CREATE TABLE calibrations (
   wall_time                 REAL NOT NULL   -- s the calibration run took
 );
 )sql",
+      // 3: the Slurm jobs that ran each job (segfilld serve --executor slurm)
+      R"sql(
+CREATE TABLE slurm_jobs (
+  id            INTEGER PRIMARY KEY,
+  job_id        INTEGER NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
+  slurm_job_id  INTEGER NOT NULL,  -- sbatch's job id
+  state         TEXT NOT NULL,     -- Slurm's state as last seen: PENDING, RUNNING, TIMEOUT, ...; VANISHED
+  node          TEXT,              -- the node it ran on (NodeList)
+  partition     TEXT,              -- as submitted; NULL = the cluster's default
+  account       TEXT,
+  time_limit    TEXT,
+  cpus_per_task INTEGER NOT NULL,
+  mem           TEXT,
+  active        INTEGER NOT NULL DEFAULT 1,  -- 1 while the daemon follows it
+  outcome       TEXT,              -- once inactive: completed, failed, cancelled, resubmitted
+  reason        TEXT,              -- why it ended so (what the job wrote, Slurm's state)
+  submitted_at  TEXT NOT NULL,
+  started_at    TEXT,
+  ended_at      TEXT
+);
+CREATE INDEX slurm_jobs_by_job ON slurm_jobs(job_id, id);
+CREATE INDEX slurm_jobs_active ON slurm_jobs(active, job_id);
+)sql",
   };
   return kMigrations;
 }

@@ -1,0 +1,353 @@
+#include "server/slurm_executor.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "server/sha256.h"
+
+namespace segfill::server {
+namespace {
+
+namespace fs = std::filesystem;
+using SystemClock = std::chrono::system_clock;
+
+constexpr int kMissesToVanish = 2;  // squeue answers without the job before it counts as gone
+constexpr auto kResultGrace = std::chrono::seconds(5);  // a shared FS may show files late
+constexpr auto kPollSlice = std::chrono::milliseconds(100);
+constexpr size_t kLogTailBytes = 400;
+
+void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.c_str()); }
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Status WriteAtomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    if (!out.flush()) return Internal("cannot write " + tmp.string());
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) return Internal("cannot rename " + tmp.string() + ": " + ec.message());
+  return OkStatus();
+}
+
+// '...' for sh, with embedded quotes escaped
+std::string ShellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+Execution Failed(const std::string& code, const std::string& message) {
+  Execution e;
+  e.run.status = RunStatus::kFailed;
+  e.run.error.set_code(code);
+  e.run.error.set_message(message);
+  e.run.error.set_particle(-1);
+  return e;
+}
+
+Execution Cancelled() {
+  Execution e;
+  e.run.status = RunStatus::kCancelled;
+  return e;
+}
+
+Progress FromStatus(const v1::JobProgress& p) {
+  Progress out;
+  out.fraction = p.fraction();
+  out.simulated_time = p.simulated_time();
+  out.step = p.step();
+  out.particles_released = p.particles_released();
+  out.particles_total = p.particles_total();
+  out.steps_per_second = p.steps_per_second();
+  out.eta_seconds = p.eta_seconds();
+  return out;
+}
+
+std::string Percent(double fraction) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f %%", 100.0 * fraction);
+  return buf;
+}
+
+}  // namespace
+
+// The Slurm job of one job as this worker follows it.
+struct SlurmExecutor::Followed {
+  SlurmRecord record;
+  int submissions = 0;  // Slurm jobs this job has had, the followed one included
+  SystemClock::time_point submitted_at;
+  int misses = 0;
+  SystemClock::time_point last_miss{};
+  std::optional<RunnerStatus> status;
+  std::string end_state;  // set when the Slurm job ended
+};
+
+SlurmExecutor::SlurmExecutor(Store* store, SlurmClient* slurm, SlurmOptions options,
+                             double checkpoint_interval_s)
+    : store_(store),
+      slurm_(slurm),
+      options_(std::move(options)),
+      checkpoint_interval_s_(checkpoint_interval_s) {}
+
+fs::path SlurmExecutor::JobDir(int64_t job_id) const {
+  return options_.shared_dir / "jobs" / ("job-" + std::to_string(job_id));
+}
+
+std::vector<FieldError> SlurmExecutor::CheckRequest(const v1::SubmitJobRequest& request,
+                                                    const std::string& prefix) {
+  const std::map<std::string, std::string> labels(request.labels().begin(), request.labels().end());
+  return CheckSlurmLabels(labels, prefix);
+}
+
+std::optional<RunnerStatus> SlurmExecutor::ReadStatus(int64_t job_id) const {
+  const fs::path path = JobDir(job_id) / "status.json";
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return std::nullopt;
+  RunnerStatus status;
+  if (!google::protobuf::util::JsonStringToMessage(ReadText(path), &status).ok()) {
+    return std::nullopt;  // replaced atomically, so only a foreign file gets here
+  }
+  return status;
+}
+
+std::string SlurmExecutor::LogTail(int64_t job_id, int64_t slurm_job_id) const {
+  std::string text = ReadText(JobDir(job_id) / ("slurm-" + std::to_string(slurm_job_id) + ".log"));
+  if (text.size() > kLogTailBytes) text = "..." + text.substr(text.size() - kLogTailBytes);
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  return text.empty() ? "(its log is empty)" : "log: " + text;
+}
+
+Status SlurmExecutor::Submit(const ClaimedJob& job, SlurmRecord* record) {
+  const int64_t id = job.job.id();
+  const fs::path dir = JobDir(id);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return Internal("cannot create " + dir.string() + ": " + ec.message());
+  google::protobuf::util::JsonPrintOptions json;
+  json.preserve_proto_field_names = true;
+  std::string scene;
+  (void)google::protobuf::util::MessageToJsonString(job.scene, &scene, json);
+  if (Status s = WriteAtomically(dir / "scene.json", scene); !s.ok()) return s;
+  char interval[32];
+  std::snprintf(interval, sizeof interval, "%g", options_.poll_interval_s);
+  char checkpoint[32];
+  std::snprintf(checkpoint, sizeof checkpoint, "%g", checkpoint_interval_s_);
+  // exec: the batch shell becomes the runner, so --signal=B:TERM reaches it
+  const std::string script =
+      "#!/bin/sh\n# segfill job " + std::to_string(id) +
+      ", written by segfilld (deploy/slurm/README.md). Resumes from checkpoint.ckpt.\n"
+      "exec " +
+      ShellQuote(options_.runner) +
+      " run scene.json --out out --checkpoint checkpoint.ckpt --checkpoint-interval " + checkpoint +
+      " --status status.json --status-interval " + interval +
+      " --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n";
+  if (Status s = WriteAtomically(dir / "job.sh", script); !s.ok()) return s;
+  fs::permissions(dir / "job.sh", fs::perms::owner_all | fs::perms::group_read, ec);
+
+  const std::map<std::string, std::string> labels(job.job.labels().begin(), job.job.labels().end());
+  SlurmSubmit q;
+  q.job_name = "segfill-" + std::to_string(id);
+  q.work_dir = dir;
+  q.script = dir / "job.sh";
+  q.log = dir / "slurm-%j.log";
+  q.resources = ResourcesFor(options_.resources, labels);
+  q.signal_seconds = options_.signal_seconds;
+  int64_t slurm_id = 0;
+  if (Status s = slurm_->Submit(q, &slurm_id); !s.ok()) return s;
+  *record = SlurmRecord();
+  record->job_id = id;
+  record->slurm_job_id = slurm_id;
+  record->state = "PENDING";
+  record->partition = q.resources.partition;
+  record->account = q.resources.account;
+  record->time_limit = q.resources.time_limit;
+  record->cpus_per_task = q.resources.cpus_per_task;
+  record->mem = q.resources.mem;
+  return store_->AddSlurmJob(record);
+}
+
+Execution SlurmExecutor::Collect(const ClaimedJob& job, const RunnerStatus& status) {
+  const fs::path out = JobDir(job.job.id()) / "out";
+  if (status.scene_sha256() != job.job.scene_sha256()) {
+    return Failed("slurm", "the job's status.json is of another scene (" + status.scene_sha256() +
+                               ", expected " + job.job.scene_sha256() + ")");
+  }
+  if (status.engine_version() != job.job.engine_version()) {
+    return Failed("slurm", "the node ran engine " + status.engine_version() +
+                               " but the job is for engine " + job.job.engine_version() +
+                               " (install the same segfilld on the nodes)");
+  }
+  const auto hash = Sha256FileHex(out / "bed.csv");
+  if (!hash || *hash != status.bed_sha256()) {
+    return Failed("io", "out/bed.csv of the Slurm job is missing or not the bed it reported (" +
+                            (hash ? *hash : std::string("missing")) + " != " + status.bed_sha256() +
+                            ")");
+  }
+  v1::RunReport report;
+  if (!google::protobuf::util::JsonStringToMessage(ReadText(out / "summary.json"), &report).ok() ||
+      !report.has_summary() || !report.has_segregation()) {
+    return Failed("io", "out/summary.json of the Slurm job is missing or incomplete");
+  }
+  Execution e;
+  e.run.status = RunStatus::kCompleted;
+  e.run.summary = report.summary();
+  e.run.segregation = report.segregation();
+  e.bed_csv = out / "bed.csv";
+  e.bed_particles = status.bed_particles();
+  return e;
+}
+
+std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, Followed* f) {
+  const int64_t id = job.job.id();
+  SlurmRecord& r = f->record;
+  // the job's last word may reach a shared filesystem after Slurm's
+  for (auto until = SystemClock::now() + kResultGrace; SystemClock::now() < until;) {
+    f->status = ReadStatus(id);
+    if (f->status && (f->status->state() == RunnerStatus::COMPLETED ||
+                      f->status->state() == RunnerStatus::FAILED)) {
+      return std::nullopt;  // the main loop takes it
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  std::string reason = "Slurm job " + std::to_string(r.slurm_job_id) + " ended " + f->end_state;
+  if (f->end_state == "VANISHED") {
+    reason = "Slurm job " + std::to_string(r.slurm_job_id) + " vanished from Slurm (last seen " +
+             r.state + ")";
+  }
+  if (!r.node.empty()) reason += " on " + r.node;
+  if (!f->status) {
+    reason +=
+        "; the job wrote no status (it never started segfilld run); " + LogTail(id, r.slurm_job_id);
+  } else if (f->status->state() == RunnerStatus::STOPPED) {
+    reason += "; it stopped after a checkpoint at " + Percent(f->status->progress().fraction());
+  } else {
+    reason += "; it was killed at " + Percent(f->status->progress().fraction()) +
+              " (resumes from its last periodic checkpoint)";
+  }
+  if (f->end_state == "CANCELLED") {
+    store_->EndSlurmJob(r.id, f->end_state, "failed", reason);
+    return Failed("slurm", reason + "; cancelled in Slurm, not through segfill");
+  }
+  if (f->submissions > options_.max_resubmits) {
+    reason += "; gave up after " + std::to_string(f->submissions) + " Slurm jobs";
+    store_->EndSlurmJob(r.id, f->end_state, "failed", reason);
+    return Failed("slurm", reason);
+  }
+  store_->EndSlurmJob(r.id, f->end_state, "resubmitted", reason);
+  Log("job " + std::to_string(id) + ": " + reason + "; submitting it again");
+  if (Status s = Submit(job, &r); !s.ok()) return Failed("slurm", reason + "; then " + s.message());
+  ++f->submissions;
+  f->submitted_at = SystemClock::now();
+  f->misses = 0;
+  f->end_state.clear();
+  return std::nullopt;
+}
+
+Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
+  const int64_t id = job.job.id();
+  const std::map<std::string, std::string> labels(job.job.labels().begin(), job.job.labels().end());
+  if (auto issues = CheckSlurmLabels(labels, ""); !issues.empty()) {
+    return Failed("invalid_scene", issues[0].field + ": " + issues[0].reason);
+  }
+  std::vector<SlurmRecord> records;
+  if (Status s = store_->SlurmJobsOf(id, &records); !s.ok()) return Failed("io", s.message());
+  Followed f;
+  f.submissions = static_cast<int>(records.size());
+  f.submitted_at = SystemClock::now();
+  if (!records.empty() && records.back().active) {
+    f.record = records.back();  // a restarted daemon: the job is still Slurm's
+    Log("job " + std::to_string(id) + ": following Slurm job " +
+        std::to_string(f.record.slurm_job_id) + " again (" + f.record.state + ")");
+  } else {
+    std::error_code ec;
+    if (records.empty()) fs::remove_all(JobDir(id), ec);  // nothing of another run survives
+    if (Status s = Submit(job, &f.record); !s.ok()) return Failed("slurm", s.message());
+    ++f.submissions;
+  }
+  const auto poll = std::chrono::duration_cast<SystemClock::duration>(
+      std::chrono::duration<double>(options_.poll_interval_s));
+  int64_t progress_at = -1;
+  SystemClock::time_point last_error_log{};
+  while (true) {
+    f.status = ReadStatus(id);
+    if (f.status && f.status->state() == RunnerStatus::COMPLETED) {
+      Execution e = Collect(job, *f.status);
+      store_->EndSlurmJob(
+          f.record.id, f.record.state,
+          e.run.status == RunStatus::kCompleted ? "completed" : "failed",
+          e.run.status == RunStatus::kCompleted ? "result checked" : e.run.error.message());
+      return e;
+    }
+    if (f.status && f.status->state() == RunnerStatus::FAILED) {
+      Execution e;
+      e.run.status = RunStatus::kFailed;
+      e.run.error = f.status->error();
+      store_->EndSlurmJob(f.record.id, f.record.state, "failed", f.status->error().message());
+      return e;
+    }
+    if (f.status && f.status->state() == RunnerStatus::RUNNING &&
+        f.status->updated_at_ms() != progress_at && control.on_progress) {
+      progress_at = f.status->updated_at_ms();
+      control.on_progress(FromStatus(f.status->progress()));
+    }
+    if (!f.end_state.empty()) {
+      if (auto done = AfterEnd(job, &f)) return *done;
+      continue;
+    }
+    SlurmJobInfo info;
+    bool found = false;
+    SystemClock::time_point as_of;
+    if (Status s = slurm_->Query(f.record.slurm_job_id, &info, &found, &as_of); !s.ok()) {
+      if (SystemClock::now() - last_error_log > std::chrono::minutes(1)) {
+        Log("job " + std::to_string(id) + ": " + s.message() + " (still waiting)");
+        last_error_log = SystemClock::now();
+      }
+    } else if (found) {
+      f.misses = 0;
+      if (info.state != f.record.state || (!info.node.empty() && info.node != f.record.node)) {
+        f.record.state = info.state;
+        if (!info.node.empty()) f.record.node = info.node;
+        store_->UpdateSlurmState(f.record.id, info.state, info.node);
+      }
+      if (IsSlurmEndState(info.state)) f.end_state = info.state;
+    } else if (as_of > f.submitted_at && as_of != f.last_miss) {
+      f.last_miss = as_of;
+      if (++f.misses >= kMissesToVanish) f.end_state = "VANISHED";
+    }
+    if (!f.end_state.empty()) continue;
+    for (auto until = SystemClock::now() + poll; SystemClock::now() < until;) {
+      if (control.cancel && control.cancel->load()) {
+        if (Status s = slurm_->Cancel(f.record.slurm_job_id); !s.ok()) Log(s.message());
+        store_->EndSlurmJob(f.record.id, "CANCELLED", "cancelled", "cancelled through segfill");
+        return Cancelled();
+      }
+      if (control.checkpoint_request && control.checkpoint_request->load()) {
+        return Cancelled();  // shutdown: the Slurm job runs on; the next start follows it
+      }
+      std::this_thread::sleep_for(kPollSlice);
+    }
+  }
+}
+
+void SlurmExecutor::Cleanup(int64_t job_id) {
+  // status.json, job.sh and the logs stay for the record; the bed is in beds/
+  std::error_code ec;
+  fs::remove(JobDir(job_id) / "checkpoint.ckpt", ec);
+  fs::remove_all(JobDir(job_id) / "out", ec);
+}
+
+}  // namespace segfill::server
