@@ -156,6 +156,7 @@ std::string CheckTimeLimit(const std::string& text) {
   for (size_t k = 1; k < parts.size(); ++k) {
     if (std::stoi(parts[k]) >= 60) return bad;
   }
+  if (rest != text && std::stoi(parts[0]) >= 24) return bad;  // D-HH...
   return "";
 }
 

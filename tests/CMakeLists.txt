@@ -1,7 +1,8 @@
 # Test suites mirror the sources: engine/, engine/analysis/, server/, client/,
-# plus validation/ (closed-form physics) and stability/ (hard cases).
+# plus validation/ (closed-form physics), stability/ (hard cases) and slurm/
+# (the slurm executor on a real single-node cluster).
 include(GoogleTest)
-foreach(dir engine engine/analysis server client validation stability)
+foreach(dir engine engine/analysis server client validation stability slurm)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
