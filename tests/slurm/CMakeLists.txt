@@ -16,3 +16,9 @@ target_compile_definitions(segfill_slurm_tests PRIVATE SEGFILL_SOURCE_DIR="${PRO
 gtest_discover_tests(segfill_slurm_tests
                      PROPERTIES TIMEOUT 240 LABELS slurm FIXTURES_REQUIRED slurm_cluster
                      ENVIRONMENT "SLURM_CONF=${SEGFILL_SLURM_DIR}/slurm.conf")
+
+# The executor's decisions against a scripted cluster: no Slurm needed.
+add_executable(segfill_slurm_unit_tests slurm_executor_test.cc)
+target_link_libraries(segfill_slurm_unit_tests PRIVATE segfill_slurm GTest::gtest_main
+                      segfill_warnings)
+gtest_discover_tests(segfill_slurm_unit_tests PROPERTIES TIMEOUT 60 LABELS slurm)
