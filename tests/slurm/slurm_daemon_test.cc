@@ -91,6 +91,23 @@ v1::Job WaitProgress(const Daemon& d, int64_t id, double fraction) {
       [&](const v1::Job& j) { return IsFinal(j) || j.progress().fraction() >= fraction; }, 120.0);
 }
 
+// Starts a slurm daemon in d, submits the scene and waits until its Slurm job
+// got to `fraction`, well before its end; 0 when that failed.
+int64_t StartMidJob(Daemon& d, const v1::Scene& scene, double fraction) {
+  if (!d.Start(SlurmFlags())) {
+    ADD_FAILURE() << d.log();
+    return 0;
+  }
+  const int64_t id = SubmitOk(d, scene);
+  const double reached = WaitProgress(d, id, fraction).progress().fraction();
+  if (reached < fraction || reached > 0.9) {
+    ADD_FAILURE() << "progress " << reached << ", not between " << fraction << " and 0.9\n"
+                  << d.log();
+    return 0;
+  }
+  return id;
+}
+
 v1::Result GetResult(const Daemon& d, int64_t id) {
   v1::GetResultRequest req;
   req.set_job_id(id);
@@ -134,6 +151,16 @@ std::vector<std::string> SlurmRows(const Daemon& d, int64_t id) {
 }
 
 int64_t SlurmJobId(const std::string& row) { return std::stoll(row.substr(0, row.find('|'))); }
+
+// SIGKILL to the daemon, which leaves the job's Slurm job running; that
+// Slurm job's slurm_jobs row.
+std::string KillDaemon(Daemon& d, int64_t id) {
+  d.Signal(SIGKILL);
+  EXPECT_EQ(d.Wait(), 128 + SIGKILL);
+  const auto rows = SlurmRows(d, id);
+  EXPECT_EQ(rows.size(), 1u);
+  return rows.empty() ? "0|" : rows[0];
+}
 
 CommandResult Slurm(const std::vector<std::string>& argv) {
   std::vector<std::string> full = argv;
@@ -271,9 +298,8 @@ TEST_F(SlurmTest, CancelScancelsTheSlurmJob) {
 TEST_F(SlurmTest, SlurmJobStoppedBySignalResumesFromItsCheckpoint) {
   const v1::Scene scene = SmallDemo(3.0);
   Daemon d(FreshDir("signal"));
-  ASSERT_TRUE(d.Start(SlurmFlags())) << d.log();
-  const int64_t id = SubmitOk(d, scene);
-  ASSERT_LT(WaitProgress(d, id, 0.2).progress().fraction(), 0.9) << "the run ended too soon";
+  const int64_t id = StartMidJob(d, scene, 0.2);
+  ASSERT_GT(id, 0);
   const auto before = SlurmRows(d, id);
   ASSERT_EQ(before.size(), 1u);
   // what Slurm does before a time limit (--signal=B:TERM@N) or a preemption
@@ -297,20 +323,16 @@ TEST_F(SlurmTest, SlurmJobStoppedBySignalResumesFromItsCheckpoint) {
 TEST_F(SlurmTest, RestartedDaemonFollowsTheSlurmJobItLeftRunning) {
   const v1::Scene scene = SmallDemo(3.0);
   Daemon d(FreshDir("restart"));
-  ASSERT_TRUE(d.Start(SlurmFlags())) << d.log();
-  const int64_t id = SubmitOk(d, scene);
-  ASSERT_LT(WaitProgress(d, id, 0.1).progress().fraction(), 0.9) << "the run ended too soon";
-  d.Signal(SIGKILL);
-  EXPECT_EQ(d.Wait(), 128 + SIGKILL);
-  const auto before = SlurmRows(d, id);
-  ASSERT_EQ(before.size(), 1u);
-  const std::string state = SlurmState(SlurmJobId(before[0]));
+  const int64_t id = StartMidJob(d, scene, 0.1);
+  ASSERT_GT(id, 0);
+  const int64_t slurm_id = SlurmJobId(KillDaemon(d, id));
+  const std::string state = SlurmState(slurm_id);
   EXPECT_TRUE(state == "RUNNING" || state == "COMPLETED" || state == "COMPLETING") << state;
 
   ASSERT_TRUE(d.Start(SlurmFlags())) << d.log();
   const v1::Job job = WaitFinal(d, id);
   ASSERT_EQ(job.state(), v1::JOB_STATE_COMPLETED) << d.log();
-  EXPECT_NE(d.log().find("following Slurm job " + std::to_string(SlurmJobId(before[0])) + " again"),
+  EXPECT_NE(d.log().find("following Slurm job " + std::to_string(slurm_id) + " again"),
             std::string::npos)
       << d.log();
   const auto rows = SlurmRows(d, id);
@@ -322,19 +344,13 @@ TEST_F(SlurmTest, RestartedDaemonFollowsTheSlurmJobItLeftRunning) {
 TEST_F(SlurmTest, VanishedSlurmJobIsDetectedAndSubmittedAgain) {
   const v1::Scene scene = SmallDemo(3.0);
   Daemon d(FreshDir("vanish"));
-  ASSERT_TRUE(d.Start(SlurmFlags())) << d.log();
-  const int64_t id = SubmitOk(d, scene);
-  ASSERT_LT(WaitProgress(d, id, 0.1).progress().fraction(), 0.9) << "the run ended too soon";
-  d.Signal(SIGKILL);
-  d.Wait();
+  const int64_t id = StartMidJob(d, scene, 0.1);
+  ASSERT_GT(id, 0);
   // while the daemon is down the job's Slurm job stops and Slurm forgets it:
   // stop it for real, and point the record at an id Slurm never had
-  const auto before = SlurmRows(d, id);
-  ASSERT_EQ(before.size(), 1u);
-  ASSERT_EQ(Slurm({"scancel", "--signal=TERM", "--batch", std::to_string(SlurmJobId(before[0]))})
-                .exit_code,
-            0);
-  for (int k = 0; k < 100 && SlurmState(SlurmJobId(before[0])) == "RUNNING"; ++k) {
+  const int64_t slurm_id = SlurmJobId(KillDaemon(d, id));
+  ASSERT_EQ(Slurm({"scancel", "--signal=TERM", "--batch", std::to_string(slurm_id)}).exit_code, 0);
+  for (int k = 0; k < 100 && SlurmState(slurm_id) == "RUNNING"; ++k) {
     std::this_thread::sleep_for(100ms);
   }
   Query(d.db(),
