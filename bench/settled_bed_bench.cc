@@ -8,8 +8,6 @@
 //                     [--rolling none|paper|epsd] [--friction MU]
 // The last two switch effects for the cost-per-effect table (the bed is the
 // same; only the measured run changes).
-#include <sys/resource.h>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -66,10 +64,44 @@ segfill::v1::Scene BedScene(const std::string& rolling = "paper", double frictio
   return scene;
 }
 
-long PeakRssKib() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss;
+// Resident and peak resident memory, KiB (/proc/self/status VmRSS, VmHWM).
+long StatusKib(const std::string& key) {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind(key + ":", 0) == 0) return std::stol(line.substr(key.size() + 1));
+  }
+  return 0;
+}
+
+// Forgets the peak so far (Linux: writing 5 to clear_refs resets VmHWM).
+void ResetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+template <typename T>
+double Bytes(const std::vector<T>& v) {
+  return static_cast<double>(v.capacity() * sizeof(T));
+}
+
+// Bytes per particle held by the engine after the run, by owner.
+void PrintMemoryBreakdown(const segfill::Model& model, segfill::State& state,
+                          const segfill::Workspace& ws) {
+  const double n = static_cast<double>(state.size());
+  double particles = 0;
+  state.ForEachParticleArray([&](const auto& array) { particles += Bytes(array); });
+  const segfill::ContactList& c = state.contacts;
+  const double contacts = Bytes(c.row) + Bytes(c.partner) + Bytes(c.tangential) + Bytes(c.rolling) +
+                          Bytes(c.partner_row) + Bytes(c.partner_pair) + Bytes(c.wall_row) +
+                          Bytes(c.wall) + Bytes(c.wall_tangential) + Bytes(c.wall_rolling) +
+                          Bytes(c.degree);
+  const double workspace = Bytes(ws.pair_normal) + Bytes(ws.pair_normal_force) +
+                           Bytes(ws.pair_damping) + Bytes(ws.pair_tangential) +
+                           Bytes(ws.pair_sliding) + Bytes(ws.pair_rolling);
+  const double scene = Bytes(model.particles) + Bytes(model.feeder.column);
+  std::printf(
+      "memory_bytes_per_particle particles %.0f contact_list %.0f pair_results %.0f "
+      "initial_particles %.0f total %.0f\n",
+      particles / n, contacts / n, workspace / n, scene / n,
+      (particles + contacts + workspace + scene) / n);
 }
 
 bool Compile(const segfill::v1::Scene& scene, segfill::Model* model) {
@@ -141,7 +173,7 @@ int main(int argc, char** argv) {
   if (bed.empty()) bed = "settled_bed_" + std::to_string(particles) + ".csv";
   if (!std::filesystem::exists(bed) && !MakeBed(particles, bed)) return 1;
 
-  const long rss_before = PeakRssKib();
+  const long rss_before = StatusKib("VmRSS");
   segfill::v1::Scene scene = BedScene(rolling, friction);
   scene.set_particles_csv(std::filesystem::absolute(bed).string());
   segfill::Model model;
@@ -150,6 +182,8 @@ int main(int argc, char** argv) {
   segfill::Workspace ws;
   ws.threads = threads;
   segfill::InitializeState(model, &state, &ws);
+  // the peak of the run itself, not of reading the bed's CSV
+  ResetPeakRss();
   const auto start = std::chrono::steady_clock::now();
   for (int step = 0; step < steps; ++step) {
     if (auto error = segfill::Step(model, &state, &ws)) {
@@ -160,7 +194,7 @@ int main(int argc, char** argv) {
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double n = static_cast<double>(state.size());
-  const long rss = PeakRssKib();
+  const long rss = StatusKib("VmHWM");
   int64_t contacts = 0;
   for (size_t i = 0; i < state.size(); ++i) {
     for (int32_t k = state.contacts.row[i]; k < state.contacts.row[i + 1]; ++k) {
@@ -171,11 +205,13 @@ int main(int argc, char** argv) {
   std::printf(
       "rolling %s friction %g particles %.0f threads %d steps %d wall %.2f s particle_steps_per_s "
       "%.4g "
-      "peak_rss_per_particle_bytes %.0f (engine share %.0f) candidate_pairs_per_particle %.2f "
+      "peak_rss_per_particle_bytes %.0f (engine share %.0f: run peak less the process before "
+      "loading) candidate_pairs_per_particle %.2f "
       "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g\n",
       rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall,
       1024.0 * static_cast<double>(rss) / n, 1024.0 * static_cast<double>(rss - rss_before) / n,
       static_cast<double>(state.contacts.partner.size()) / n, static_cast<double>(contacts) / n,
       static_cast<long long>(state.neighbor_rebuilds), segfill::MeanKineticEnergy(state));
+  PrintMemoryBreakdown(model, state, ws);
   return 0;
 }

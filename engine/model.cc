@@ -135,6 +135,7 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
                                                   mb.youngs_modulus, mb.poisson_ratio);
     c.restitution = restitution;
     c.damping_prefactor = contact::PrefactorForRestitution(restitution);
+    c.tangential_damping_scale = std::sqrt(4.0 * c.shear_star / c.youngs_star);
     c.friction = friction;
     // particle pairs: mean shape coefficient; walls: the particle's own
     c.alpha = particle_pair ? 0.5 * (ma.alpha + mb.alpha) : ma.alpha;
@@ -198,6 +199,7 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   }
   model->d_min = INFINITY;
   model->d_max = 0.0;
+  model->particles.reserve(static_cast<size_t>(explicit_particles.size()));
   for (const auto& p : explicit_particles) {
     InitialParticle ip;
     ip.position = ToVec(p.position());
@@ -245,6 +247,8 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
     });
     const int mat = index[ch.material()];
     particle_materials.push_back(mat);
+    f.column.reserve(order.size());
+    f.release_time.reserve(order.size());
     for (size_t k : order) {
       InitialParticle p;
       p.position = packing.centres[k];
@@ -297,16 +301,20 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
     bottom = std::min(bottom, p.position.z());
   }
   if (scene.has_chute()) {
-    max_speed = std::max(max_speed, scene.chute().feed_velocity());
     top = std::max(top, scene.chute().exit_height());
     bottom = 0.0;
   }
   for (const auto& w : model->walls) bottom = std::min(bottom, w.point.z());
   const double fall = std::max(0.0, top - bottom);
+  // two explicit particles may meet head on: their approach speed is up to
+  // twice the fastest one's (the chute's particles fall onto a bed at rest)
+  const double explicit_speed = max_speed;
+  if (scene.has_chute()) max_speed = std::max(explicit_speed, scene.chute().feed_velocity());
   n.max_impact_speed =
       num.has_max_impact_speed()
           ? num.max_impact_speed()
-          : std::max(0.1, max_speed + std::sqrt(2.0 * model->gravity.norm() * fall));
+          : std::max(0.1, std::max(2.0 * explicit_speed, max_speed) +
+                              std::sqrt(2.0 * model->gravity.norm() * fall));
   const TimeStepLimits limits =
       ComputeTimeStepLimits(*model, particle_materials, wall_materials, model->d_min,
                             n.max_impact_speed, num.rayleigh_fraction());

@@ -27,13 +27,14 @@ struct Effects {
 // Contact coefficients of one pair of materials (particle-particle or
 // particle-wall), derived once at compile time.
 struct PairCoefficients {
-  double youngs_star = 0.0;        // E*, Pa (stiffness scale applied)
-  double shear_star = 0.0;         // G*, Pa
-  double restitution = 1.0;        // -
-  double damping_prefactor = 0.0;  // c0 in eta = c0 sqrt(S m*), normal and tangential
-  double friction = 0.0;           // Coulomb coefficient
-  double alpha = 0.0;              // s^2, paper rolling: mu_rol = alpha w^2
-  double rolling_friction = 0.0;   // EPSD rolling coefficient
+  double youngs_star = 0.0;               // E*, Pa (stiffness scale applied)
+  double shear_star = 0.0;                // G*, Pa
+  double restitution = 1.0;               // -
+  double damping_prefactor = 0.0;         // c0 in eta = c0 sqrt(S m*), normal and tangential
+  double tangential_damping_scale = 0.0;  // eta_t / eta_n = sqrt(S_t / S_n) = sqrt(4 G* / E*)
+  double friction = 0.0;                  // Coulomb coefficient
+  double alpha = 0.0;                     // s^2, paper rolling: mu_rol = alpha w^2
+  double rolling_friction = 0.0;          // EPSD rolling coefficient
 };
 
 struct MaterialProperties {

@@ -33,21 +33,6 @@ void ZeroHistory(const HistoryKinds& kinds, ContactList* list) {
   list->wall_rolling.assign(kinds.rolling ? list->wall.size() : 0, Vec3::Zero());
 }
 
-// Counting sort of (key, value) pairs into CSR rows, rows sorted by value.
-void ToCsr(size_t rows, const std::vector<std::pair<int32_t, int32_t>>& entries,
-           std::vector<int32_t>* row, std::vector<int32_t>* column) {
-  row->assign(rows + 1, 0);
-  for (const auto& [key, value] : entries) ++(*row)[static_cast<size_t>(key) + 1];
-  for (size_t i = 0; i < rows; ++i) (*row)[i + 1] += (*row)[i];
-  column->resize(entries.size());
-  std::vector<int32_t> fill(row->begin(), row->end() - 1);
-  for (const auto& [key, value] : entries)
-    (*column)[static_cast<size_t>(fill[static_cast<size_t>(key)]++)] = value;
-  for (size_t i = 0; i < rows; ++i) {
-    std::sort(column->begin() + (*row)[i], column->begin() + (*row)[i + 1]);
-  }
-}
-
 }  // namespace
 
 void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,
@@ -160,81 +145,140 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     }
   };
 
-  std::vector<int32_t> found_count(n + 1, 0);
+  // each particle's row holds what its own query finds: partners on its own
+  // level with a higher index and every partner on a coarser level, so each
+  // pair is listed once, by the finer (or same-level lower-index) particle
+  std::vector<int32_t>& row = list->row;
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (size_t i = 0; i < n; ++i) {
     int32_t count = 0;
     for_each_candidate(i, [&](size_t) { ++count; });
-    found_count[i + 1] = count;
+    row[i + 1] = count;
   }
-  for (size_t i = 0; i < n; ++i) found_count[i + 1] += found_count[i];
-  std::vector<std::pair<int32_t, int32_t>> found(static_cast<size_t>(found_count[n]));
+  for (size_t i = 0; i < n; ++i) row[i + 1] += row[i];
+  list->partner.resize(static_cast<size_t>(row[n]));
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (size_t i = 0; i < n; ++i) {
-    auto slot = static_cast<size_t>(found_count[i]);
-    for_each_candidate(i, [&](size_t j) {
-      found[slot++] = {static_cast<int32_t>(std::min(i, j)), static_cast<int32_t>(std::max(i, j))};
-    });
+    auto slot = static_cast<size_t>(row[i]);
+    for_each_candidate(i, [&](size_t j) { list->partner[slot++] = static_cast<int32_t>(j); });
+    std::sort(list->partner.begin() + row[i], list->partner.begin() + row[i + 1]);
   }
-  ToCsr(n, found, &list->row, &list->partner);
 
-  // transposed index: pairs by partner, ascending pair order
-  std::vector<std::pair<int32_t, int32_t>> by_partner(list->partner.size());
-  for (size_t k = 0; k < list->partner.size(); ++k)
-    by_partner[k] = {list->partner[k], static_cast<int32_t>(k)};
-  ToCsr(n, by_partner, &list->partner_row, &list->partner_pair);
-
-  // wall candidates
-  std::vector<std::pair<int32_t, int32_t>> wall_found;
-  for (size_t i = 0; i < n; ++i) {
-    for (size_t w = 0; w < walls.size(); ++w) {
-      if (WallDistance(walls[w], x[i]) < radius[i] + skin) {
-        wall_found.emplace_back(static_cast<int32_t>(i), static_cast<int32_t>(w));
-      }
+  // transposed index: pairs by partner, in ascending pair order
+  list->partner_row.assign(n + 1, 0);
+  for (const int32_t j : list->partner) ++list->partner_row[static_cast<size_t>(j) + 1];
+  for (size_t i = 0; i < n; ++i) list->partner_row[i + 1] += list->partner_row[i];
+  list->partner_pair.resize(list->partner.size());
+  {
+    std::vector<int32_t> fill(list->partner_row.begin(), list->partner_row.end() - 1);
+    for (size_t k = 0; k < list->partner.size(); ++k) {
+      const auto j = static_cast<size_t>(list->partner[k]);
+      list->partner_pair[static_cast<size_t>(fill[j]++)] = static_cast<int32_t>(k);
     }
   }
-  ToCsr(n, wall_found, &list->wall_row, &list->wall);
+
+  // wall candidates, walls in ascending order per particle
+  auto near_wall = [&](size_t i, size_t w) {
+    return WallDistance(walls[w], x[i]) < radius[i] + skin;
+  };
+  std::vector<int32_t>& wall_row = list->wall_row;
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (size_t i = 0; i < n; ++i) {
+    int32_t count = 0;
+    for (size_t w = 0; w < walls.size(); ++w) count += near_wall(i, w);
+    wall_row[i + 1] = count;
+  }
+  for (size_t i = 0; i < n; ++i) wall_row[i + 1] += wall_row[i];
+  list->wall.resize(static_cast<size_t>(wall_row[n]));
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (size_t i = 0; i < n; ++i) {
+    auto slot = static_cast<size_t>(wall_row[i]);
+    for (size_t w = 0; w < walls.size(); ++w) {
+      if (near_wall(i, w)) list->wall[slot++] = static_cast<int32_t>(w);
+    }
+  }
   list->degree.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    list->degree[i] = (list->row[i + 1] - list->row[i]) +
-                      (list->partner_row[i + 1] - list->partner_row[i]) +
-                      (list->wall_row[i + 1] - list->wall_row[i]);
+    list->degree[i] = (row[i + 1] - row[i]) + (list->partner_row[i + 1] - list->partner_row[i]) +
+                      (wall_row[i + 1] - wall_row[i]);
   }
   ZeroHistory(kinds, list);
 }
 
 namespace {
-// Merges sorted rows of old and new lists, copying history where the key matches.
-void CarryRows(const std::vector<int32_t>& old_row, const std::vector<int32_t>& old_key,
-               const std::vector<Vec3>& old_a, const std::vector<Vec3>& old_b,
-               const std::vector<int32_t>& new_row, const std::vector<int32_t>& new_key,
-               std::vector<Vec3>* new_a, std::vector<Vec3>* new_b) {
-  const size_t rows = std::min(old_row.size(), new_row.size());
-  const bool copy_a = !new_a->empty() && !old_a.empty();
-  const bool copy_b = !new_b->empty() && !old_b.empty();
-  if (rows == 0 || (!copy_a && !copy_b)) return;
-  for (size_t i = 0; i + 1 < rows; ++i) {
-    int32_t o = old_row[i];
-    for (int32_t k = new_row[i]; k < new_row[i + 1]; ++k) {
-      while (o < old_row[i + 1] &&
-             old_key[static_cast<size_t>(o)] < new_key[static_cast<size_t>(k)])
-        ++o;
-      if (o < old_row[i + 1] &&
-          old_key[static_cast<size_t>(o)] == new_key[static_cast<size_t>(k)]) {
-        if (copy_a) (*new_a)[static_cast<size_t>(k)] = old_a[static_cast<size_t>(o)];
-        if (copy_b) (*new_b)[static_cast<size_t>(k)] = old_b[static_cast<size_t>(o)];
-      }
-    }
-  }
+
+// Index of key in the sorted slice column[row[i] .. row[i+1]), or -1.
+int64_t FindInRow(const std::vector<int32_t>& row, const std::vector<int32_t>& column, size_t i,
+                  int32_t key) {
+  const auto first = column.begin() + row[i], last = column.begin() + row[i + 1];
+  const auto it = std::lower_bound(first, last, key);
+  return it != last && *it == key ? it - column.begin() : -1;
 }
+
 }  // namespace
 
-void CarryHistory(const ContactList& old_list, ContactList* new_list) {
-  CarryRows(old_list.row, old_list.partner, old_list.tangential, old_list.rolling, new_list->row,
-            new_list->partner, &new_list->tangential, &new_list->rolling);
-  CarryRows(old_list.wall_row, old_list.wall, old_list.wall_tangential, old_list.wall_rolling,
-            new_list->wall_row, new_list->wall, &new_list->wall_tangential,
-            &new_list->wall_rolling);
+SavedHistory SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new) {
+  auto renumber = [&](size_t index) {
+    return old_to_new ? (*old_to_new)[index] : static_cast<int32_t>(index);
+  };
+  SavedHistory saved;
+  const size_t rows = list.row.empty() ? 0 : list.row.size() - 1;
+  auto save = [&](const std::vector<Vec3>& values, size_t k, int32_t i, int32_t other,
+                  std::vector<SavedHistory::Entry>* into) {
+    if (!values.empty() && values[k] != Vec3::Zero()) into->push_back({i, other, values[k]});
+  };
+  for (size_t a = 0; a < rows; ++a) {
+    for (int32_t kk = list.row[a]; kk < list.row[a + 1]; ++kk) {
+      const auto k = static_cast<size_t>(kk);
+      const int32_t i = renumber(a), j = renumber(static_cast<size_t>(list.partner[k]));
+      save(list.tangential, k, i, j, &saved.tangential);
+      save(list.rolling, k, i, j, &saved.rolling);
+    }
+  }
+  const size_t wall_rows = list.wall_row.empty() ? 0 : list.wall_row.size() - 1;
+  for (size_t a = 0; a < wall_rows; ++a) {
+    for (int32_t kk = list.wall_row[a]; kk < list.wall_row[a + 1]; ++kk) {
+      const auto k = static_cast<size_t>(kk);
+      save(list.wall_tangential, k, renumber(a), list.wall[k], &saved.wall_tangential);
+      save(list.wall_rolling, k, renumber(a), list.wall[k], &saved.wall_rolling);
+    }
+  }
+  return saved;
+}
+
+void RestoreHistory(const SavedHistory& saved, ContactList* list) {
+  const size_t rows = list->row.empty() ? 0 : list->row.size() - 1;
+  // a pair may be listed under either of its particles in the new list
+  auto restore_pairs = [&](const std::vector<SavedHistory::Entry>& entries,
+                           std::vector<Vec3>* values) {
+    if (values->empty()) return;
+    for (const SavedHistory::Entry& e : entries) {
+      const auto i = static_cast<size_t>(e.particle), j = static_cast<size_t>(e.other);
+      if (i >= rows || j >= rows) continue;
+      int64_t slot = FindInRow(list->row, list->partner, i, e.other);
+      if (slot < 0) slot = FindInRow(list->row, list->partner, j, e.particle);
+      if (slot >= 0) (*values)[static_cast<size_t>(slot)] = e.value;
+    }
+  };
+  restore_pairs(saved.tangential, &list->tangential);
+  restore_pairs(saved.rolling, &list->rolling);
+  auto restore_walls = [&](const std::vector<SavedHistory::Entry>& entries,
+                           std::vector<Vec3>* values) {
+    if (values->empty()) return;
+    for (const SavedHistory::Entry& e : entries) {
+      const auto i = static_cast<size_t>(e.particle);
+      if (i >= rows) continue;
+      const int64_t slot = FindInRow(list->wall_row, list->wall, i, e.other);
+      if (slot >= 0) (*values)[static_cast<size_t>(slot)] = e.value;
+    }
+  };
+  restore_walls(saved.wall_tangential, &list->wall_tangential);
+  restore_walls(saved.wall_rolling, &list->wall_rolling);
+}
+
+void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,
+                  ContactList* new_list) {
+  RestoreHistory(SaveHistory(old_list, old_to_new), new_list);
 }
 
 std::vector<std::pair<int, int>> BruteForcePairs(const std::vector<Vec3>& x,

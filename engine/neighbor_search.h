@@ -4,6 +4,7 @@
 // coarser ones, 27 cells each. Candidate pairs are within r_i + r_j + skin.
 #pragma once
 
+#include <cstdint>
 #include <utility>
 #include <vector>
 
@@ -17,16 +18,38 @@ struct HistoryKinds {
   bool rolling = true;     // EPSD rolling spring
 };
 
-// Builds the half list (j > i, rows sorted) and the wall candidates of the
-// particles in x (m) with radii r (m); skin in m. History fields are sized
-// and zeroed; use CarryHistory to keep what the old list had.
+// Builds the half list and the wall candidates of the particles in x (m) with
+// radii r (m); skin in m. Each pair is listed once, in the row of the particle
+// on the finer grid level (same level: the lower index); rows are sorted.
+// History fields are sized and zeroed; use CarryHistory to keep what the old
+// list had.
 void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,
                       const std::vector<WallPlane>& walls, double skin, int threads,
                       const HistoryKinds& kinds, ContactList* list);
 
+// The non-zero history of a contact list, keyed by particle indices (and wall
+// index), so that the list itself can be freed before the next one is built.
+struct SavedHistory {
+  struct Entry {
+    int32_t particle;  // index in the (renumbered) particle order
+    int32_t other;     // the pair's other particle, or the wall
+    Vec3 value;
+  };
+  std::vector<Entry> tangential, rolling, wall_tangential, wall_rolling;
+};
+
+// Saves list's non-zero history; old_to_new renumbers its particles (they
+// were reordered), nullptr keeps their indices.
+SavedHistory SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new);
+
+// Puts saved history into the contacts of list that still exist.
+void RestoreHistory(const SavedHistory& saved, ContactList* list);
+
 // Copies the tangential and rolling history of every pair and wall contact
-// present in both lists from old_list into new_list.
-void CarryHistory(const ContactList& old_list, ContactList* new_list);
+// present in both lists from old_list into new_list. old_to_new renumbers the
+// old list's particles (the particles were reordered); nullptr: same order.
+void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,
+                  ContactList* new_list);
 
 // The O(N^2) reference: every pair (i < j) within r_i + r_j + skin.
 std::vector<std::pair<int, int>> BruteForcePairs(const std::vector<Vec3>& x,

@@ -11,11 +11,12 @@
 namespace segfill {
 
 // Candidate contacts within the Verlet skin, as a half list in CSR form: the
-// partners of particle i are partner[row[i] .. row[i+1]) in ascending order.
+// partners of particle i are partner[row[i] .. row[i+1]) in ascending order;
+// each pair appears once (see BuildContactList for which row holds it).
 // Wall candidates likewise, one entry per (particle, wall) pair.
 struct ContactList {
   std::vector<int32_t> row;      // size n + 1
-  std::vector<int32_t> partner;  // particle j > i
+  std::vector<int32_t> partner;  // the other particle of the pair
   std::vector<Vec3> tangential;  // Mindlin spring displacement, m (friction)
   std::vector<Vec3> rolling;     // EPSD spring moment, N m (EPSD only)
   // transposed index: the pairs in which particle j is the partner, in
@@ -42,7 +43,8 @@ struct EnergyAccounts {
 };
 
 struct State {
-  // particles, in the order they became free
+  // particles; reordered along a space-filling curve at neighbour-list
+  // rebuilds of large beds (for cache locality), so identify them by id
   std::vector<Vec3> x, v, w;        // m, m/s, rad/s
   std::vector<Vec3> force, torque;  // N, N m, from the last force computation
   std::vector<double> radius, mass, inv_mass, inv_inertia;  // m, kg, 1/kg, 1/(kg m^2)
@@ -66,6 +68,15 @@ struct State {
   EnergyAccounts energy;
 
   size_t size() const { return x.size(); }
+
+  // Calls f on every per-particle array (each indexed like x), so that
+  // reordering the particles cannot miss one.
+  template <typename F>
+  void ForEachParticleArray(F&& f) {
+    f(x), f(v), f(w), f(force), f(torque), f(x_at_build);
+    f(radius), f(mass), f(inv_mass), f(inv_inertia);
+    f(material), f(id);
+  }
 };
 
 }  // namespace segfill

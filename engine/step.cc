@@ -46,20 +46,50 @@ struct ContactInput {
   double rolling_inertia;  // EPSD: [1/(I_i + m_i r_i^2) + 1/(I_j + m_j r_j^2)]^-1
 };
 
+// What one contact exerts on body i (body j gets the opposite force and
+// rolling moment), and what its non-potential springs stored this step.
 struct ContactOutput {
-  Vec3 force = Vec3::Zero();    // on i, N
-  Vec3 tangent = Vec3::Zero();  // n x F_t, N: torque on i is r_i * tangent
-  Vec3 rolling = Vec3::Zero();  // rolling moment on i, N m (on j: minus)
+  double normal_force = 0.0;       // f_n >= 0, N, along -n
+  double damping = 0.0;            // f_n - f_elastic, N (> 0 pushes apart)
+  Vec3 tangential = Vec3::Zero();  // F_t, N
+  Vec3 rolling = Vec3::Zero();     // rolling moment, N m
+  double tangential_stored = 0.0;  // J, change of the Mindlin spring energy this step
+  double rolling_stored = 0.0;     // J, change of the EPSD spring energy this step
+  bool sliding = false;            // F_t sat on the Coulomb limit
 };
 
 // Hertz normal force with a dashpot that never pulls; Mindlin tangential
 // spring with Coulomb sliding; rolling resistance per the scene's model.
-// Updates the contact's history (tangential spring, EPSD rolling spring) and
-// records what the dissipative parts did in *work (see ContactWork).
+// Updates the contact's history (tangential spring, EPSD rolling spring).
+// Keeps a history spring in the tangent plane of normal n, at its length.
+inline void ProjectToTangentPlane(const Vec3& n, Vec3& spring) {
+  const double length2 = spring.squaredNorm();
+  if (length2 == 0.0) return;
+  const double along = n.dot(spring);
+  spring -= along * n;
+  // the contact turns little per step: rescale by 1/sqrt(1 - eps) with
+  // eps = along^2/length^2, as a series while eps is small (error < 1e-16)
+  const double eps = along * along / length2;
+  if (eps < 1e-6) {
+    spring *= 1.0 + eps * (0.5 + 0.375 * eps);
+  } else if (eps < 1.0) {
+    spring *= std::sqrt(1.0 / (1.0 - eps));
+  }
+}
+
+// Step constants of the contact laws.
+struct StepConstants {
+  double dt;            // s
+  double inv_dt;        // 1/s
+  double epsd_damping;  // EPSD rolling damping ratio
+};
+
 template <bool kFriction, RollingKind kRolling>
-inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInput& in, double dt,
-                                     double epsd_damping, Vec3& spring, Vec3& rolling_spring,
-                                     ContactWork& work) {
+[[gnu::always_inline]] inline ContactOutput EvaluateContact(const PairCoefficients& c,
+                                                            const ContactInput& in,
+                                                            const StepConstants& k, Vec3& spring,
+                                                            Vec3& rolling_spring) {
+  const double dt = k.dt;
   ContactOutput out;
   const Vec3& n = in.normal;
   const double sqrt_rd = std::sqrt(in.r_star * in.overlap);
@@ -68,70 +98,58 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
   const double v_n = in.v_rel.dot(n);                     // approach speed, m/s
   const double eta_n = c.damping_prefactor * std::sqrt(s_n * in.m_star);
   const double f_n = std::max(0.0, f_elastic + eta_n * v_n);
-  out.force = -f_n * n;
-  work.active = true;
-  work.normal_damping = f_n - f_elastic;
+  out.normal_force = f_n;
+  out.damping = f_n - f_elastic;
   // the springs' energy as measured at the end of the last step, at the
   // stiffness of the overlap then (delta - v_n dt): the tangential and EPSD
   // springs are not potentials (their stiffness follows the overlap), so what
   // they gain or lose by that is theirs to account, not the bodies'
-  const double sqrt_rd_before = std::sqrt(in.r_star * std::max(0.0, in.overlap - v_n * dt));
+  [[maybe_unused]] const double sqrt_rd_before =
+      std::sqrt(in.r_star * std::max(0.0, in.overlap - v_n * dt));
 
   if constexpr (kFriction) {
     const Vec3 v_t = in.v_rel - v_n * n + in.v_spin;
-    // keep the spring in the tangent plane, at its length
-    const double length2 = spring.squaredNorm();
-    if (length2 > 0.0) {
-      spring -= n * n.dot(spring);
-      const double projected2 = spring.squaredNorm();
-      if (projected2 > 0.0) spring *= std::sqrt(length2 / projected2);
-    }
+    ProjectToTangentPlane(n, spring);
     const double s_t = 8.0 * c.shear_star * sqrt_rd;
     const double stored_before = 0.5 * (8.0 * c.shear_star * sqrt_rd_before) * spring.squaredNorm();
     spring += v_t * dt;
-    const double eta_t = c.damping_prefactor * std::sqrt(s_t * in.m_star);
+    const double eta_t = eta_n * c.tangential_damping_scale;  // c0 sqrt(s_t m*)
     Vec3 f_t = -s_t * spring - eta_t * v_t;
     const double f_t_max = c.friction * f_n;
     const double f_t2 = f_t.squaredNorm();
     if (f_t2 > f_t_max * f_t_max) {
       // sliding: the force sits on the Coulomb limit and the spring holds it
       f_t *= f_t_max / std::sqrt(f_t2);
-      spring = -f_t / s_t;
-      work.sliding = true;
+      spring = f_t * (-1.0 / s_t);
+      out.sliding = true;
     }
-    work.tangential = f_t;
-    work.tangential_stored = 0.5 * s_t * spring.squaredNorm() - stored_before;
-    out.force += f_t;
-    out.tangent = n.cross(f_t);
+    out.tangential = f_t;
+    out.tangential_stored = 0.5 * s_t * spring.squaredNorm() - stored_before;
   }
 
   if constexpr (kRolling != RollingKind::kNone) {
     const Vec3 w_r = in.w_rel - n * n.dot(in.w_rel);  // spin about n removed
     if constexpr (kRolling == RollingKind::kPaper) {
       // M = alpha |w_r|^2 R |F_n|, capped so that it cannot reverse w_r in one
-      // step, even with every other contact of the body pushing the same way
+      // step, even with every other contact of the body pushing the same way.
+      // Per unit |w_r| (M = m |w_r|): m = alpha |w_r| R F_n, and the cap is
+      // the rate at which |w_r| may fall, share |w_r|/dt less what friction
+      // already takes, over the inertia sum.
       const double w2 = w_r.squaredNorm();
       if (w2 > 0.0) {
-        const double w_len = std::sqrt(w2);
-        // the rate at which |w_r| may fall, rad/s^2, less what friction already takes
-        double allowed = in.limit_share * w_len / dt;
+        double allowed = in.limit_share * k.inv_dt;  // 1/s^2 per rad/s
         if constexpr (kFriction) {
-          const double slowing = -in.arm_inertia * out.tangent.dot(w_r) / w_len;
+          const double slowing = -in.arm_inertia * n.cross(out.tangential).dot(w_r) / w2;
           allowed = std::max(0.0, allowed - std::max(0.0, slowing));
         }
-        const double limit = allowed / in.inv_inertia_sum;
-        const double moment = std::min(c.alpha * w2 * in.r_roll * f_n, limit);
-        out.rolling = -(moment / w_len) * w_r;
+        const double per_rate =
+            std::min(c.alpha * std::sqrt(w2) * in.r_roll * f_n, allowed / in.inv_inertia_sum);
+        out.rolling = -per_rate * w_r;
       }
     } else {
       // EPSD (Ai et al. 2011): spring k_r = 2.25 S_n mu_r^2 R*^2, plastic at
       // mu_r R* F_n, dashpot 2 zeta sqrt(I_r k_r) while elastic
-      const double length2 = rolling_spring.squaredNorm();
-      if (length2 > 0.0) {
-        rolling_spring -= n * n.dot(rolling_spring);
-        const double projected2 = rolling_spring.squaredNorm();
-        if (projected2 > 0.0) rolling_spring *= std::sqrt(length2 / projected2);
-      }
+      ProjectToTangentPlane(n, rolling_spring);
       const double k_r =
           2.25 * s_n * c.rolling_friction * c.rolling_friction * in.r_star * in.r_star;
       const double k_r_before = k_r * sqrt_rd_before / sqrt_rd;
@@ -144,43 +162,111 @@ inline ContactOutput EvaluateContact(const PairCoefficients& c, const ContactInp
         rolling_spring *= m_max / std::sqrt(m2);
         out.rolling = rolling_spring;
       } else {
-        const double eta_r = 2.0 * epsd_damping * std::sqrt(in.rolling_inertia * k_r);
+        const double eta_r = 2.0 * k.epsd_damping * std::sqrt(in.rolling_inertia * k_r);
         out.rolling = rolling_spring - eta_r * w_r;
       }
-      work.rolling_stored =
+      out.rolling_stored =
           (k_r > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r : 0.0) - stored_before;
     }
-    work.rolling = out.rolling;
   }
   return out;
 }
 
+// The stored-energy part of one contact's dissipation, J (the rest is the
+// work of its dissipative forces, taken when the velocities are known).
 template <bool kFriction, RollingKind kRolling>
-void ComputeForces(const Model& model, State& s, Workspace& ws) {
+inline void BookStored(const ContactOutput& out, Dissipation* lost) {
+  if constexpr (kFriction) (out.sliding ? lost->friction : lost->damping) -= out.tangential_stored;
+  if constexpr (kRolling != RollingKind::kNone) lost->rolling -= out.rolling_stored;
+}
+
+// The dissipative forces and moments acting on one particle, by mechanism,
+// summed over its contacts: their power at the particle's full-step velocity
+// is what they took out of its motion.
+template <bool kFriction, RollingKind kRolling>
+struct DissipativeLoads {
+  Vec3 force = Vec3::Zero();           // N, normal dashpots and sticking tangential forces
+  Vec3 torque = Vec3::Zero();          // N m, sticking tangential forces
+  Vec3 sliding_force = Vec3::Zero();   // N, tangential forces on the Coulomb limit
+  Vec3 sliding_torque = Vec3::Zero();  // N m
+  Vec3 rolling = Vec3::Zero();         // N m, rolling moments
+
+  // A contact acting on the particle (radius r, m): normal n out of the
+  // particle, dashpot share of f_n, tangential force, rolling moment.
+  void Add(const Vec3& n, double damping, const Vec3& tangential, const Vec3& arm_torque,
+           bool sliding, const Vec3& rolling_moment) {
+    force -= damping * n;
+    if constexpr (kFriction) {
+      if (sliding) {
+        sliding_force += tangential;
+        sliding_torque += arm_torque;
+      } else {
+        force += tangential;
+        torque += arm_torque;
+      }
+    }
+    if constexpr (kRolling != RollingKind::kNone) rolling += rolling_moment;
+  }
+
+  // Energy taken out over dt_weighted (s) at velocity v, spin w.
+  void Book(const Vec3& v, const Vec3& w, double dt_weighted, Dissipation* lost) const {
+    lost->damping -= (force.dot(v) + torque.dot(w)) * dt_weighted;
+    if constexpr (kFriction)
+      lost->friction -= (sliding_force.dot(v) + sliding_torque.dot(w)) * dt_weighted;
+    if constexpr (kRolling != RollingKind::kNone) lost->rolling -= rolling.dot(w) * dt_weighted;
+  }
+};
+
+// Sizes a per-pair result array to n entries. The old contents are not kept
+// (every entry is rewritten each step), so a larger array replaces the old one
+// instead of growing it by doubling next to it.
+template <typename T>
+void SizePairArray(size_t n, std::vector<T>* v) {
+  if (n > v->capacity()) {
+    std::vector<T>().swap(*v);
+    v->reserve(n + n / 16);  // headroom for the next few rebuilds
+  }
+  v->resize(n);
+}
+
+// The force stage: pair contacts evaluated once per pair, then gathered per
+// particle in a fixed order (wall contacts evaluated there), then - with
+// closing_kick - the second half kick of velocity Verlet. The dissipation is
+// booked from the gathered dissipative loads at the full-step velocities
+// (velocity Verlet changes the kinetic energy between half steps by exactly
+// dt F(t).v(t)), less what the tangential and EPSD springs stored; the Hertz
+// spring is a potential and left to the measured energy. Without the kick
+// (the initial forces) the loads act for half a step at the current
+// velocities. Returns the first particle whose velocity is not finite, or -1.
+template <bool kFriction, RollingKind kRolling>
+int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
   constexpr bool kRotation = kFriction || kRolling != RollingKind::kNone;
-  const ContactList& cl = s.contacts;
+  constexpr bool kRollingOn = kRolling != RollingKind::kNone;
+  ContactList& cl = s.contacts;
   const size_t n = s.size();
   const size_t pairs = cl.partner.size();
   const double dt = model.numerics.time_step;
-  const double epsd_damping = model.numerics.epsd_damping_ratio;
-  ws.pair_force.resize(pairs);
-  if constexpr (kFriction) ws.pair_tangent.resize(pairs);
-  if constexpr (kRolling != RollingKind::kNone) ws.pair_rolling.resize(pairs);
+  const double dt_booked = closing_kick ? dt : 0.5 * dt;
+  const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
+  SizePairArray(pairs, &ws.pair_normal);
+  SizePairArray(pairs, &ws.pair_normal_force);
+  SizePairArray(pairs, &ws.pair_damping);
+  if constexpr (kFriction) {
+    SizePairArray(pairs, &ws.pair_tangential);
+    SizePairArray(pairs, &ws.pair_sliding);
+  }
+  if constexpr (kRollingOn) SizePairArray(pairs, &ws.pair_rolling);
   const size_t blocks = BlockCount(n);
-  ws.pair_work.assign(pairs, ContactWork());
-  ws.wall_work.assign(cl.wall.size(), ContactWork());
+  std::vector<Dissipation> stored_by_block(blocks), worked_by_block(blocks);
   double max_ratio = 0.0;
-  ContactList& history = s.contacts;
-
-  auto material_pair = [&](size_t i, size_t j) -> const PairCoefficients& {
-    return model.Pair(s.material[i], s.material[j]);
-  };
+  int64_t bad = std::numeric_limits<int64_t>::max();
 
 #pragma omp parallel num_threads(ws.threads)
   {
     // pair contacts: one result per pair, no shared writes
 #pragma omp for schedule(static) reduction(max : max_ratio)
     for (size_t b = 0; b < blocks; ++b) {
+      Dissipation lost;
       const size_t end = std::min(n, (b + 1) * kBlock);
       for (size_t i = b * kBlock; i < end; ++i) {
         for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
@@ -190,27 +276,31 @@ void ComputeForces(const Model& model, State& s, Workspace& ws) {
           const double dist2 = d.squaredNorm();
           const double reach = s.radius[i] + s.radius[j];
           if (dist2 >= reach * reach) {
-            ws.pair_force[k].setZero();
+            ws.pair_normal[k].setZero();
+            ws.pair_normal_force[k] = 0.0;
+            ws.pair_damping[k] = 0.0;
             if constexpr (kFriction) {
-              ws.pair_tangent[k].setZero();
-              history.tangential[k].setZero();
+              ws.pair_tangential[k].setZero();
+              ws.pair_sliding[k] = 0;
+              cl.tangential[k].setZero();
             }
-            if constexpr (kRolling != RollingKind::kNone) ws.pair_rolling[k].setZero();
-            if constexpr (kRolling == RollingKind::kEpsd) history.rolling[k].setZero();
+            if constexpr (kRollingOn) ws.pair_rolling[k].setZero();
+            if constexpr (kRolling == RollingKind::kEpsd) cl.rolling[k].setZero();
             continue;
           }
           const double dist = std::sqrt(dist2);
           ContactInput in;
-          in.normal = d / dist;
+          in.normal = d * (1.0 / dist);
           in.overlap = reach - dist;
+          in.r_star = s.radius[i] * s.radius[j] / reach;
           in.v_rel = s.v[i] - s.v[j];
           if constexpr (kFriction) {
             in.v_spin = (s.radius[i] * s.w[i] + s.radius[j] * s.w[j]).cross(in.normal);
           }
-          if constexpr (kRolling != RollingKind::kNone) {
+          if constexpr (kRollingOn) {
             in.w_rel = s.w[i] - s.w[j];
             in.inv_inertia_sum = s.inv_inertia[i] + s.inv_inertia[j];
-            in.r_roll = 2.0 * s.radius[i] * s.radius[j] / reach;
+            in.r_roll = 2.0 * in.r_star;
             in.limit_share = 1.0 / std::max({cl.degree[i], cl.degree[j], 1});
             in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
           }
@@ -219,47 +309,70 @@ void ComputeForces(const Model& model, State& s, Workspace& ws) {
             const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
             in.rolling_inertia = ri * rj / (ri + rj);
           }
-          in.r_star = s.radius[i] * s.radius[j] / reach;
-          in.m_star = s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]);
-          max_ratio = std::max(max_ratio, in.overlap / (2.0 * std::min(s.radius[i], s.radius[j])));
+          in.m_star = 1.0 / (s.inv_mass[i] + s.inv_mass[j]);
+          const double d_min = 2.0 * std::min(s.radius[i], s.radius[j]);
+          if (in.overlap > max_ratio * d_min) max_ratio = in.overlap / d_min;
           Vec3 unused = Vec3::Zero();
-          Vec3& spring = kFriction ? history.tangential[k] : unused;
-          Vec3& rolling_spring = kRolling == RollingKind::kEpsd ? history.rolling[k] : unused;
+          Vec3& spring = kFriction ? cl.tangential[k] : unused;
+          Vec3& rolling_spring = kRolling == RollingKind::kEpsd ? cl.rolling[k] : unused;
           const ContactOutput out = EvaluateContact<kFriction, kRolling>(
-              material_pair(i, j), in, dt, epsd_damping, spring, rolling_spring, ws.pair_work[k]);
-          ws.pair_force[k] = out.force;
-          if constexpr (kFriction) ws.pair_tangent[k] = out.tangent;
-          if constexpr (kRolling != RollingKind::kNone) ws.pair_rolling[k] = out.rolling;
+              model.Pair(s.material[i], s.material[j]), in, constants, spring, rolling_spring);
+          BookStored<kFriction, kRolling>(out, &lost);
+          ws.pair_normal[k] = in.normal;
+          ws.pair_normal_force[k] = out.normal_force;
+          ws.pair_damping[k] = out.damping;
+          if constexpr (kFriction) {
+            ws.pair_tangential[k] = out.tangential;
+            ws.pair_sliding[k] = out.sliding;
+          }
+          if constexpr (kRollingOn) ws.pair_rolling[k] = out.rolling;
         }
       }
+      stored_by_block[b] = lost;
     }
 
     // gather per particle in a fixed order; wall contacts evaluated here
-#pragma omp for schedule(static) reduction(max : max_ratio)
+#pragma omp for schedule(static) reduction(max : max_ratio) reduction(min : bad)
     for (size_t b = 0; b < blocks; ++b) {
+      Dissipation lost;
       const size_t end = std::min(n, (b + 1) * kBlock);
       for (size_t i = b * kBlock; i < end; ++i) {
         Vec3 f = s.mass[i] * model.gravity;
         Vec3 t = Vec3::Zero();
+        DissipativeLoads<kFriction, kRolling> loads;
+        // one contact on particle i: outward normal n, F_t and moment on i
+        auto act = [&](const Vec3& normal, double f_n, double damping, const Vec3& f_t,
+                       bool sliding, const Vec3& moment) {
+          f -= f_n * normal;
+          Vec3 arm_torque = Vec3::Zero();
+          if constexpr (kFriction) {
+            f += f_t;
+            arm_torque = s.radius[i] * normal.cross(f_t);
+            t += arm_torque;
+          }
+          if constexpr (kRollingOn) t += moment;
+          loads.Add(normal, damping, f_t, arm_torque, sliding, moment);
+        };
+        const Vec3 zero = Vec3::Zero();
         for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
           const auto k = static_cast<size_t>(kk);
-          f += ws.pair_force[k];
-          if constexpr (kFriction) t += s.radius[i] * ws.pair_tangent[k];
-          if constexpr (kRolling != RollingKind::kNone) t += ws.pair_rolling[k];
+          act(ws.pair_normal[k], ws.pair_normal_force[k], ws.pair_damping[k],
+              kFriction ? ws.pair_tangential[k] : zero, kFriction && ws.pair_sliding[k],
+              kRollingOn ? ws.pair_rolling[k] : zero);
         }
         for (int32_t q = cl.partner_row[i]; q < cl.partner_row[i + 1]; ++q) {
           const auto k = static_cast<size_t>(cl.partner_pair[static_cast<size_t>(q)]);
-          f -= ws.pair_force[k];
-          if constexpr (kFriction) t += s.radius[i] * ws.pair_tangent[k];
-          if constexpr (kRolling != RollingKind::kNone) t -= ws.pair_rolling[k];
+          act(-ws.pair_normal[k], ws.pair_normal_force[k], ws.pair_damping[k],
+              kFriction ? Vec3(-ws.pair_tangential[k]) : zero, kFriction && ws.pair_sliding[k],
+              kRollingOn ? Vec3(-ws.pair_rolling[k]) : zero);
         }
         for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
           const auto k = static_cast<size_t>(kk);
           const WallPlane& wall = model.walls[static_cast<size_t>(cl.wall[k])];
           const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
           if (overlap <= 0.0) {
-            if constexpr (kFriction) history.wall_tangential[k].setZero();
-            if constexpr (kRolling == RollingKind::kEpsd) history.wall_rolling[k].setZero();
+            if constexpr (kFriction) cl.wall_tangential[k].setZero();
+            if constexpr (kRolling == RollingKind::kEpsd) cl.wall_rolling[k].setZero();
             continue;
           }
           ContactInput in;
@@ -267,7 +380,7 @@ void ComputeForces(const Model& model, State& s, Workspace& ws) {
           in.overlap = overlap;
           in.v_rel = s.v[i];
           if constexpr (kFriction) in.v_spin = s.radius[i] * s.w[i].cross(in.normal);
-          if constexpr (kRolling != RollingKind::kNone) {
+          if constexpr (kRollingOn) {
             in.w_rel = s.w[i];
             in.inv_inertia_sum = s.inv_inertia[i];
             in.r_roll = s.radius[i];
@@ -281,25 +394,39 @@ void ComputeForces(const Model& model, State& s, Workspace& ws) {
           in.m_star = s.mass[i];
           max_ratio = std::max(max_ratio, overlap / (2.0 * s.radius[i]));
           Vec3 unused = Vec3::Zero();
-          Vec3& spring = kFriction ? history.wall_tangential[k] : unused;
-          Vec3& rolling_spring = kRolling == RollingKind::kEpsd ? history.wall_rolling[k] : unused;
+          Vec3& spring = kFriction ? cl.wall_tangential[k] : unused;
+          Vec3& rolling_spring = kRolling == RollingKind::kEpsd ? cl.wall_rolling[k] : unused;
           const ContactOutput out = EvaluateContact<kFriction, kRolling>(
-              model.Pair(s.material[i], wall.material), in, dt, epsd_damping, spring,
-              rolling_spring, ws.wall_work[k]);
-          f += out.force;
-          if constexpr (kFriction) t += s.radius[i] * out.tangent;
-          if constexpr (kRolling != RollingKind::kNone) t += out.rolling;
+              model.Pair(s.material[i], wall.material), in, constants, spring, rolling_spring);
+          BookStored<kFriction, kRolling>(out, &lost);
+          act(in.normal, out.normal_force, out.damping, out.tangential, out.sliding, out.rolling);
         }
         s.force[i] = f;
         if constexpr (kRotation) s.torque[i] = t;
+        if (closing_kick) {
+          s.v[i] += 0.5 * dt * s.inv_mass[i] * f;
+          if constexpr (kRotation) s.w[i] += 0.5 * dt * s.inv_inertia[i] * t;
+          if (!s.v[i].allFinite() || !s.w[i].allFinite())
+            bad = std::min(bad, static_cast<int64_t>(i));
+        }
+        loads.Book(s.v[i], s.w[i], dt_booked, &lost);
       }
+      worked_by_block[b] = lost;
     }
   }
   s.max_overlap_ratio = std::max(s.max_overlap_ratio, max_ratio);
-  (void)kRotation;
+  Dissipation total;
+  for (size_t b = 0; b < blocks; ++b) {
+    total += stored_by_block[b];
+    total += worked_by_block[b];
+  }
+  s.energy.dissipated_damping += total.damping;
+  s.energy.dissipated_friction += total.friction;
+  s.energy.dissipated_rolling += total.rolling;
+  return bad == std::numeric_limits<int64_t>::max() ? -1 : bad;
 }
 
-using ForceStage = void (*)(const Model&, State&, Workspace&);
+using ForceStage = int64_t (*)(const Model&, State&, Workspace&, bool);
 
 ForceStage SelectForceStage(const Effects& e) {
   switch (e.rolling) {
@@ -325,61 +452,8 @@ Effects EffectiveEffects(const Model& model, const Workspace& ws) {
   return all;
 }
 
-void ComputeAllForces(const Model& model, State& s, Workspace& ws) {
-  SelectForceStage(EffectiveEffects(model, ws))(model, s, ws);
-}
-
-// The energy the dissipative parts of the last force stage took out of the
-// motion: minus their work at the current (full-step) velocities over
-// weight * dt, less what the tangential and EPSD springs stored. Between two
-// half-step kinetic energies velocity Verlet changes the energy by exactly
-// dt F(t).v(t), so these accounts match what the bodies lost; the normal
-// Hertz spring is left to the integrator (its energy is measured).
-void AccountDissipation(const Model& model, State& s, const Workspace& ws, double weight) {
-  const ContactList& cl = s.contacts;
-  const size_t n = s.size();
-  const double dt = weight * model.numerics.time_step;
-  const Effects fx = EffectiveEffects(model, ws);
-  const bool rolling = fx.rolling != RollingKind::kNone;
-  std::vector<Dissipation> block_loss(BlockCount(n));
-  auto add = [&](const ContactWork& w, const Vec3& normal, const Vec3& v_rel, const Vec3& v_spin,
-                 const Vec3& w_rel, Dissipation& lost) {
-    lost.damping += w.normal_damping * v_rel.dot(normal) * dt;
-    if (fx.friction) {
-      const Vec3 v_t = v_rel - v_rel.dot(normal) * normal + v_spin;
-      const double tangential = -w.tangential.dot(v_t) * dt - w.tangential_stored;
-      (w.sliding ? lost.friction : lost.damping) += tangential;
-    }
-    if (rolling) lost.rolling += -w.rolling.dot(w_rel) * dt - w.rolling_stored;
-  };
-#pragma omp parallel for schedule(static) num_threads(ws.threads)
-  for (size_t b = 0; b < block_loss.size(); ++b) {
-    Dissipation lost;
-    for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
-      for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
-        const auto k = static_cast<size_t>(kk);
-        const ContactWork& w = ws.pair_work[k];
-        if (!w.active) continue;
-        const auto j = static_cast<size_t>(cl.partner[k]);
-        const Vec3 normal = (s.x[j] - s.x[i]).normalized();
-        const Vec3 v_spin = (s.radius[i] * s.w[i] + s.radius[j] * s.w[j]).cross(normal);
-        add(w, normal, s.v[i] - s.v[j], v_spin, s.w[i] - s.w[j], lost);
-      }
-      for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
-        const auto k = static_cast<size_t>(kk);
-        const ContactWork& w = ws.wall_work[k];
-        if (!w.active) continue;
-        const Vec3 normal = -model.walls[static_cast<size_t>(cl.wall[k])].normal;
-        add(w, normal, s.v[i], s.radius[i] * s.w[i].cross(normal), s.w[i], lost);
-      }
-    }
-    block_loss[b] = lost;
-  }
-  Dissipation total;
-  for (const Dissipation& d : block_loss) total += d;
-  s.energy.dissipated_damping += total.damping;
-  s.energy.dissipated_friction += total.friction;
-  s.energy.dissipated_rolling += total.rolling;
+int64_t ComputeAllForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
+  return SelectForceStage(EffectiveEffects(model, ws))(model, s, ws, closing_kick);
 }
 
 void AppendParticle(const InitialParticle& p, const Model& model, int64_t id, State* s) {
@@ -417,15 +491,71 @@ bool OutletBlocked(const InitialParticle& p, double d_max, const State& s) {
   return false;
 }
 
-void RebuildContacts(const Model& model, State* s, int threads, bool force_general) {
-  ContactList fresh;
+// Spreads the low 21 bits of v to every third bit (for a 3-D Morton key).
+uint64_t SpreadBits(uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+// Reorders the particles along a Morton (Z-order) curve over cells of the
+// smallest diameter, so that particles near in space are near in memory.
+// Returns old index -> new index (empty when the order did not change).
+std::vector<int32_t> ReorderSpatially(State* s) {
+  const size_t n = s->size();
+  Vec3 lo = s->x[0], hi = s->x[0];
+  double d_min = 2.0 * s->radius[0];
+  for (size_t i = 1; i < n; ++i) {
+    lo = lo.cwiseMin(s->x[i]);
+    hi = hi.cwiseMax(s->x[i]);
+    d_min = std::min(d_min, 2.0 * s->radius[i]);
+  }
+  // 21 bits per axis; a stray particle far out coarsens the cells
+  constexpr double kCellsPerAxis = 2097151.0;
+  const double cell = std::max(d_min, (hi - lo).maxCoeff() / kCellsPerAxis);
+  std::vector<std::pair<uint64_t, int32_t>> keyed(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Vec3 c = (s->x[i] - lo) / cell;
+    keyed[i] = {SpreadBits(static_cast<uint64_t>(c.x())) |
+                    SpreadBits(static_cast<uint64_t>(c.y())) << 1 |
+                    SpreadBits(static_cast<uint64_t>(c.z())) << 2,
+                static_cast<int32_t>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  bool unchanged = true;
+  for (size_t k = 0; k < n && unchanged; ++k)
+    unchanged = keyed[k].second == static_cast<int32_t>(k);
+  if (unchanged) return {};
+  std::vector<int32_t> old_to_new(n);
+  for (size_t k = 0; k < n; ++k)
+    old_to_new[static_cast<size_t>(keyed[k].second)] = static_cast<int32_t>(k);
+  s->ForEachParticleArray([&](auto& array) {
+    std::remove_reference_t<decltype(array)> sorted;
+    sorted.reserve(array.capacity());  // room for the particles still to be fed
+    for (size_t k = 0; k < n; ++k) sorted.push_back(array[static_cast<size_t>(keyed[k].second)]);
+    array.swap(sorted);
+  });
+  return old_to_new;
+}
+
+void RebuildContacts(const Model& model, State* s, const Workspace& ws) {
+  const std::vector<int32_t> old_to_new =
+      s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles) ? ReorderSpatially(s)
+                                                                      : std::vector<int32_t>();
+  // keep only the history, free the old list, then build the new one: the
+  // two lists never coexist (memory)
+  const SavedHistory history = SaveHistory(s->contacts, old_to_new.empty() ? nullptr : &old_to_new);
+  s->contacts = ContactList();
   HistoryKinds kinds;
-  kinds.tangential = model.effects.friction || force_general;
+  kinds.tangential = model.effects.friction || ws.force_general;
   kinds.rolling = model.effects.rolling == RollingKind::kEpsd;
-  BuildContactList(s->x, s->radius, model.walls, model.numerics.neighbor_skin, threads, kinds,
-                   &fresh);
-  CarryHistory(s->contacts, &fresh);
-  s->contacts = std::move(fresh);
+  BuildContactList(s->x, s->radius, model.walls, model.numerics.neighbor_skin, ws.threads, kinds,
+                   &s->contacts);
+  RestoreHistory(history, &s->contacts);
   s->x_at_build = s->x;
   ++s->neighbor_rebuilds;
 }
@@ -445,16 +575,18 @@ double DeterministicSum(const std::vector<double>& values) {
 
 void InitializeState(const Model& model, State* state, Workspace* ws) {
   *state = State();
+  // every particle the run will have: no doubling while the chute feeds
+  const size_t capacity = model.particles.size() + model.feeder.column.size();
+  state->ForEachParticleArray([&](auto& array) { array.reserve(capacity); });
   for (size_t i = 0; i < model.particles.size(); ++i) {
     AppendParticle(model.particles[i], model, static_cast<int64_t>(i), state);
     state->energy.initial += MechanicalEnergy(model, *state, i);
   }
   state->next_snapshot_time = 0.0;
-  RebuildContacts(model, state, ws->threads, ws->force_general);
+  RebuildContacts(model, state, *ws);
   state->neighbor_rebuilds = 0;
-  ComputeAllForces(model, *state, *ws);
   // the first kick applies these forces over half a step only
-  AccountDissipation(model, *state, *ws, 0.5);
+  ComputeAllForces(model, *state, *ws, /*closing_kick=*/false);
 }
 
 std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws) {
@@ -514,23 +646,15 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   }
 
   // neighbours
-  if (released || max_moved2 > half_skin2)
-    RebuildContacts(model, &s, ws->threads, ws->force_general);
+  if (released || max_moved2 > half_skin2) RebuildContacts(model, &s, *ws);
 
   // forces and the closing kick
-  ComputeAllForces(model, s, *ws);
+  const int64_t bad_velocity = ComputeAllForces(model, s, *ws, /*closing_kick=*/true);
   const size_t m = s.size();
-#pragma omp parallel for schedule(static) num_threads(ws->threads) reduction(min : bad)
-  for (size_t i = 0; i < m; ++i) {
-    s.v[i] += 0.5 * dt * s.inv_mass[i] * s.force[i];
-    if (rotation) s.w[i] += 0.5 * dt * s.inv_inertia[i] * s.torque[i];
-    if (!s.v[i].allFinite() || !s.w[i].allFinite()) bad = std::min(bad, static_cast<int64_t>(i));
-  }
-  AccountDissipation(model, s, *ws, 1.0);
   ++s.step;
   s.particle_steps += static_cast<double>(m);
-  if (bad != std::numeric_limits<int64_t>::max()) {
-    const auto i = static_cast<size_t>(bad);
+  if (bad_velocity >= 0) {
+    const auto i = static_cast<size_t>(bad_velocity);
     return HealthError{"diverged", "particle velocity is not finite", s.step, s.id[i],
                        s.v[i].allFinite() ? "angular_velocity" : "velocity"};
   }

@@ -26,33 +26,27 @@ struct HealthError {
   std::string quantity;
 };
 
-// What the dissipative parts of one contact did in the force stage, for the
-// energy accounts: their work is taken after the closing kick, with the
-// full-step velocities (the kinetic energy change between half steps is
-// exactly dt F(t).v(t)), less what the contact's springs stored.
-struct ContactWork {
-  Vec3 tangential = Vec3::Zero();  // tangential force on the first body, N
-  Vec3 rolling = Vec3::Zero();     // rolling moment on the first body, N m
-  double normal_damping = 0.0;     // f_n - f_elastic, N (> 0 pushes apart)
-  double tangential_stored = 0.0;  // J, change of the Mindlin spring energy this step
-  double rolling_stored = 0.0;     // J, change of the EPSD spring energy this step
-  bool sliding = false;            // the tangential force sat on the Coulomb limit
-  bool active = false;             // in contact this step
-};
+// Particle counts from which the state is reordered along a Morton curve at
+// each neighbour-list rebuild: beyond a few thousand particles the arrays
+// outgrow the core's L2 cache and partners scattered in memory cost more
+// than the reordering.
+constexpr size_t kSpatialSortMinParticles = 4096;
 
-// Per-pair results of the force stage; transient, not part of State.
+// Per-pair results of the force stage (transient, not part of State), read
+// back when the forces are gathered per particle. Only the arrays the scene's
+// effects need are sized.
 struct Workspace {
-  std::vector<Vec3> pair_force;              // N, on the first particle of the pair
-  std::vector<Vec3> pair_tangent;            // n x F_t, N (torque per unit arm)
-  std::vector<Vec3> pair_rolling;            // rolling moment on the first particle, N m
-  std::vector<double> pair_dissipation;      // J this step
-  std::vector<double> particle_dissipation;  // J this step, wall contacts + gathered
-  std::vector<double> dissipation_by_kind;   // unused scratch
-  std::vector<ContactWork> pair_work;        // per pair candidate
-  std::vector<ContactWork> wall_work;        // per wall candidate
+  std::vector<Vec3> pair_normal;  // unit normal from the pair's first particle to its second
+  std::vector<double> pair_normal_force;  // f_n >= 0, N, pushing the pair apart
+  std::vector<double> pair_damping;       // f_n - f_elastic, N: the dashpot's share of f_n
+  std::vector<Vec3> pair_tangential;      // F_t on the first particle, N (friction)
+  std::vector<uint8_t> pair_sliding;      // F_t sat on the Coulomb limit (friction)
+  std::vector<Vec3> pair_rolling;         // rolling moment on the first particle, N m
   int threads = 1;
   // testing: run the general (all effects) force stage regardless of Effects
   bool force_general = false;
+  // reorder the particles spatially from this many on (tests lower it)
+  size_t spatial_sort_min_particles = kSpatialSortMinParticles;
 };
 
 // Puts the explicit particles into a fresh state at t = 0 and computes the

@@ -28,16 +28,20 @@ v1::Scene Bouncing() {
   return scene;
 }
 
-TEST(Checkpoint, RoundTripContinuesBitwiseIdentically) {
+class CheckpointRoundTrip : public ::testing::TestWithParam<size_t> {};
+
+// With and without the particles reordered at rebuilds (parameter: the
+// particle count from which they are).
+TEST_P(CheckpointRoundTrip, RoundTripContinuesBitwiseIdentically) {
   const auto path =
       std::filesystem::temp_directory_path() / ("segfill_state_" + std::to_string(::getpid()));
-  Simulation a(CompileOrDie(Bouncing()));
+  Simulation a(CompileOrDie(Bouncing()), 1, false, GetParam());
   a.Run(3000);
   std::string error;
   ASSERT_TRUE(WriteCheckpoint(path, a.model, a.state, &error)) << error;
   a.Run(3000);
 
-  Simulation b(CompileOrDie(Bouncing()));
+  Simulation b(CompileOrDie(Bouncing()), 1, false, GetParam());
   ASSERT_TRUE(ReadCheckpoint(path, b.model, &b.state, &error)) << error;
   EXPECT_EQ(b.state.step, 3000);
   b.Run(3000);
@@ -49,6 +53,9 @@ TEST(Checkpoint, RoundTripContinuesBitwiseIdentically) {
   EXPECT_EQ(a.state.energy.dissipated_friction, b.state.energy.dissipated_friction);
   std::filesystem::remove(path);
 }
+
+INSTANTIATE_TEST_SUITE_P(Reordering, CheckpointRoundTrip,
+                         ::testing::Values(kSpatialSortMinParticles, size_t{0}));
 
 TEST(Checkpoint, TruncatedFileIsRefused) {
   const auto path =

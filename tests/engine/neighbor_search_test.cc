@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <map>
+#include <numeric>
 #include <random>
 #include <set>
 
@@ -30,7 +33,8 @@ std::set<std::pair<int, int>> ListedPairs(const ContactList& list) {
   std::set<std::pair<int, int>> pairs;
   for (size_t i = 0; i + 1 < list.row.size(); ++i) {
     for (int32_t k = list.row[i]; k < list.row[i + 1]; ++k)
-      pairs.emplace(static_cast<int>(i), list.partner[static_cast<size_t>(k)]);
+      pairs.emplace(std::min(static_cast<int>(i), list.partner[static_cast<size_t>(k)]),
+                    std::max(static_cast<int>(i), list.partner[static_cast<size_t>(k)]));
   }
   return pairs;
 }
@@ -92,9 +96,66 @@ TEST(NeighborSearchEdge, WallCandidatesAndHistoryCarryOver) {
     a.wall_tangential[k] = Vec3(0, static_cast<double>(k), 0);
   ContactList b;
   BuildContactList(c.x, c.r, {floor}, skin, 2, {}, &b);
-  CarryHistory(a, &b);
+  CarryHistory(a, nullptr, &b);
   EXPECT_EQ(a.tangential, b.tangential);
   EXPECT_EQ(a.wall_tangential, b.wall_tangential);
+}
+
+// History keyed by the pair's particles (original numbering) and the walls.
+std::map<std::pair<int, int>, Vec3> PairHistory(const ContactList& list,
+                                                const std::vector<int>& original) {
+  std::map<std::pair<int, int>, Vec3> history;
+  for (size_t i = 0; i + 1 < list.row.size(); ++i) {
+    for (int32_t k = list.row[i]; k < list.row[i + 1]; ++k) {
+      const int a = original[i],
+                b = original[static_cast<size_t>(list.partner[static_cast<size_t>(k)])];
+      history[{std::min(a, b), std::max(a, b)}] = list.tangential[static_cast<size_t>(k)];
+    }
+  }
+  return history;
+}
+
+TEST(NeighborSearchEdge, HistoryFollowsTheParticlesWhenTheyAreRenumbered) {
+  const Cloud c = RandomCloud(400, 0.001, 0.006, 0.04, 11);
+  WallPlane floor;
+  floor.normal = Vec3::UnitZ();
+  const double skin = 0.0005;
+  ContactList a;
+  BuildContactList(c.x, c.r, {floor}, skin, 1, {}, &a);
+  ASSERT_GT(a.partner.size(), 100u);
+  for (size_t k = 0; k < a.tangential.size(); ++k)
+    a.tangential[k] = Vec3(static_cast<double>(k + 1), 0, 0);
+  for (size_t k = 0; k < a.wall_tangential.size(); ++k)
+    a.wall_tangential[k] = Vec3(0, static_cast<double>(k + 1), 0);
+
+  // renumber the particles at random (new index -> old index)
+  std::vector<int> order(c.x.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 rng(3);
+  std::shuffle(order.begin(), order.end(), rng);
+  Cloud shuffled;
+  std::vector<int32_t> old_to_new(c.x.size());
+  for (size_t k = 0; k < order.size(); ++k) {
+    shuffled.x.push_back(c.x[static_cast<size_t>(order[k])]);
+    shuffled.r.push_back(c.r[static_cast<size_t>(order[k])]);
+    old_to_new[static_cast<size_t>(order[k])] = static_cast<int32_t>(k);
+  }
+  ContactList b;
+  BuildContactList(shuffled.x, shuffled.r, {floor}, skin, 2, {}, &b);
+  CarryHistory(a, &old_to_new, &b);
+
+  std::vector<int> identity(c.x.size());
+  std::iota(identity.begin(), identity.end(), 0);
+  EXPECT_EQ(PairHistory(a, identity), PairHistory(b, order));
+  std::map<int, Vec3> wall_a, wall_b;
+  for (size_t i = 0; i < c.x.size(); ++i) {
+    for (int32_t k = a.wall_row[i]; k < a.wall_row[i + 1]; ++k)
+      wall_a[static_cast<int>(i)] = a.wall_tangential[static_cast<size_t>(k)];
+    for (int32_t k = b.wall_row[i]; k < b.wall_row[i + 1]; ++k)
+      wall_b[order[i]] = b.wall_tangential[static_cast<size_t>(k)];
+  }
+  EXPECT_FALSE(wall_a.empty());
+  EXPECT_EQ(wall_a, wall_b);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "chute_packing.h"
@@ -108,7 +109,12 @@ TEST_P(RollingLimiter, SpinningSphereOnPlaneNeverReverses) {
   const double s_t = 8 * g_star * std::sqrt(r * overlap);
   const double recoil = friction * weight / std::sqrt(s_t * 0.4 * mass * r * r);
   double previous = 1000.0;
-  for (int i = 0; i < 5000; ++i) {
+  // the paper's law alone gives w0 / (1 + k w0 t) -> 1 / (k t), with
+  // k = alpha R m g / I = 2.5 alpha g / R; rolling without slip (friction)
+  // spins the mass too, I -> I + m R^2 = 1.4 m R^2. The limiter may only slow
+  // the first steps, where the law would reverse the spin; it must not stall it.
+  const double k = 2.5 * 10.0 * 9.81 / r * (friction > 0.0 ? 0.4 / 1.4 : 1.0);
+  for (int i = 0; sim.state.time < 0.02; ++i) {
     sim.Run(1);
     const double w = sim.state.w[0].y();
     ASSERT_GE(w, -recoil) << "spin reversed at step " << i;
@@ -117,7 +123,7 @@ TEST_P(RollingLimiter, SpinningSphereOnPlaneNeverReverses) {
     }
     previous = w;
   }
-  EXPECT_LT(std::abs(sim.state.w[0].y()), 1e-3);
+  EXPECT_LT(std::abs(sim.state.w[0].y()), 1.05 / (k * sim.state.time));
   EXPECT_LT(std::abs(sim.state.v[0].x()), 0.05);
 }
 
@@ -160,6 +166,46 @@ TEST_P(Determinism, SameResultForAnyThreadCount) {
   EXPECT_GT(one.state.neighbor_rebuilds, 0);
   ExpectSameState(one.state, two.state);
   EXPECT_EQ(one.state.energy.dissipated_friction, two.state.energy.dissipated_friction);
+}
+
+TEST_P(Determinism, SameResultForAnyThreadCountWithTheParticlesReordered) {
+  // as a large bed runs: the particles are renumbered along a Morton curve at
+  // every neighbour-list rebuild, and the contact history follows them
+  const v1::Scene scene = Pile(400, 0.4, 4e-5, GetParam());
+  Simulation one(CompileOrDie(scene), 1, false, 0);
+  Simulation two(CompileOrDie(scene), 2, false, 0);
+  one.Run(2000);
+  two.Run(2000);
+  EXPECT_GT(one.state.neighbor_rebuilds, 0);
+  ExpectSameState(one.state, two.state);
+  EXPECT_EQ(one.state.energy.dissipated_friction, two.state.energy.dissipated_friction);
+}
+
+// Reordering renumbers the particles but must not change the motion: the
+// same pile with and without it agrees particle by particle (by id) to
+// rounding (the sums run in another order), and the history carried over
+// keeps the friction work the same.
+TEST(Step, ReorderingTheParticlesDoesNotChangeTheMotion) {
+  const v1::Scene scene = Pile(400, 0.4, 4e-5, v1::ROLLING_PAPER);
+  Simulation plain(CompileOrDie(scene), 1, false, std::numeric_limits<size_t>::max());
+  Simulation sorted(CompileOrDie(scene), 1, false, 0);
+  plain.Run(2000);
+  sorted.Run(2000);
+  ASSERT_GT(sorted.state.neighbor_rebuilds, 0);
+  ASSERT_EQ(plain.state.size(), sorted.state.size());
+  std::vector<size_t> by_id(sorted.state.size());
+  for (size_t k = 0; k < sorted.state.size(); ++k)
+    by_id[static_cast<size_t>(sorted.state.id[k])] = k;
+  bool renumbered = false;
+  for (size_t i = 0; i < plain.state.size(); ++i) {
+    const size_t k = by_id[static_cast<size_t>(plain.state.id[i])];
+    renumbered |= k != i;
+    EXPECT_LT((plain.state.x[i] - sorted.state.x[k]).norm(), 1e-9) << "particle " << i;
+    EXPECT_LT((plain.state.v[i] - sorted.state.v[k]).norm(), 1e-6) << "particle " << i;
+  }
+  EXPECT_TRUE(renumbered);
+  EXPECT_NEAR(plain.state.energy.dissipated_friction, sorted.state.energy.dissipated_friction,
+              1e-6 * plain.state.energy.dissipated_friction);
 }
 
 INSTANTIATE_TEST_SUITE_P(Rolling, Determinism,

@@ -60,9 +60,11 @@ v1::Particle* AddParticle(v1::Scene* scene, double x, double y, double z, double
   return p;
 }
 
-Simulation::Simulation(Model m, int threads, bool force_general) : model(std::move(m)) {
+Simulation::Simulation(Model m, int threads, bool force_general, size_t spatial_sort_min_particles)
+    : model(std::move(m)) {
   ws.threads = threads;
   ws.force_general = force_general;
+  ws.spatial_sort_min_particles = spatial_sort_min_particles;
   InitializeState(model, &state, &ws);
 }
 

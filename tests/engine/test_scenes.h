@@ -28,7 +28,10 @@ struct Simulation {
   Model model;
   State state;
   Workspace ws;
-  explicit Simulation(Model m, int threads = 1, bool force_general = false);
+  // spatial_sort_min_particles: reorder the particles from this count on
+  // (0: always, as in a large bed)
+  explicit Simulation(Model m, int threads = 1, bool force_general = false,
+                      size_t spatial_sort_min_particles = kSpatialSortMinParticles);
   void Run(int64_t steps);
 };
 
