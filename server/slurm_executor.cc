@@ -223,6 +223,19 @@ std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, Followed
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(250));
   }
+  // a job Slurm requeues shows an end state (FAILED) for a moment, then PENDING
+  SlurmJobInfo info;
+  bool found = false;
+  SystemClock::time_point as_of;
+  if (f->end_state != "VANISHED" && slurm_->Query(r.slurm_job_id, &info, &found, &as_of).ok() &&
+      found && !IsSlurmEndState(info.state)) {
+    Log("job " + std::to_string(id) + ": Slurm job " + std::to_string(r.slurm_job_id) +
+        " is back (" + info.state + "), following it on");
+    r.state = info.state;
+    store_->UpdateSlurmState(r.id, info.state, info.node);
+    f->end_state.clear();
+    return std::nullopt;
+  }
   std::string reason = "Slurm job " + std::to_string(r.slurm_job_id) + " ended " + f->end_state;
   if (f->end_state == "VANISHED") {
     reason = "Slurm job " + std::to_string(r.slurm_job_id) + " vanished from Slurm (last seen " +
@@ -249,6 +262,8 @@ std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, Followed
   }
   store_->EndSlurmJob(r.id, f->end_state, "resubmitted", reason);
   Log("job " + std::to_string(id) + ": " + reason + "; submitting it again");
+  // never two runs in one job dir: the old id must not come back (a no-op when it is gone)
+  (void)slurm_->Cancel(r.slurm_job_id);
   if (Status s = Submit(job, &r); !s.ok()) return Failed("slurm", reason + "; then " + s.message());
   ++f->submissions;
   f->submitted_at = SystemClock::now();

@@ -13,6 +13,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <thread>
 
 #include "daemon_harness.h"
@@ -176,6 +177,16 @@ std::string SlurmState(int64_t slurm_id) {
   return r.out;
 }
 
+// Polls squeue for up to 10 s until done(state); the last state seen.
+std::string WaitForSlurm(int64_t slurm_id, const std::function<bool(const std::string&)>& done) {
+  std::string state = SlurmState(slurm_id);
+  for (int k = 0; k < 100 && !done(state); ++k) {
+    std::this_thread::sleep_for(100ms);
+    state = SlurmState(slurm_id);
+  }
+  return state;
+}
+
 std::string Hostname() {
   char host[256] = {};
   gethostname(host, sizeof host - 1);
@@ -217,6 +228,15 @@ void ExpectSameResult(const v1::Result& result, const Reference& ref) {
       << ref.segregation.ShortDebugString();
 }
 
+// The job's last Slurm run started from the checkpoint, and the result is
+// the uninterrupted run's, bit for bit.
+void ExpectResumedWithTheSameResult(const Daemon& d, int64_t id, const v1::Scene& scene) {
+  const std::string status =
+      ReadFile(d.data_dir() / ("slurm/jobs/job-" + std::to_string(id)) / "status.json");
+  EXPECT_NE(status.find("\"resumed\": true"), std::string::npos) << status;
+  ExpectSameResult(GetResult(d, id), RunLocally(scene, "reference-" + std::to_string(id)));
+}
+
 class SlurmTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -230,7 +250,7 @@ class SlurmTest : public ::testing::Test {
 };
 
 TEST_F(SlurmTest, JobRunsOnTheNodeWithProgressAndTheLocalExecutorsResult) {
-  const v1::Scene scene = SmallDemo(1.5);
+  const v1::Scene scene = SmallDemo(3.0);
   Daemon local(FreshDir("local"));
   ASSERT_TRUE(local.Start({"--calibrate", "0"})) << local.log();
   const int64_t local_id = SubmitOk(local, scene);
@@ -288,11 +308,10 @@ TEST_F(SlurmTest, CancelScancelsTheSlurmJob) {
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_NE(rows[0].find("|CANCELLED|"), std::string::npos) << rows[0];
   EXPECT_NE(rows[0].find("|0|cancelled|"), std::string::npos) << rows[0];
-  std::string state;
-  for (int k = 0; k < 100 && (state = SlurmState(SlurmJobId(rows[0]))) != "CANCELLED"; ++k) {
-    std::this_thread::sleep_for(100ms);
-  }
-  EXPECT_EQ(state, "CANCELLED") << "Slurm's own view of the job";
+  EXPECT_EQ(
+      WaitForSlurm(SlurmJobId(rows[0]), [](const std::string& s) { return s == "CANCELLED"; }),
+      "CANCELLED")
+      << "Slurm's own view of the job";
 }
 
 TEST_F(SlurmTest, SlurmJobStoppedBySignalResumesFromItsCheckpoint) {
@@ -314,10 +333,31 @@ TEST_F(SlurmTest, SlurmJobStoppedBySignalResumesFromItsCheckpoint) {
   EXPECT_NE(rows[0].find("|0|resubmitted|"), std::string::npos) << rows[0];
   EXPECT_NE(rows[0].find("stopped after a checkpoint"), std::string::npos) << rows[0];
   EXPECT_NE(rows[1].find("|completed|result checked"), std::string::npos) << rows[1];
-  const std::string status =
-      ReadFile(d.data_dir() / ("slurm/jobs/job-" + std::to_string(id)) / "status.json");
-  EXPECT_NE(status.find("\"resumed\": true"), std::string::npos) << status;
-  ExpectSameResult(GetResult(d, id), RunLocally(scene, "signal-reference"));
+  ExpectResumedWithTheSameResult(d, id, scene);
+}
+
+TEST_F(SlurmTest, SlurmJobRequeuedBySlurmResumesUnderItsOwnId) {
+  // what a preemption with PreemptMode=REQUEUE does: the same Slurm job runs again
+  const v1::Scene scene = SmallDemo(3.0);
+  Daemon d(FreshDir("requeue"));
+  const int64_t id = StartMidJob(d, scene, 0.2);
+  ASSERT_GT(id, 0);
+  const int64_t slurm_id = SlurmJobId(SlurmRows(d, id).at(0));
+  ASSERT_EQ(Slurm({"scontrol", "requeue", std::to_string(slurm_id)}).exit_code, 0);
+  EXPECT_EQ(WaitForSlurm(slurm_id, [](const std::string& s) { return s == "PENDING"; }), "PENDING");
+  // Slurm holds a requeued job back for a while (BeginTime); let it go, but
+  // not within the second of the requeue (slurmd then refuses the new start
+  // as "Job credential revoked", and the daemon rightly resubmits)
+  std::this_thread::sleep_for(2s);
+  ASSERT_EQ(
+      Slurm({"scontrol", "update", "jobid=" + std::to_string(slurm_id), "StartTime=now"}).exit_code,
+      0);
+  const v1::Job job = WaitFinal(d, id);
+  ASSERT_EQ(job.state(), v1::JOB_STATE_COMPLETED) << d.log();
+  const auto rows = SlurmRows(d, id);
+  ASSERT_EQ(rows.size(), 1u) << "followed through the requeue, not resubmitted: " << rows[0];
+  EXPECT_NE(rows[0].find("|completed|result checked"), std::string::npos) << rows[0];
+  ExpectResumedWithTheSameResult(d, id, scene);
 }
 
 TEST_F(SlurmTest, RestartedDaemonFollowsTheSlurmJobItLeftRunning) {
@@ -350,9 +390,7 @@ TEST_F(SlurmTest, VanishedSlurmJobIsDetectedAndSubmittedAgain) {
   // stop it for real, and point the record at an id Slurm never had
   const int64_t slurm_id = SlurmJobId(KillDaemon(d, id));
   ASSERT_EQ(Slurm({"scancel", "--signal=TERM", "--batch", std::to_string(slurm_id)}).exit_code, 0);
-  for (int k = 0; k < 100 && SlurmState(slurm_id) == "RUNNING"; ++k) {
-    std::this_thread::sleep_for(100ms);
-  }
+  WaitForSlurm(slurm_id, [](const std::string& s) { return s != "RUNNING"; });
   Query(d.db(),
         "UPDATE slurm_jobs SET slurm_job_id = 99999999 WHERE job_id = " + std::to_string(id) + ";");
 

@@ -128,7 +128,7 @@ class SlurmExecutorTest : public ::testing::Test {
     return done_;
   }
   void WaitForSubmissions(int n) {
-    for (int k = 0; k < 200 && slurm_.submissions() < n; ++k) std::this_thread::sleep_for(10ms);
+    for (int k = 0; k < 1000 && slurm_.submissions() < n; ++k) std::this_thread::sleep_for(10ms);
     ASSERT_EQ(slurm_.submissions(), n);
   }
   fs::path JobDir() const { return executor_->JobDir(claimed_.job.id()); }
@@ -282,6 +282,41 @@ TEST_F(SlurmExecutorTest, ShutdownLeavesTheSlurmJobRunningAndFollowed) {
   WriteStatus(RunnerStatus::COMPLETED, "id,x\n1,0\n2,0\n");
   EXPECT_EQ(Finish().run.status, RunStatus::kCompleted);
   EXPECT_EQ(slurm_.submissions(), 1);
+}
+
+TEST_F(SlurmExecutorTest, TimeLimitResubmitsAndTheOldIdCannotComeBack) {
+  Start();
+  WaitForSubmissions(1);
+  const int64_t first = slurm_.last_id();
+  WriteStatus(RunnerStatus::STOPPED);  // SIGTERM from --signal, checkpoint written
+  slurm_.Set(first, "TIMEOUT");
+  WaitForSubmissions(2);
+  EXPECT_EQ(slurm_.cancels(), 1) << "the ended id is cancelled before the new one starts";
+  WriteStatus(RunnerStatus::COMPLETED, "id,x\n1,0\n2,0\n");
+  EXPECT_EQ(Finish().run.status, RunStatus::kCompleted);
+  const auto records = Records();
+  ASSERT_EQ(records.size(), 2u);
+  EXPECT_EQ(records[0].state, "TIMEOUT");
+  EXPECT_EQ(records[0].outcome, "resubmitted");
+  EXPECT_NE(records[0].reason.find("ended TIMEOUT on node7; it stopped after a checkpoint at 40 %"),
+            std::string::npos)
+      << records[0].reason;
+  EXPECT_EQ(records[1].outcome, "completed");
+}
+
+TEST_F(SlurmExecutorTest, EndStateThatSlurmTakesBackIsFollowedOn) {
+  // a requeue can show FAILED for a moment before PENDING
+  Start();
+  WaitForSubmissions(1);
+  slurm_.Set(slurm_.last_id(), "FAILED");
+  std::this_thread::sleep_for(1s);  // within the executor's wait for the job's files
+  slurm_.Set(slurm_.last_id(), "PENDING");
+  std::this_thread::sleep_for(5s);
+  EXPECT_EQ(slurm_.submissions(), 1);
+  WriteStatus(RunnerStatus::COMPLETED, "id,x\n1,0\n2,0\n");
+  EXPECT_EQ(Finish().run.status, RunStatus::kCompleted);
+  EXPECT_EQ(slurm_.submissions(), 1);
+  EXPECT_EQ(Records().at(0).outcome, "completed");
 }
 
 TEST_F(SlurmExecutorTest, CancelScancelsAndRecordsIt) {
