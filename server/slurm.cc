@@ -71,7 +71,14 @@ class SlurmCommands : public SlurmClient {
     // --parsable prints "ID" or "ID;CLUSTER"
     const std::string id = Trim(res.out.substr(0, res.out.find(';')));
     if (res.exit_code != 0 || !AllDigits(id)) {
-      return {ErrorCode::kUnavailable, "sbatch failed: " + FirstLine(res)};
+      // a controller that does not answer is worth waiting for; a refusal is not
+      const std::string why = FirstLine(res);
+      bool transient = res.timed_out || res.exit_code < 0;
+      for (const char* word : {"contact", "temporarily", "timed out", "Socket", "refused"}) {
+        transient = transient || why.find(word) != std::string::npos;
+      }
+      return {transient ? ErrorCode::kUnavailable : ErrorCode::kFailedPrecondition,
+              "sbatch failed: " + why};
     }
     *slurm_job_id = std::stoll(id);
     std::lock_guard lock(mu_);

@@ -70,6 +70,7 @@ bool IsSlurmEndState(const std::string& state);
 class SlurmClient {
  public:
   virtual ~SlurmClient() = default;
+  // UNAVAILABLE when Slurm did not answer (try again later), else why it refused.
   virtual Status Submit(const SlurmSubmit& request, int64_t* slurm_job_id) = 0;
   // scancel: the runner gets SIGTERM (checkpoints), then the job ends.
   virtual Status Cancel(int64_t slurm_job_id) = 0;

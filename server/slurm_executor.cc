@@ -20,6 +20,22 @@ constexpr int kMissesToVanish = 2;  // squeue answers without the job before it 
 constexpr auto kResultGrace = std::chrono::seconds(5);  // a shared FS may show files late
 constexpr auto kPollSlice = std::chrono::milliseconds(100);
 constexpr size_t kLogTailBytes = 400;
+constexpr int kSubmitTries = 30;  // 5 poll intervals apart, while sbatch cannot reach Slurm
+
+bool Interrupted(const RunControl& control) {
+  return (control.cancel && control.cancel->load()) ||
+         (control.checkpoint_request && control.checkpoint_request->load());
+}
+
+// Sleeps for `wait` unless cancelled or stopped first (then false).
+bool SleepUnlessInterrupted(std::chrono::system_clock::duration wait, const RunControl& control) {
+  for (auto until = std::chrono::system_clock::now() + wait;
+       std::chrono::system_clock::now() < until;) {
+    if (Interrupted(control)) return false;
+    std::this_thread::sleep_for(kPollSlice);
+  }
+  return !Interrupted(control);
+}
 
 void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.c_str()); }
 
@@ -131,7 +147,8 @@ std::string SlurmExecutor::LogTail(int64_t job_id, int64_t slurm_job_id) const {
   return text.empty() ? "(its log is empty)" : "log: " + text;
 }
 
-Status SlurmExecutor::Submit(const ClaimedJob& job, SlurmRecord* record) {
+Status SlurmExecutor::Submit(const ClaimedJob& job, const RunControl& control,
+                             SlurmRecord* record) {
   const int64_t id = job.job.id();
   const fs::path dir = JobDir(id);
   std::error_code ec;
@@ -167,7 +184,15 @@ Status SlurmExecutor::Submit(const ClaimedJob& job, SlurmRecord* record) {
   q.resources = ResourcesFor(options_.resources, labels);
   q.signal_seconds = options_.signal_seconds;
   int64_t slurm_id = 0;
-  if (Status s = slurm_->Submit(q, &slurm_id); !s.ok()) return s;
+  for (int attempt = 1;; ++attempt) {
+    Status s = slurm_->Submit(q, &slurm_id);
+    if (s.ok()) break;
+    if (s.code() != ErrorCode::kUnavailable || attempt == kSubmitTries) return s;
+    Log("job " + std::to_string(id) + ": " + s.message() + " (trying again)");
+    const auto retry = std::chrono::duration_cast<SystemClock::duration>(
+        std::chrono::duration<double>(5 * options_.poll_interval_s));
+    if (!SleepUnlessInterrupted(retry, control)) return {ErrorCode::kUnavailable, "interrupted"};
+  }
   *record = SlurmRecord();
   record->job_id = id;
   record->slurm_job_id = slurm_id;
@@ -211,7 +236,8 @@ Execution SlurmExecutor::Collect(const ClaimedJob& job, const RunnerStatus& stat
   return e;
 }
 
-std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, Followed* f) {
+std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, const RunControl& control,
+                                                 Followed* f) {
   const int64_t id = job.job.id();
   SlurmRecord& r = f->record;
   // the job's last word may reach a shared filesystem after Slurm's
@@ -264,7 +290,9 @@ std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, Followed
   Log("job " + std::to_string(id) + ": " + reason + "; submitting it again");
   // never two runs in one job dir: the old id must not come back (a no-op when it is gone)
   (void)slurm_->Cancel(r.slurm_job_id);
-  if (Status s = Submit(job, &r); !s.ok()) return Failed("slurm", reason + "; then " + s.message());
+  if (Status s = Submit(job, control, &r); !s.ok()) {
+    return Interrupted(control) ? Cancelled() : Failed("slurm", reason + "; then " + s.message());
+  }
   ++f->submissions;
   f->submitted_at = SystemClock::now();
   f->misses = 0;
@@ -290,7 +318,9 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
   } else {
     std::error_code ec;
     if (records.empty()) fs::remove_all(JobDir(id), ec);  // nothing of another run survives
-    if (Status s = Submit(job, &f.record); !s.ok()) return Failed("slurm", s.message());
+    if (Status s = Submit(job, control, &f.record); !s.ok()) {
+      return Interrupted(control) ? Cancelled() : Failed("slurm", s.message());
+    }
     ++f.submissions;
   }
   const auto poll = std::chrono::duration_cast<SystemClock::duration>(
@@ -320,7 +350,7 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
       control.on_progress(FromStatus(f.status->progress()));
     }
     if (!f.end_state.empty()) {
-      if (auto done = AfterEnd(job, &f)) return *done;
+      if (auto done = AfterEnd(job, control, &f)) return *done;
       continue;
     }
     SlurmJobInfo info;
@@ -344,17 +374,12 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
       if (++f.misses >= kMissesToVanish) f.end_state = "VANISHED";
     }
     if (!f.end_state.empty()) continue;
-    for (auto until = SystemClock::now() + poll; SystemClock::now() < until;) {
-      if (control.cancel && control.cancel->load()) {
-        if (Status s = slurm_->Cancel(f.record.slurm_job_id); !s.ok()) Log(s.message());
-        store_->EndSlurmJob(f.record.id, "CANCELLED", "cancelled", "cancelled through segfill");
-        return Cancelled();
-      }
-      if (control.checkpoint_request && control.checkpoint_request->load()) {
-        return Cancelled();  // shutdown: the Slurm job runs on; the next start follows it
-      }
-      std::this_thread::sleep_for(kPollSlice);
+    if (SleepUnlessInterrupted(poll, control)) continue;
+    if (control.cancel && control.cancel->load()) {
+      if (Status s = slurm_->Cancel(f.record.slurm_job_id); !s.ok()) Log(s.message());
+      store_->EndSlurmJob(f.record.id, "CANCELLED", "cancelled", "cancelled through segfill");
     }
+    return Cancelled();  // or shutdown: the Slurm job runs on; the next start follows it
   }
 }
 

@@ -40,11 +40,12 @@ class SlurmExecutor : public Executor {
  private:
   struct Followed;  // the Slurm job being followed and what was seen of it
 
-  Status Submit(const ClaimedJob& job, SlurmRecord* record);
+  // sbatch, waiting out a Slurm that does not answer (until cancel or stop).
+  Status Submit(const ClaimedJob& job, const RunControl& control, SlurmRecord* record);
   // The result of a job whose status.json says COMPLETED, checked.
   Execution Collect(const ClaimedJob& job, const RunnerStatus& status);
   // What to do once the followed Slurm job has ended without a result.
-  std::optional<Execution> AfterEnd(const ClaimedJob& job, Followed* f);
+  std::optional<Execution> AfterEnd(const ClaimedJob& job, const RunControl& control, Followed* f);
   std::optional<RunnerStatus> ReadStatus(int64_t job_id) const;
   std::string LogTail(int64_t job_id, int64_t slurm_job_id) const;
 

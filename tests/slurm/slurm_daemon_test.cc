@@ -480,6 +480,14 @@ TEST_F(SlurmTest, BadSlurmSettingsAreRefusedNamingTheField) {
   const CommandResult asked = Slurm({"squeue", "--noheader", "--states=all",
                                      "--jobs=" + std::to_string(slurm_id), "--format=%l|%m"});
   EXPECT_EQ(asked.out, "5:00|300M\n") << "Slurm's time limit and memory of the job";
+
+  // what only Slurm can refuse fails the job with Slurm's words, at once
+  const int64_t refused = SubmitOk(d, SmallDemo(1.0), {{"slurm.partition", "nosuch"}});
+  const v1::Job job = WaitFinal(d, refused, 30.0);
+  EXPECT_EQ(job.state(), v1::JOB_STATE_FAILED);
+  EXPECT_NE(job.error().message().find("sbatch failed: "), std::string::npos)
+      << job.error().message();
+  EXPECT_NE(job.error().message().find("partition"), std::string::npos) << job.error().message();
 }
 
 }  // namespace

@@ -25,6 +25,10 @@ class FakeSlurm : public SlurmClient {
  public:
   Status Submit(const SlurmSubmit& request, int64_t* slurm_job_id) override {
     std::lock_guard lock(mu_);
+    if (refusals_ > 0) {
+      --refusals_;
+      return {refusal_code_, "sbatch failed: " + refusal_};
+    }
     *slurm_job_id = next_id_++;
     jobs_[*slurm_job_id] = {"PENDING", "", ""};
     submitted_.push_back(request);
@@ -51,6 +55,12 @@ class FakeSlurm : public SlurmClient {
   void Set(int64_t id, const std::string& state) {
     std::lock_guard lock(mu_);
     jobs_[id] = {state, "node7", ""};
+  }
+  void RefuseSubmissions(int n, ErrorCode code, const std::string& why) {
+    std::lock_guard lock(mu_);
+    refusals_ = n;
+    refusal_code_ = code;
+    refusal_ = why;
   }
   void SetDown(bool down) {
     std::lock_guard lock(mu_);
@@ -79,6 +89,9 @@ class FakeSlurm : public SlurmClient {
   std::map<int64_t, SlurmJobInfo> jobs_;
   std::vector<SlurmSubmit> submitted_;
   bool down_ = false;
+  int refusals_ = 0;
+  ErrorCode refusal_code_ = ErrorCode::kUnavailable;
+  std::string refusal_;
   int cancels_ = 0;
   int queries_ = 0;
 };
@@ -317,6 +330,24 @@ TEST_F(SlurmExecutorTest, EndStateThatSlurmTakesBackIsFollowedOn) {
   EXPECT_EQ(Finish().run.status, RunStatus::kCompleted);
   EXPECT_EQ(slurm_.submissions(), 1);
   EXPECT_EQ(Records().at(0).outcome, "completed");
+}
+
+TEST_F(SlurmExecutorTest, SbatchThatCannotReachSlurmIsTriedAgain) {
+  slurm_.RefuseSubmissions(3, ErrorCode::kUnavailable, "Unable to contact slurm controller");
+  Start();
+  WaitForSubmissions(1);
+  WriteStatus(RunnerStatus::COMPLETED, "id,x\n1,0\n2,0\n");
+  EXPECT_EQ(Finish().run.status, RunStatus::kCompleted);
+}
+
+TEST_F(SlurmExecutorTest, SbatchRefusalFailsTheJobWithSlurmsWords) {
+  slurm_.RefuseSubmissions(1, ErrorCode::kFailedPrecondition, "Invalid partition name specified");
+  Start();
+  const Execution e = Finish();
+  ASSERT_EQ(e.run.status, RunStatus::kFailed);
+  EXPECT_EQ(e.run.error.code(), "slurm");
+  EXPECT_EQ(e.run.error.message(), "sbatch failed: Invalid partition name specified");
+  EXPECT_TRUE(Records().empty());
 }
 
 TEST_F(SlurmExecutorTest, CancelScancelsAndRecordsIt) {
