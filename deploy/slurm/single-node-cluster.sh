@@ -26,7 +26,11 @@ stop() {
   for pidfile in "$dir"/slurmd.pid "$dir"/slurmctld.pid; do
     if [ -f "$pidfile" ]; then
       pid=$(cat "$pidfile")
-      kill "$pid" 2>/dev/null || true
+      # only our daemon: a stale pid file may name another process by now
+      case "$(cat "/proc/$pid/comm" 2>/dev/null)" in
+        slurmd | slurmctld) kill "$pid" 2>/dev/null || true ;;
+        *) rm -f "$pidfile"; continue ;;
+      esac
       for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
       rm -f "$pidfile"
     fi
