@@ -15,6 +15,7 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
   TimeStepLimits limits;
   limits.rayleigh_time = std::numeric_limits<double>::infinity();
   limits.collision_time = std::numeric_limits<double>::infinity();
+  limits.damping_time = std::numeric_limits<double>::infinity();
   limits.stability_bound = std::numeric_limits<double>::infinity();
   const double r = 0.5 * d_min;
   const double v = std::max(max_impact_speed, 1e-3);
@@ -30,6 +31,10 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
     const double zeta = 0.5 * c.damping_prefactor;
     const double bound = 2.0 / omega * (std::sqrt(1.0 + zeta * zeta) - zeta);
     limits.collision_time = std::min(limits.collision_time, t_c);
+    // the dashpot's relaxation time m* / eta = 1 / (c0 omega) at the peak
+    if (c.damping_prefactor > 0.0) {
+      limits.damping_time = std::min(limits.damping_time, 1.0 / (c.damping_prefactor * omega));
+    }
     limits.stability_bound = std::min(limits.stability_bound, bound);
   };
   for (int a : particle_materials) {
@@ -48,6 +53,8 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
   limits.stability_bound = std::min(limits.stability_bound, limits.rayleigh_time);
   limits.automatic = std::min(rayleigh_fraction * limits.rayleigh_time,
                               limits.collision_time / kStepsPerCollision);
+  limits.automatic =
+      std::min(limits.automatic, kRestitutionTolerance / kDashpotLagError * limits.damping_time);
   limits.automatic = std::min(limits.automatic, 0.5 * limits.stability_bound);
   return limits;
 }

@@ -1,7 +1,8 @@
 // The time step: a fraction of the Rayleigh time of the smallest particle,
 // capped so that the fastest expected impact of the smallest pair lasts at
-// least kStepsPerCollision steps; and the stability bound an explicit step
-// must stay under.
+// least kStepsPerCollision steps and its dashpot is resolved to
+// kRestitutionTolerance; and the stability bound an explicit step must stay
+// under.
 #pragma once
 
 #include "model.h"
@@ -10,11 +11,26 @@ namespace segfill {
 
 inline constexpr double kStepsPerCollision = 10.0;
 
+// The normal dashpot sees the half-step velocity v(t + dt) - (dt/2) a, so its
+// force is off by (dt/2) eta |a| / (m* |v|) relative, which is dt / (2 tau_d)
+// in a damping-dominated contact (a = -v / tau_d, tau_d = m* / eta). Over one
+// impact this loses restitution at first order: measured (velocity Verlet as
+// in engine/step.cc, clamped Hertz dashpot, worst of 64 contact phases,
+// e = 0.005 ... 0.7) |e_dt / e - 1| <= kDashpotLagError * dt / tau_d, with
+// tau_d at the peak overlap of the impact (tests/validation).
+inline constexpr double kDashpotLagError = 0.32;
+// The automatic step reproduces the input restitution of the fastest impact
+// of the smallest pair to this relative accuracy (the validation tolerance).
+inline constexpr double kRestitutionTolerance = 0.03;
+
 struct TimeStepLimits {
   double rayleigh_time = 0.0;    // s, smallest particle, stiffest material
   double collision_time = 0.0;   // s, Hertz duration, smallest pair at max impact speed
+  double damping_time = 0.0;     // s, m* / eta at the peak overlap of that impact (inf: e = 1)
   double stability_bound = 0.0;  // s, largest stable step of that impact
-  double automatic = 0.0;        // s, min(fraction * t_R, t_c / kStepsPerCollision)
+  // s, min(fraction * t_R, t_c / kStepsPerCollision,
+  //        kRestitutionTolerance / kDashpotLagError * tau_d, bound / 2)
+  double automatic = 0.0;
 };
 
 // For the particle materials in use (indices), the smallest diameter d_min

@@ -11,7 +11,9 @@
 
 #include "contact_laws.h"
 #include "energy_helpers.h"
+#include "restitution.h"
 #include "test_scenes.h"
+#include "time_step.h"
 
 namespace segfill {
 namespace {
@@ -58,14 +60,13 @@ TEST_P(AutomaticStepRestitution, ReboundsAtTheInputRestitution) {
   }
   ASSERT_TRUE(touched);
   const double measured = -approach() / speed;
-  // 3 % for e >= 0.3; at e = 0.08 the dashpot, evaluated with the half-step
-  // velocity, is first-order in the step: -4 to -11 % with the automatic step
-  // (impact_test.cc: within 2 % at t_c / 400). 12 % is the measured accuracy
-  // of the automatic step, an open issue, not a target: docs/validation.md
+  // the automatic step resolves the dashpot (engine/time_step.h): the input e
+  // within kRestitutionTolerance (3 %) at every e. Before it did (the step
+  // ignored the dashpot) e = 0.08 came out 4-11 % low: docs/validation.md
   RecordProperty("restitution", testing::Num(measured));
   RecordProperty("time_step", testing::Num(sim.model.numerics.time_step));
-  const double tolerance = e < 0.2 ? 0.12 : 0.03;
-  EXPECT_NEAR(measured, e, tolerance * e) << "time step " << sim.model.numerics.time_step << " s";
+  EXPECT_NEAR(measured, e, kRestitutionTolerance * e)
+      << "time step " << sim.model.numerics.time_step << " s";
   EXPECT_LE(measured, 1.0 + 1e-3);
 }
 
@@ -73,6 +74,42 @@ INSTANTIATE_TEST_SUITE_P(Sweep, AutomaticStepRestitution,
                          ::testing::Combine(::testing::Bool(), ::testing::Values(2e10, 2e11),
                                             ::testing::Values(0.2, 10.0),
                                             ::testing::Values(0.08, 0.3, 0.6, 0.9, 1.0)));
+
+// The constant the automatic step is built on (engine/time_step.h): with the
+// normal dashpot evaluated at the half-step velocity, the restitution of one
+// impact is off by at most kDashpotLagError dt / tau_d, tau_d = m* / eta at
+// the Hertz peak overlap, first order in dt. A 2 mm sphere on a wall at
+// 1 m/s, E = 4.9 GPa, explicit steps dt = k tau_d (the collision lasts 18
+// steps or more at every k and e here, t_c / tau_d = 3.7-35).
+class DashpotLag : public ::testing::TestWithParam<double> {};
+
+TEST_P(DashpotLag, RestitutionErrorIsFirstOrderInTheStepOverTheDashpotTime) {
+  const double e = GetParam();
+  constexpr double d = 0.002, r = 0.001, v = 1.0, youngs = 4.9e9;
+  const double mass = 2500 * std::numbers::pi / 6 * d * d * d;
+  const double e_star = contact::EffectiveYoungsModulus(youngs, 0.25, youngs, 0.25);
+  const double peak = contact::HertzPeakOverlap(mass, e_star, r, v);
+  const double omega = std::sqrt(contact::HertzNormalStiffness(e_star, r, peak) / mass);
+  const double tau_d = 1.0 / (contact::PrefactorForRestitution(e) * omega);
+  for (double k : {0.05, 0.1, 0.2}) {
+    SCOPED_TRACE(k);
+    v1::Scene scene = TwoMaterialScene(youngs, e, 0.0, 0.0);
+    auto* w = scene.add_walls();
+    w->set_material("wall");
+    w->mutable_plane()->mutable_normal()->set_z(1.0);
+    AddParticle(&scene, 0, 0, r + 1e-7, d)->mutable_velocity()->set_z(-v);
+    scene.mutable_numerics()->set_time_step(k * tau_d);
+    Simulation sim(CompileOrDie(scene));
+    const testing::ImpactTrace trace = testing::TraceImpact(
+        sim, [&] { return r - sim.state.x[0].z(); }, 0, 100000);
+    ASSERT_GT(trace.duration, 0.0);
+    const double error = sim.state.v[0].z() / v / e - 1.0;  // rebound up
+    RecordProperty("error_over_k_" + std::to_string(k), testing::Num(error / k));
+    EXPECT_LE(std::abs(error), kDashpotLagError * k) << "e " << e << ", dt " << k * tau_d;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Restitution, DashpotLag, ::testing::Values(0.01, 0.0799, 0.3));
 
 struct UnequalImpact {
   double peak_overlap = 0, peak_force = 0, duration = 0;
