@@ -217,16 +217,36 @@ struct DissipativeLoads {
   }
 };
 
-// Sizes a per-pair result array to n entries. The old contents are not kept
-// (every entry is rewritten each step), so a larger array replaces the old one
-// instead of growing it by doubling next to it.
-template <typename T>
-void SizePairArray(size_t n, std::vector<T>* v) {
-  if (n > v->capacity()) {
-    std::vector<T>().swap(*v);
-    v->reserve(n + n / 16);  // headroom for the next few rebuilds
+struct Absent {};
+
+// What the force stage keeps of one pair for the gather, from the first
+// particle's side, with only the fields the effects need. The Coulomb
+// sliding flag rides on the sign of the normal force (f_n >= 0).
+template <bool kFriction, RollingKind kRolling>
+struct PairRecord {
+  Vec3 normal;           // unit, first particle towards the second
+  double signed_normal;  // f_n, N; negative (or -0) when F_t sat on the Coulomb limit
+  double damping;        // f_n - f_elastic, N
+  [[no_unique_address]] std::conditional_t<kFriction, Vec3, Absent> tangential;  // F_t, N
+  [[no_unique_address]] std::conditional_t<kRolling != RollingKind::kNone, Vec3, Absent>
+      rolling;  // rolling moment, N m
+
+  double normal_force() const { return std::abs(signed_normal); }
+  bool sliding() const { return std::signbit(signed_normal); }
+};
+
+// The records of the current contact list, in ws's buffer. The old contents
+// are not kept (every record is rewritten each step), so a larger buffer
+// replaces the old one instead of growing by doubling next to it.
+template <typename Record>
+Record* PairRecords(size_t pairs, Workspace* ws) {
+  const size_t bytes = pairs * sizeof(Record);
+  if (bytes > ws->pair_records.capacity()) {
+    std::vector<std::byte>().swap(ws->pair_records);
+    ws->pair_records.reserve(bytes + bytes / 16);  // headroom for the next few rebuilds
   }
-  v->resize(n);
+  ws->pair_records.resize(bytes);
+  return reinterpret_cast<Record*>(ws->pair_records.data());
 }
 
 // The force stage: pair contacts evaluated once per pair, then gathered per
@@ -248,14 +268,8 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   const double dt = model.numerics.time_step;
   const double dt_booked = closing_kick ? dt : 0.5 * dt;
   const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
-  SizePairArray(pairs, &ws.pair_normal);
-  SizePairArray(pairs, &ws.pair_normal_force);
-  SizePairArray(pairs, &ws.pair_damping);
-  if constexpr (kFriction) {
-    SizePairArray(pairs, &ws.pair_tangential);
-    SizePairArray(pairs, &ws.pair_sliding);
-  }
-  if constexpr (kRollingOn) SizePairArray(pairs, &ws.pair_rolling);
+  using Record = PairRecord<kFriction, kRolling>;
+  Record* const records = PairRecords<Record>(pairs, &ws);
   const size_t blocks = BlockCount(n);
   std::vector<Dissipation> stored_by_block(blocks), worked_by_block(blocks);
   double max_ratio = 0.0;
@@ -276,15 +290,15 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           const double dist2 = d.squaredNorm();
           const double reach = s.radius[i] + s.radius[j];
           if (dist2 >= reach * reach) {
-            ws.pair_normal[k].setZero();
-            ws.pair_normal_force[k] = 0.0;
-            ws.pair_damping[k] = 0.0;
+            Record& rec = records[k];
+            rec.normal.setZero();
+            rec.signed_normal = 0.0;
+            rec.damping = 0.0;
             if constexpr (kFriction) {
-              ws.pair_tangential[k].setZero();
-              ws.pair_sliding[k] = 0;
+              rec.tangential.setZero();
               cl.tangential[k].setZero();
             }
-            if constexpr (kRollingOn) ws.pair_rolling[k].setZero();
+            if constexpr (kRollingOn) rec.rolling.setZero();
             if constexpr (kRolling == RollingKind::kEpsd) cl.rolling[k].setZero();
             continue;
           }
@@ -318,14 +332,12 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           const ContactOutput out = EvaluateContact<kFriction, kRolling>(
               model.Pair(s.material[i], s.material[j]), in, constants, spring, rolling_spring);
           BookStored<kFriction, kRolling>(out, &lost);
-          ws.pair_normal[k] = in.normal;
-          ws.pair_normal_force[k] = out.normal_force;
-          ws.pair_damping[k] = out.damping;
-          if constexpr (kFriction) {
-            ws.pair_tangential[k] = out.tangential;
-            ws.pair_sliding[k] = out.sliding;
-          }
-          if constexpr (kRollingOn) ws.pair_rolling[k] = out.rolling;
+          Record& rec = records[k];
+          rec.normal = in.normal;
+          rec.signed_normal = out.sliding ? -out.normal_force : out.normal_force;
+          rec.damping = out.damping;
+          if constexpr (kFriction) rec.tangential = out.tangential;
+          if constexpr (kRollingOn) rec.rolling = out.rolling;
         }
       }
       stored_by_block[b] = lost;
@@ -353,18 +365,18 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           if constexpr (kRollingOn) t += moment;
           loads.Add(normal, damping, f_t, arm_torque, sliding, moment);
         };
-        const Vec3 zero = Vec3::Zero();
-        for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
-          const auto k = static_cast<size_t>(kk);
-          act(ws.pair_normal[k], ws.pair_normal_force[k], ws.pair_damping[k],
-              kFriction ? ws.pair_tangential[k] : zero, kFriction && ws.pair_sliding[k],
-              kRollingOn ? ws.pair_rolling[k] : zero);
-        }
+        // a pair contact, side +1 for the pair's first particle, -1 for its second
+        auto act_pair = [&](const Record& rec, double side) {
+          Vec3 f_t = Vec3::Zero(), moment = Vec3::Zero();
+          if constexpr (kFriction) f_t = side * rec.tangential;
+          if constexpr (kRollingOn) moment = side * rec.rolling;
+          act(side * rec.normal, rec.normal_force(), rec.damping, f_t, rec.sliding(), moment);
+        };
+        for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk)
+          act_pair(records[static_cast<size_t>(kk)], 1.0);
         for (int32_t q = cl.partner_row[i]; q < cl.partner_row[i + 1]; ++q) {
           const auto k = static_cast<size_t>(cl.partner_pair[static_cast<size_t>(q)]);
-          act(-ws.pair_normal[k], ws.pair_normal_force[k], ws.pair_damping[k],
-              kFriction ? Vec3(-ws.pair_tangential[k]) : zero, kFriction && ws.pair_sliding[k],
-              kRollingOn ? Vec3(-ws.pair_rolling[k]) : zero);
+          act_pair(records[k], -1.0);
         }
         for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
           const auto k = static_cast<size_t>(kk);

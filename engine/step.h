@@ -8,6 +8,7 @@
 // The force stage is specialised at compile time on the scene's Effects.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,15 +34,10 @@ struct HealthError {
 constexpr size_t kSpatialSortMinParticles = 4096;
 
 // Per-pair results of the force stage (transient, not part of State), read
-// back when the forces are gathered per particle. Only the arrays the scene's
-// effects need are sized.
+// back when the forces are gathered per particle: one record per candidate
+// pair, laid out for the scene's effects (engine/step.cc, PairRecord).
 struct Workspace {
-  std::vector<Vec3> pair_normal;  // unit normal from the pair's first particle to its second
-  std::vector<double> pair_normal_force;  // f_n >= 0, N, pushing the pair apart
-  std::vector<double> pair_damping;       // f_n - f_elastic, N: the dashpot's share of f_n
-  std::vector<Vec3> pair_tangential;      // F_t on the first particle, N (friction)
-  std::vector<uint8_t> pair_sliding;      // F_t sat on the Coulomb limit (friction)
-  std::vector<Vec3> pair_rolling;         // rolling moment on the first particle, N m
+  std::vector<std::byte> pair_records;
   int threads = 1;
   // testing: run the general (all effects) force stage regardless of Effects
   bool force_general = false;
