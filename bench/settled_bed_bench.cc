@@ -8,15 +8,33 @@
 //                     [--rolling none|paper|epsd] [--friction MU]
 // The last two switch effects for the cost-per-effect table (the bed is the
 // same; only the measured run changes).
+//
+// Other beds, for the scaling curves (bench/scaling/):
+//   --tiles NX NY --crop F   a bed built from the cached settled bed (--bed, or
+//                            settled_bed_PARTICLES.csv): NX x NY mirrored copies
+//                            side by side (a copy is reflected across each seam,
+//                            so a seam looks to its particles like the wall it
+//                            replaced), then only the particles lying wholly in
+//                            the sub-rectangle F * (NX W x NY W) at the origin;
+//                            the walls enclose that rectangle. Written to
+//                            <bed>_tNXxNY_cF.csv and measured.
+//   --dmax D --width W       pour and settle a new bed: diameters uniform in
+//                            [4 mm, D], column W x W (defaults 8 mm, 0.1 m);
+//   --settle-steps S         settling steps of 1e-5 s (default 60,000)
+//   --write-bed FILE         write the bed as it is after the measured run
+//   --label TEXT             a tag echoed on the result line
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "chute_packing.h"
 #include "model.h"
+#include "neighbor_search.h"
 #include "output.h"
 #include "scene_io.h"
 #include "size_distribution.h"
@@ -26,7 +44,11 @@ namespace {
 
 using segfill::Vec3;
 
-segfill::v1::Scene BedScene(const std::string& rolling = "paper", double friction = 0.3) {
+constexpr double kBaseWidth = 0.1;  // m, the yardstick's column
+constexpr double kDMin = 0.004;     // m
+
+segfill::v1::Scene BedScene(const std::string& rolling = "paper", double friction = 0.3,
+                            double width_x = kBaseWidth, double width_y = kBaseWidth) {
   segfill::v1::Scene scene;
   scene.set_name("settled-bed-benchmark");
   auto* m = scene.add_materials();
@@ -49,8 +71,8 @@ segfill::v1::Scene BedScene(const std::string& rolling = "paper", double frictio
   auto* wall = scene.add_walls();
   wall->set_material("grain");
   wall->mutable_box()->mutable_min();
-  wall->mutable_box()->mutable_max()->set_x(0.1);
-  wall->mutable_box()->mutable_max()->set_y(0.1);
+  wall->mutable_box()->mutable_max()->set_x(width_x);
+  wall->mutable_box()->mutable_max()->set_y(width_y);
   wall->mutable_box()->mutable_max()->set_z(2.0);
   wall->mutable_box()->set_open_top(true);
   scene.mutable_rolling()->set_model(rolling == "epsd"   ? segfill::v1::ROLLING_EPSD
@@ -111,21 +133,23 @@ bool Compile(const segfill::v1::Scene& scene, segfill::Model* model) {
   return true;
 }
 
-// Pours n spheres into the column at random and lets them settle.
-bool MakeBed(int n, const std::filesystem::path& file) {
+// Pours n spheres (diameters uniform in [4 mm, d_max]) into a width x width
+// column at random and lets them settle for settle_steps steps.
+bool MakeBed(int n, double d_max, double width, int settle_steps, int threads,
+             const std::filesystem::path& file) {
   std::mt19937_64 rng(7);
   std::vector<double> d(static_cast<size_t>(n));
-  for (double& di : d) di = 0.004 + 0.004 * segfill::Uniform01(rng);
+  for (double& di : d) di = kDMin + (d_max - kDMin) * segfill::Uniform01(rng);
   // column tall enough for about 30 % solid fraction
   double solid = 0;
   for (double di : d) solid += 3.14159265358979 / 6 * di * di * di;
-  const double height = solid / 0.30 / 0.01;
-  const auto packing = segfill::PackSpheres(Vec3(0, 0, 0), Vec3(0.1, 0.1, height), d, rng);
+  const double height = solid / 0.30 / (width * width);
+  const auto packing = segfill::PackSpheres(Vec3(0, 0, 0), Vec3(width, width, height), d, rng);
   if (!packing.error.empty()) {
     std::fprintf(stderr, "packing failed: %s\n", packing.error.c_str());
     return false;
   }
-  segfill::v1::Scene scene = BedScene();
+  segfill::v1::Scene scene = BedScene("paper", 0.3, width, width);
   for (size_t i = 0; i < packing.centres.size(); ++i) {
     auto* p = scene.add_particles();
     p->mutable_position()->set_x(packing.centres[i].x());
@@ -138,11 +162,12 @@ bool MakeBed(int n, const std::filesystem::path& file) {
   if (!Compile(scene, &model)) return false;
   segfill::State state;
   segfill::Workspace ws;
-  ws.threads = 2;
+  ws.threads = threads;
   segfill::InitializeState(model, &state, &ws);
-  std::fprintf(stderr, "settling %d spheres from a %.2f m column...\n", n, height);
-  // 0.6 s of simulated time: the pour lands and the bed comes to rest
-  for (int step = 0; step < 60000; ++step) {
+  std::fprintf(stderr, "settling %d spheres (%.0f-%.0f mm) from a %.3f x %.3f x %.2f m column...\n",
+               n, kDMin * 1e3, d_max * 1e3, width, width, height);
+  // 0.6 s of simulated time by default: the pour lands and the bed comes to rest
+  for (int step = 0; step < settle_steps; ++step) {
     if (auto error = segfill::Step(model, &state, &ws)) {
       std::fprintf(stderr, "settling failed: %s\n", error->message.c_str());
       return false;
@@ -153,12 +178,80 @@ bool MakeBed(int n, const std::filesystem::path& file) {
   return true;
 }
 
+// One row of a bed CSV (output.h BedCsv: id,x,y,z,vx,vy,vz,wx,wy,wz,d,material).
+struct Row {
+  double v[10];  // x y z vx vy vz wx wy wz d
+  std::string material;
+};
+
+std::vector<Row> ReadBed(const std::string& file) {
+  std::vector<Row> rows;
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::stringstream ss(line);
+    std::string field;
+    std::getline(ss, field, ',');  // id
+    Row r;
+    for (double& x : r.v) {
+      std::getline(ss, field, ',');
+      x = std::stod(field);
+    }
+    std::getline(ss, r.material);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+// nx x ny mirrored copies of a bed in a base x base column, cropped to the
+// particles wholly inside [0, fx] x [0, fy]. Mirroring across the seam x = k W
+// maps x to 2 k W - x, v_x to -v_x and the angular velocity (a pseudovector)
+// to (w_x, -w_y, -w_z); likewise in y.
+std::vector<Row> TileBed(const std::vector<Row>& bed, double base, int nx, int ny, double fx,
+                         double fy) {
+  std::vector<Row> out;
+  for (int ix = 0; ix < nx; ++ix) {
+    for (int iy = 0; iy < ny; ++iy) {
+      for (const Row& r0 : bed) {
+        Row r = r0;
+        if (ix % 2 == 1) {
+          r.v[0] = base - r.v[0], r.v[3] = -r.v[3], r.v[7] = -r.v[7], r.v[8] = -r.v[8];
+        }
+        if (iy % 2 == 1) {
+          r.v[1] = base - r.v[1], r.v[4] = -r.v[4], r.v[6] = -r.v[6], r.v[8] = -r.v[8];
+        }
+        r.v[0] += ix * base, r.v[1] += iy * base;
+        const double radius = 0.5 * r.v[9];
+        if (r.v[0] + radius <= fx && r.v[1] + radius <= fy) out.push_back(r);
+      }
+    }
+  }
+  return out;
+}
+
+void WriteBed(const std::vector<Row>& rows, const std::string& file) {
+  std::ofstream out(file);
+  out << "id,x,y,z,vx,vy,vz,wx,wy,wz,d,material\n";
+  char buf[64];
+  for (size_t i = 0; i < rows.size(); ++i) {
+    out << i;
+    for (double x : rows[i].v) {
+      std::snprintf(buf, sizeof buf, ",%.17g", x);
+      out << buf;
+    }
+    out << ',' << rows[i].material << '\n';
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  int threads = 1, steps = 20000, particles = 20000;
-  std::string bed = "", rolling = "paper";
-  double friction = 0.3;
+  int threads = 1, steps = 20000, particles = 20000, tiles_x = 1, tiles_y = 1, settle_steps = 60000;
+  std::string bed = "", rolling = "paper", write_bed = "", label = "-";
+  double friction = 0.3, crop = 1.0, d_max = 0.008, width = kBaseWidth;
+  bool derived = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--threads") threads = std::stoi(argv[i + 1]);
@@ -167,12 +260,41 @@ int main(int argc, char** argv) {
     if (flag == "--bed") bed = argv[i + 1];
     if (flag == "--rolling") rolling = argv[i + 1];
     if (flag == "--friction") friction = std::stod(argv[i + 1]);
+    if (flag == "--tiles" && i + 2 < argc) {
+      tiles_x = std::stoi(argv[i + 1]), tiles_y = std::stoi(argv[i + 2]), derived = true;
+      ++i;
+    }
+    if (flag == "--crop") crop = std::stod(argv[i + 1]), derived = true;
+    if (flag == "--dmax") d_max = std::stod(argv[i + 1]);
+    if (flag == "--width") width = std::stod(argv[i + 1]);
+    if (flag == "--settle-steps") settle_steps = std::stoi(argv[i + 1]);
+    if (flag == "--write-bed") write_bed = argv[i + 1];
+    if (flag == "--label") label = argv[i + 1];
   }
-  if (bed.empty()) bed = "settled_bed_" + std::to_string(particles) + ".csv";
-  if (!std::filesystem::exists(bed) && !MakeBed(particles, bed)) return 1;
+  if (bed.empty()) {
+    bed = "settled_bed_" + std::to_string(particles);
+    if (d_max != 0.008 || width != kBaseWidth) {
+      char tag[64];
+      std::snprintf(tag, sizeof tag, "_d%.0fmm_w%.0fmm", d_max * 1e3, width * 1e3);
+      bed += tag;
+    }
+    bed += ".csv";
+  }
+  if (!std::filesystem::exists(bed) &&
+      !MakeBed(particles, d_max, width, settle_steps, std::max(threads, 1), bed))
+    return 1;
+  double width_x = width, width_y = width;
+  if (derived) {
+    width_x = crop * tiles_x * width, width_y = crop * tiles_y * width;
+    const std::vector<Row> rows = TileBed(ReadBed(bed), width, tiles_x, tiles_y, width_x, width_y);
+    char tag[64];
+    std::snprintf(tag, sizeof tag, "_t%dx%d_c%.4g.csv", tiles_x, tiles_y, crop);
+    bed = std::filesystem::path(bed).replace_extension("").string() + tag;
+    WriteBed(rows, bed);
+  }
 
   const long rss_before = StatusKib("VmRSS");
-  segfill::v1::Scene scene = BedScene(rolling, friction);
+  segfill::v1::Scene scene = BedScene(rolling, friction, width_x, width_y);
   scene.set_particles_csv(std::filesystem::absolute(bed).string());
   segfill::Model model;
   if (!Compile(scene, &model)) return 1;
@@ -193,8 +315,14 @@ int main(int argc, char** argv) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double n = static_cast<double>(state.size());
   const long rss = StatusKib("VmHWM");
-  int64_t contacts = 0;
+  int64_t contacts = 0, wall_contacts = 0;
+  double d_lo = 1e9, d_hi = 0;
   for (size_t i = 0; i < state.size(); ++i) {
+    d_lo = std::min(d_lo, 2 * state.radius[i]), d_hi = std::max(d_hi, 2 * state.radius[i]);
+    for (int32_t k = state.contacts.wall_row[i]; k < state.contacts.wall_row[i + 1]; ++k) {
+      const auto& w = model.walls[static_cast<size_t>(state.contacts.wall[static_cast<size_t>(k)])];
+      wall_contacts += segfill::WallDistance(w, state.x[i]) < state.radius[i];
+    }
     for (int32_t k = state.contacts.row[i]; k < state.contacts.row[i + 1]; ++k) {
       const auto j = static_cast<size_t>(state.contacts.partner[static_cast<size_t>(k)]);
       contacts += (state.x[j] - state.x[i]).norm() < state.radius[i] + state.radius[j];
@@ -205,11 +333,17 @@ int main(int argc, char** argv) {
       "%.4g "
       "peak_rss_per_particle_bytes %.0f (engine share %.0f: run peak less the process before "
       "loading) candidate_pairs_per_particle %.2f "
-      "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g\n",
+      "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g wall_contacts_per_particle %.3f "
+      "ns_per_particle_step %.2f ns_per_contact_step %.2f box %.4f %.4f d_mm %.2f %.2f label %s\n",
       rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall,
       1024.0 * static_cast<double>(rss) / n, 1024.0 * static_cast<double>(rss - rss_before) / n,
       static_cast<double>(state.contacts.partner.size()) / n, static_cast<double>(contacts) / n,
-      static_cast<long long>(state.neighbor_rebuilds), segfill::MeanKineticEnergy(state));
+      static_cast<long long>(state.neighbor_rebuilds), segfill::MeanKineticEnergy(state),
+      static_cast<double>(wall_contacts) / n, 1e9 * wall / (n * steps),
+      1e9 * wall / (static_cast<double>(contacts) * steps), width_x, width_y, d_lo * 1e3,
+      d_hi * 1e3, label.c_str());
+  if (!write_bed.empty())
+    std::ofstream(write_bed) << segfill::BedCsv(segfill::BedRecords(model, state));
   PrintMemoryBreakdown(model, state, ws);
   return 0;
 }
