@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# Scaling of the engine's cost per particle-step (issue 6, "Scaling"):
+#   bench/scaling/run_scaling.sh [BUILD=build] [STEPS=2000] [REPS=2]
+# 1. particle count: beds of 5k-200k spheres (4-8 mm) made from the cached
+#    20,000-sphere settled bed by mirrored tiling and cropping
+#    (bench_settled_bed --tiles NX NY --crop F);
+# 2. size ratio 2:1, 5:1, 10:1 at 10,000 spheres, diameters uniform in
+#    [4 mm, d_max], each bed poured and settled once (cached) in a column
+#    whose width gives a bed about 0.2 m high.
+# Every case runs on one thread under nice -n -20, REPS passes over all cases
+# back to back; bench/scaling/scaling.csv gets one row per run (the plot and
+# the tables keep the faster of each case). Steal (1/100 s, /proc/stat) and
+# the load average are recorded per run.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+root=$PWD
+BUILD=${BUILD:-build}
+STEPS=${STEPS:-2000}
+REPS=${REPS:-2}
+OUT=${OUT:-$root/bench/scaling/scaling.csv}
+bin=$root/$BUILD/bench/bench_settled_bed
+mkdir -p "$BUILD/bench-data"
+cd "$BUILD/bench-data"
+
+# the cached beds (minutes each when missing)
+[ -f settled_bed_20000.csv ] || "$bin" --particles 20000 --steps 10 --threads 2
+ratio_bed() {  # particles d_max width: pours and settles the bed unless cached
+  "$bin" --particles "$1" --dmax "$2" --width "$3" --steps 1 --threads 2 >/dev/null
+}
+ratio_bed 10000 0.008 0.1025
+ratio_bed 10000 0.020 0.33
+ratio_bed 10000 0.040 0.88
+
+# group label args...
+cases=(
+  "size n5k --crop 0.528"
+  "size n10k --crop 0.735"
+  "size n20k --particles 20000"
+  "size n50k --tiles 2 2 --crop 0.806"
+  "size n100k --tiles 3 3 --crop 0.756"
+  "size n200k --tiles 4 4 --crop 0.799"
+  "ratio r2 --particles 10000 --dmax 0.008 --width 0.1025"
+  "ratio r5 --particles 10000 --dmax 0.020 --width 0.33"
+  "ratio r10 --particles 10000 --dmax 0.040 --width 0.88"
+)
+steal() { awk '/^cpu /{print $9}' /proc/stat; }
+commit=$(git -C "$root" rev-parse --short HEAD)$(git -C "$root" diff --quiet HEAD -- engine || echo "+engine-dirty")
+[ -f "$OUT" ] || echo "group,label,rep,particles,d_min_mm,d_max_mm,box_x_m,box_y_m,steps,wall_s,ns_per_particle_step,ns_per_contact_step,candidate_pairs_per_particle,contacts_per_particle,wall_contacts_per_particle,rebuilds,mean_ke_J,steal_cs,load1_before,load1_after,commit" >"$OUT"
+for rep in $(seq 1 "$REPS"); do
+  for c in "${cases[@]}"; do
+    read -r group label args <<<"$c"
+    load0=$(cut -d' ' -f1 /proc/loadavg)
+    s0=$(steal)
+    # shellcheck disable=SC2086
+    line=$(nice -n -20 "$bin" --threads 1 --steps "$STEPS" --label "$label" $args | head -1)
+    s1=$(steal)
+    load1=$(cut -d' ' -f1 /proc/loadavg)
+    echo "$line steal_cs $((s1 - s0)) load $load0 $load1" >&2
+    # key value pairs of the result line
+    get() { awk -v k="$1" '{for (i = 1; i < NF; ++i) if ($i == k) {print $(i + 1); exit}}' <<<"$line"; }
+    dmm=$(awk '{for (i = 1; i < NF; ++i) if ($i == "d_mm") {print $(i + 1) "," $(i + 2); exit}}' <<<"$line")
+    box=$(awk '{for (i = 1; i < NF; ++i) if ($i == "box") {print $(i + 1) "," $(i + 2); exit}}' <<<"$line")
+    echo "$group,$label,$rep,$(get particles),$dmm,$box,$STEPS,$(get wall),$(get ns_per_particle_step),$(get ns_per_contact_step),$(get candidate_pairs_per_particle),$(get contacts_per_particle),$(get wall_contacts_per_particle),$(get rebuilds),$(get mean_ke),$((s1 - s0)),$load0,$load1,$commit" >>"$OUT"
+  done
+done
+python3 "$root/bench/scaling/plot_scaling.py" "$OUT" "$root/bench/scaling/scaling.svg"
