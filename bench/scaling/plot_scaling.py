@@ -117,31 +117,32 @@ for r in size:
     text(fl.X(int(r["particles"])), fl.t + fl.h - 6, f'{f(r, "rebuilds"):.0f}', 9, "middle", fill=grey)
 text(fl.l + fl.w - 4, fl.t + fl.h - 18, "rebuilds in the run", 9, "end", fill=grey)
 
-# right: size ratio
-fr_ys = [f(r, "ns_per_particle_step") for r in ratio] + [f(r, "ns_per_contact_step") for r in ratio]
-c2 = f(ratio[0], "ns_per_particle_step") if ratio else 1
-ytop2 = math.ceil(max(fr_ys + [2 * c2]) * 1.1 / 100) * 100
-fr = Frame(570, 50, 360, 300, 0.5, len(ratio) + 0.5, 0, ytop2)
-rect(fr.l, fr.Y(2 * c2), fr.w, fr.Y(c2 / 2) - fr.Y(2 * c2), "#2e8b57", op=0.12)
-line(fr.l, fr.Y(c2), fr.l + fr.w, fr.Y(c2), "#2e8b57", 1, "4 3")
-step2 = 100 if ytop2 <= 1000 else 200
-fr.draw([(i + 1, f'{f(r, "d_max_mm") / f(r, "d_min_mm"):.0f}:1') for i, r in enumerate(ratio)],
-        [(v, str(v)) for v in range(0, int(ytop2) + 1, step2)],
-        f"size ratio d_max:d_min (d uniform, d_min = 4 mm, N = {ratio[0]['particles'] if ratio else '?'})", "ns per step",
-        "Cost vs size ratio")
-text(fr.l + fr.w - 6, fr.Y(2 * c2) + 14, "factor 2 around 2:1 (per particle-step)", 10, "end", fill="#2e8b57")
-for key, col, k, lab in [("ns_per_particle_step", blue, 0, "per particle-step"), ("ns_per_contact_step", red, 1, "per contact (touching pair)")]:
-    pts = [(fr.X(i + 1), fr.Y(f(r, key))) for i, r in enumerate(ratio)]
-    polyline(pts, col)
-    for (x, y), r in zip(pts, ratio):
-        marker(k, x, y, 4, col)
-        text(x + 8, y + 4, f"{f(r, key):.0f}", 10, fill=col)
-for i, r in enumerate(ratio):
-    text(fr.X(i + 1), fr.t + fr.h - 6, f'{f(r, "contacts_per_particle"):.2f} c/p', 9, "middle", fill=grey)
-# legend
-for i, (col, k, lab) in enumerate([(blue, 0, "ns per particle-step"), (red, 1, "ns per touching contact-step")]):
-    marker(k, fr.l + 14, fr.t + fr.h - 50 + 16 * i, 4, col)
-    text(fr.l + 24, fr.t + fr.h - 46 + 16 * i, lab, 11)
+if ratio:
+    # right: size ratio
+    fr_ys = [f(r, "ns_per_particle_step") for r in ratio] + [f(r, "ns_per_contact_step") for r in ratio]
+    c2 = f(ratio[0], "ns_per_particle_step") if ratio else 1
+    ytop2 = math.ceil(max(fr_ys + [2 * c2]) * 1.1 / 100) * 100
+    fr = Frame(570, 50, 360, 300, 0.5, len(ratio) + 0.5, 0, ytop2)
+    rect(fr.l, fr.Y(2 * c2), fr.w, fr.Y(c2 / 2) - fr.Y(2 * c2), "#2e8b57", op=0.12)
+    line(fr.l, fr.Y(c2), fr.l + fr.w, fr.Y(c2), "#2e8b57", 1, "4 3")
+    step2 = 100 if ytop2 <= 1000 else 200
+    fr.draw([(i + 1, f'{f(r, "d_max_mm") / f(r, "d_min_mm"):.0f}:1') for i, r in enumerate(ratio)],
+            [(v, str(v)) for v in range(0, int(ytop2) + 1, step2)],
+            f"size ratio d_max:d_min (d uniform, d_min = 4 mm, N = {ratio[0]['particles'] if ratio else '?'})", "ns per step",
+            "Cost vs size ratio")
+    text(fr.l + fr.w - 6, fr.Y(2 * c2) + 14, "factor 2 around 2:1 (per particle-step)", 10, "end", fill="#2e8b57")
+    for key, col, k, lab in [("ns_per_particle_step", blue, 0, "per particle-step"), ("ns_per_contact_step", red, 1, "per contact (touching pair)")]:
+        pts = [(fr.X(i + 1), fr.Y(f(r, key))) for i, r in enumerate(ratio)]
+        polyline(pts, col)
+        for (x, y), r in zip(pts, ratio):
+            marker(k, x, y, 4, col)
+            text(x + 8, y + 4, f"{f(r, key):.0f}", 10, fill=col)
+    for i, r in enumerate(ratio):
+        text(fr.X(i + 1), fr.t + fr.h - 6, f'{f(r, "contacts_per_particle"):.2f} c/p', 9, "middle", fill=grey)
+    # legend
+    for i, (col, k, lab) in enumerate([(blue, 0, "ns per particle-step"), (red, 1, "ns per touching contact-step")]):
+        marker(k, fr.l + 14, fr.t + fr.h - 50 + 16 * i, 4, col)
+        text(fr.l + 24, fr.t + fr.h - 46 + 16 * i, lab, 11)
 commit = size[0]["commit"] if size else ""
 text(20, H - 14, f"bench/scaling/run_scaling.sh, commit {commit}; each point the faster of its repeats; "
      "one thread, nice -20; c/p = touching contacts per particle (half list)", 10, fill=grey)
@@ -156,11 +157,12 @@ for r in size:
     print(f'| {r["label"]} | {int(r["particles"]):,} | {f(r, "box_x_m"):.3f} × {f(r, "box_y_m"):.3f} | {f(r, "candidate_pairs_per_particle"):.2f} | '
           f'{f(r, "contacts_per_particle"):.2f} | {f(r, "wall_contacts_per_particle"):.3f} | {r["rebuilds"]} | '
           f'{f(r, "ns_per_particle_step"):.0f} | {f(r, "ns_per_particle_step") / c20:.2f} | {f(r, "ns_per_contact_step"):.0f} |')
-print()
-print("| size ratio | d (mm) | particles | column (m) | candidate pairs/particle | contacts/particle | rebuilds | ns per particle-step | ratio to 2:1 | ns per contact-step | ratio to 2:1 |")
-print("|---|---|---|---|---|---|---|---|---|---|---|")
-for r in ratio:
-    print(f'| {f(r, "d_max_mm") / f(r, "d_min_mm"):.0f}:1 | {f(r, "d_min_mm"):.0f}–{f(r, "d_max_mm"):.0f} | {int(r["particles"]):,} | {f(r, "box_x_m"):.3f} | '
-          f'{f(r, "candidate_pairs_per_particle"):.2f} | {f(r, "contacts_per_particle"):.2f} | {r["rebuilds"]} | {f(r, "ns_per_particle_step"):.0f} | '
-          f'{f(r, "ns_per_particle_step") / c2:.2f} | {f(r, "ns_per_contact_step"):.0f} | '
-          f'{f(r, "ns_per_contact_step") / f(ratio[0], "ns_per_contact_step"):.2f} |')
+if ratio:
+    print()
+    print("| size ratio | d (mm) | particles | column (m) | candidate pairs/particle | contacts/particle | rebuilds | ns per particle-step | ratio to 2:1 | ns per contact-step | ratio to 2:1 |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in ratio:
+        print(f'| {f(r, "d_max_mm") / f(r, "d_min_mm"):.0f}:1 | {f(r, "d_min_mm"):.0f}–{f(r, "d_max_mm"):.0f} | {int(r["particles"]):,} | {f(r, "box_x_m"):.3f} | '
+              f'{f(r, "candidate_pairs_per_particle"):.2f} | {f(r, "contacts_per_particle"):.2f} | {r["rebuilds"]} | {f(r, "ns_per_particle_step"):.0f} | '
+              f'{f(r, "ns_per_particle_step") / c2:.2f} | {f(r, "ns_per_contact_step"):.0f} | '
+              f'{f(r, "ns_per_contact_step") / f(ratio[0], "ns_per_contact_step"):.2f} |')

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Scaling of the engine's cost per particle-step (issue 6, "Scaling"):
-#   bench/scaling/run_scaling.sh [BUILD=build] [STEPS=2000] [REPS=2]
+#   [BUILD=build] [STEPS=2000] [REPS=2] [GROUPS_RUN="size ratio"] bench/scaling/run_scaling.sh
 # 1. particle count: beds of 5k-200k spheres (4-8 mm) made from the cached
 #    20,000-sphere settled bed by mirrored tiling and cropping
 #    (bench_settled_bed --tiles NX NY --crop F);
@@ -17,6 +17,7 @@ root=$PWD
 BUILD=${BUILD:-build}
 STEPS=${STEPS:-2000}
 REPS=${REPS:-2}
+GROUPS_RUN=${GROUPS_RUN:-"size ratio"}  # "size", "ratio" or both
 OUT=${OUT:-$root/bench/scaling/scaling.csv}
 bin=$root/$BUILD/bench/bench_settled_bed
 mkdir -p "$BUILD/bench-data"
@@ -27,9 +28,11 @@ cd "$BUILD/bench-data"
 ratio_bed() {  # particles d_max width: pours and settles the bed unless cached
   "$bin" --particles "$1" --dmax "$2" --width "$3" --steps 1 --threads 2 >/dev/null
 }
-ratio_bed 10000 0.008 0.1025
-ratio_bed 10000 0.020 0.33
-ratio_bed 10000 0.040 0.88
+if [[ " $GROUPS_RUN " == *" ratio "* ]]; then
+  ratio_bed 10000 0.008 0.1025
+  ratio_bed 10000 0.020 0.33
+  ratio_bed 10000 0.040 0.88
+fi
 
 # group label args...
 cases=(
@@ -49,6 +52,7 @@ commit=$(git -C "$root" rev-parse --short HEAD)$(git -C "$root" diff --quiet HEA
 for rep in $(seq 1 "$REPS"); do
   for c in "${cases[@]}"; do
     read -r group label args <<<"$c"
+    [[ " $GROUPS_RUN " == *" $group "* ]] || continue
     load0=$(cut -d' ' -f1 /proc/loadavg)
     s0=$(steal)
     # shellcheck disable=SC2086
