@@ -1,5 +1,6 @@
 #include "restitution.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace segfill::contact {
@@ -15,13 +16,18 @@ double Acceleration(double prefactor, double overlap, double rate) {
   return force > 0.0 ? -force : 0.0;
 }
 
-}  // namespace
+// One dimensionless impact: the rebound speed and the peak overlap.
+struct DimensionlessImpact {
+  double restitution = 0.0;
+  double peak_overlap = 0.0;
+};
 
-double RestitutionForPrefactor(double prefactor) {
+DimensionlessImpact Integrate(double prefactor) {
   // the undamped contact lasts ~3.2 time units; 1e-4 resolves it finely
   constexpr double kStep = 1e-4;
   double overlap = 0.0;
   double rate = 1.0;
+  DimensionlessImpact out;
   for (int i = 0; i < 1000000; ++i) {
     const double k1x = rate, k1v = Acceleration(prefactor, overlap, rate);
     const double k2x = rate + 0.5 * kStep * k1v;
@@ -34,12 +40,23 @@ double RestitutionForPrefactor(double prefactor) {
     const double next_rate = rate + kStep / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v);
     if (next_overlap <= 0.0 && i > 0) {
       // separation: interpolate the rate at delta = 0 (force is ~0 there)
-      return -next_rate;
+      out.restitution = -next_rate;
+      return out;
     }
     overlap = next_overlap;
     rate = next_rate;
+    out.peak_overlap = std::max(out.peak_overlap, overlap);
   }
-  return 0.0;
+  return out;
+}
+
+}  // namespace
+
+double RestitutionForPrefactor(double prefactor) { return Integrate(prefactor).restitution; }
+
+double PeakOverlapRatioForPrefactor(double prefactor) {
+  // undamped peak in these units: (5 m* v0^2 / (4 K))^(2/5) = 1.25^(2/5)
+  return Integrate(prefactor).peak_overlap / std::pow(1.25, 0.4);
 }
 
 double PrefactorForRestitution(double restitution) {

@@ -11,6 +11,10 @@ namespace segfill::contact {
 // clamped at zero, from a fine RK4 integration of the dimensionless impact.
 double RestitutionForPrefactor(double prefactor);
 
+// Peak overlap of that impact over the undamped Hertz peak at the same speed
+// (the dashpot resists the approach, so < 1; self-similar in speed as well).
+double PeakOverlapRatioForPrefactor(double prefactor);
+
 // Inverse of RestitutionForPrefactor for e in (0, 1]; 0 for e = 1.
 double PrefactorForRestitution(double restitution);
 
