@@ -2,8 +2,13 @@
 # Scaling of the engine's cost per particle-step (issue 6, "Scaling"):
 #   [BUILD=build] [STEPS=2000] [REPS=2] [GROUPS_RUN="size ratio"] bench/scaling/run_scaling.sh
 # 1. particle count: beds of 5k-200k spheres (4-8 mm) made from the cached
-#    20,000-sphere settled bed by mirrored tiling and cropping
-#    (bench_settled_bed --tiles NX NY --crop F);
+#    20,000-sphere settled bed (0.1 x 0.1 m): larger ones by mirrored tiling
+#    (bench_settled_bed --tiles NX NY; a mirrored seam is the wall it
+#    replaces, so the copies stay at rest), smaller ones by cropping
+#    (--crop F) and settling the cropped bed again for 0.3 s (cached): a
+#    cropped bed loses the lateral support of the particles cut away and
+#    slumps (contacts per particle fall from 2.4 to 0.3-0.7 within 2,000
+#    steps, 15 rebuilds), so it cannot be timed as cut;
 # 2. size ratio 2:1, 5:1, 10:1 at 10,000 spheres, diameters uniform in
 #    [4 mm, d_max], each bed poured and settled once (cached) in a column
 #    whose width gives a bed about 0.2 m high.
@@ -28,6 +33,14 @@ cd "$BUILD/bench-data"
 ratio_bed() {  # particles d_max width: pours and settles the bed unless cached
   "$bin" --particles "$1" --dmax "$2" --width "$3" --steps 1 --threads 2 >/dev/null
 }
+crop_bed() {  # F: the cropped bed, settled again for 30,000 steps, unless cached
+  [ -f "settled_bed_20000_c$1_resettled.csv" ] ||
+    "$bin" --crop "$1" --steps 30000 --threads 2 --write-bed "settled_bed_20000_c$1_resettled.csv" >&2
+}
+if [[ " $GROUPS_RUN " == *" size "* ]]; then
+  crop_bed 0.528
+  crop_bed 0.735
+fi
 if [[ " $GROUPS_RUN " == *" ratio "* ]]; then
   ratio_bed 10000 0.008 0.1025
   ratio_bed 10000 0.020 0.33
@@ -36,12 +49,12 @@ fi
 
 # group label args...
 cases=(
-  "size n5k --crop 0.528"
-  "size n10k --crop 0.735"
+  "size n5k --bed settled_bed_20000_c0.528_resettled.csv --width 0.0528"
+  "size n10k --bed settled_bed_20000_c0.735_resettled.csv --width 0.0735"
   "size n20k --particles 20000"
-  "size n50k --tiles 2 2 --crop 0.806"
-  "size n100k --tiles 3 3 --crop 0.756"
-  "size n200k --tiles 4 4 --crop 0.799"
+  "size n40k --tiles 2 1"
+  "size n80k --tiles 2 2"
+  "size n200k --tiles 5 2"
   "ratio r2 --particles 10000 --dmax 0.008 --width 0.1025"
   "ratio r5 --particles 10000 --dmax 0.020 --width 0.33"
   "ratio r10 --particles 10000 --dmax 0.040 --width 0.88"
