@@ -224,7 +224,11 @@ std::vector<Row> TileBed(const std::vector<Row>& bed, double base, int nx, int n
         }
         r.v[0] += ix * base, r.v[1] += iy * base;
         const double radius = 0.5 * r.v[9];
-        if (r.v[0] + radius <= fx && r.v[1] + radius <= fy) out.push_back(r);
+        // a settled bed presses into its walls (overlaps up to ~1.4 % of d), so
+        // an uncropped axis keeps every particle
+        const bool in_x = fx >= nx * base || r.v[0] + radius <= fx;
+        const bool in_y = fy >= ny * base || r.v[1] + radius <= fy;
+        if (in_x && in_y) out.push_back(r);
       }
     }
   }
