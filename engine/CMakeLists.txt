@@ -21,3 +21,6 @@ target_link_libraries(segfill_engine
     PUBLIC segfill_proto segfill_analysis Eigen3::Eigen OpenMP::OpenMP_CXX
     PRIVATE segfill_warnings)
 target_compile_definitions(segfill_engine PRIVATE SEGFILL_ENGINE_VERSION="${SEGFILL_ENGINE_VERSION}")
+# sqrt of a negative never reaches errno here: without errno std::sqrt is one
+# instruction instead of a checked call (about 5 % of a step's instructions)
+target_compile_options(segfill_engine PRIVATE -fno-math-errno)

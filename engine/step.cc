@@ -235,16 +235,12 @@ struct PairRecord {
   bool sliding() const { return std::signbit(signed_normal); }
 };
 
-// The records of the current contact list, in ws's buffer. The old contents
-// are not kept (every record is rewritten each step), so a larger buffer
-// replaces the old one instead of growing by doubling next to it.
+// The records of the current contact list, in ws's buffer (freed at each
+// rebuild, so sized exactly here; every record is rewritten each step).
 template <typename Record>
 Record* PairRecords(size_t pairs, Workspace* ws) {
   const size_t bytes = pairs * sizeof(Record);
-  if (bytes > ws->pair_records.capacity()) {
-    std::vector<std::byte>().swap(ws->pair_records);
-    ws->pair_records.reserve(bytes + bytes / 16);  // headroom for the next few rebuilds
-  }
+  if (bytes > ws->pair_records.capacity()) ws->pair_records.reserve(bytes);
   ws->pair_records.resize(bytes);
   return reinterpret_cast<Record*>(ws->pair_records.data());
 }
@@ -554,12 +550,14 @@ std::vector<int32_t> ReorderSpatially(State* s) {
   return old_to_new;
 }
 
-void RebuildContacts(const Model& model, State* s, const Workspace& ws) {
+void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   const std::vector<int32_t> old_to_new =
       s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles) ? ReorderSpatially(s)
                                                                       : std::vector<int32_t>();
-  // keep only the history, free the old list, then build the new one: the
-  // two lists never coexist (memory)
+  // keep only the history, free the old list and the pair records (rewritten
+  // by the next force stage anyway), then build the new list: the two lists
+  // never coexist and the rebuild's peak stays under the stepping one (memory)
+  std::vector<std::byte>().swap(ws.pair_records);
   const SavedHistory history = SaveHistory(s->contacts, old_to_new.empty() ? nullptr : &old_to_new);
   s->contacts = ContactList();
   HistoryKinds kinds;
