@@ -132,9 +132,12 @@ INSTANTIATE_TEST_SUITE_P(Angles, ObliqueBalance,
                          ::testing::Combine(::testing::Values(10.0, 30.0, 50.0, 70.0, 85.0),
                                             ::testing::Values(0.0799, 0.5, 1.0)));
 
-// a pile of 80 spheres of the paper's 2-20 mm distribution poured into a box
+// a pile of 40 spheres of the paper's 2-20 mm distribution poured into a box
 // at the demo scenes' stiffness (E/1000): many contacts, sliding, rolling,
-// deep overlaps; (friction, rolling) off and on
+// deep overlaps; (friction, rolling) off and on. 0.3 s: the spheres land
+// from 0.14 s on, so the balance covers the impacts and the first settling
+// (80 spheres for 0.4 s before the time step resolved the dashpot: 9x the
+// steps since, the same cases)
 class PileBalance : public ::testing::TestWithParam<std::tuple<double, double>> {};
 
 TEST_P(PileBalance, SettlingPileBalances) {
@@ -151,14 +154,14 @@ TEST_P(PileBalance, SettlingPileBalances) {
   std::mt19937_64 rng(3);
   const LogNormalSizes sizes{0.0084, 1.38, 0.002, 0.02};
   const auto packing = PackSpheres(Vec3(0, 0, 0.1), Vec3(0.08, 0.04, 0.25),
-                                   SampleDiameters(sizes, 0.0, 80, rng), rng);
+                                   SampleDiameters(sizes, 0.0, 40, rng), rng);
   ASSERT_TRUE(packing.error.empty());
   for (size_t i = 0; i < packing.centres.size(); ++i) {
     const Vec3& c = packing.centres[i];
     AddParticle(&scene, c.x(), c.y(), c.z(), packing.diameters[i])->mutable_velocity()->set_x(0.5);
   }
   Simulation sim(CompileOrDie(scene), 2);
-  sim.Run(static_cast<int64_t>(std::llround(0.4 / sim.model.numerics.time_step)));
+  sim.Run(static_cast<int64_t>(std::llround(0.3 / sim.model.numerics.time_step)));
   const auto b = MeasureBalance(sim);
   const auto& a = sim.state.energy;
   RecordProperty("error", testing::Num(b.error()));
