@@ -10,14 +10,17 @@ AccuracyPreset PresetValues(v1::Accuracy accuracy) {
     case v1::ACCURACY_DRAFT:
       p.rayleigh_fraction = 0.35;
       p.stiffness_scale = 1e-3;
+      p.restitution_tolerance = 0.3;
       break;
     case v1::ACCURACY_STANDARD:
       p.rayleigh_fraction = 0.2;
       p.stiffness_scale = 1e-2;
+      p.restitution_tolerance = 0.1;
       break;
     case v1::ACCURACY_FINE:
       p.rayleigh_fraction = 0.2;
       p.stiffness_scale = 1e-1;
+      p.restitution_tolerance = 0.03;
       break;
     default:
       break;

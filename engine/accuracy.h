@@ -12,6 +12,8 @@ struct AccuracyPreset {
   double rayleigh_fraction = 0.2;  // -, of the Rayleigh time of the smallest particle
   double stiffness_scale = 1.0;    // -, factor on every Young's modulus
   double skin_fraction = 0.2;      // -, neighbour skin as a fraction of d_min
+  // -, relative restitution error the automatic step allows (time_step.h)
+  double restitution_tolerance = 0.03;
 };
 
 // The values a preset fills in where the scene leaves them unset.

@@ -66,6 +66,8 @@ v1::Scene NormalizeScene(const v1::Scene& in) {
   const AccuracyPreset preset = PresetValues(num->accuracy());
   if (!num->has_rayleigh_fraction()) num->set_rayleigh_fraction(preset.rayleigh_fraction);
   if (!num->has_stiffness_scale()) num->set_stiffness_scale(preset.stiffness_scale);
+  if (!num->has_restitution_tolerance())
+    num->set_restitution_tolerance(preset.restitution_tolerance);
   auto* end = num->mutable_end();
   if (!end->has_hold_time()) end->set_hold_time(kDefaultHoldTime);
   if (scene.has_chute()) {
@@ -310,14 +312,13 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   // twice the fastest one's (the chute's particles fall onto a bed at rest)
   const double explicit_speed = max_speed;
   if (scene.has_chute()) max_speed = std::max(explicit_speed, scene.chute().feed_velocity());
-  n.max_impact_speed =
-      num.has_max_impact_speed()
-          ? num.max_impact_speed()
-          : std::max(0.1, std::max(2.0 * explicit_speed, max_speed) +
-                              std::sqrt(2.0 * model->gravity.norm() * fall));
-  const TimeStepLimits limits =
-      ComputeTimeStepLimits(*model, particle_materials, wall_materials, model->d_min,
-                            n.max_impact_speed, num.rayleigh_fraction());
+  n.max_impact_speed = num.has_max_impact_speed()
+                           ? num.max_impact_speed()
+                           : std::max(0.1, std::max(2.0 * explicit_speed, max_speed) +
+                                               std::sqrt(2.0 * model->gravity.norm() * fall));
+  const TimeStepLimits limits = ComputeTimeStepLimits(
+      *model, particle_materials, wall_materials, model->d_min, n.max_impact_speed,
+      num.rayleigh_fraction(), num.restitution_tolerance());
   n.rayleigh_time = limits.rayleigh_time;
   n.stability_bound = limits.stability_bound;
   if (num.has_time_step()) {

@@ -11,7 +11,8 @@ namespace segfill {
 
 TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>& particle_materials,
                                      const std::vector<int>& wall_materials, double d_min,
-                                     double max_impact_speed, double rayleigh_fraction) {
+                                     double max_impact_speed, double rayleigh_fraction,
+                                     double restitution_tolerance) {
   TimeStepLimits limits;
   limits.rayleigh_time = std::numeric_limits<double>::infinity();
   limits.collision_time = std::numeric_limits<double>::infinity();
@@ -54,7 +55,7 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
   limits.automatic = std::min(rayleigh_fraction * limits.rayleigh_time,
                               limits.collision_time / kStepsPerCollision);
   limits.automatic =
-      std::min(limits.automatic, kRestitutionTolerance / kDashpotLagError * limits.damping_time);
+      std::min(limits.automatic, restitution_tolerance / kDashpotLagError * limits.damping_time);
   limits.automatic = std::min(limits.automatic, 0.5 * limits.stability_bound);
   return limits;
 }

@@ -19,8 +19,10 @@ inline constexpr double kStepsPerCollision = 10.0;
 // e = 0.005 ... 0.7) |e_dt / e - 1| <= kDashpotLagError * dt / tau_d, with
 // tau_d at the peak overlap of the impact (tests/validation).
 inline constexpr double kDashpotLagError = 0.32;
-// The automatic step reproduces the input restitution of the fastest impact
-// of the smallest pair to this relative accuracy (the validation tolerance).
+// By default the automatic step reproduces the input restitution of the
+// fastest impact of the smallest pair to this relative accuracy (the
+// validation tolerance); numerics.restitution_tolerance and the accuracy
+// presets trade it for steps.
 inline constexpr double kRestitutionTolerance = 0.03;
 
 struct TimeStepLimits {
@@ -29,15 +31,17 @@ struct TimeStepLimits {
   double damping_time = 0.0;     // s, m* / eta at the peak overlap of that impact (inf: e = 1)
   double stability_bound = 0.0;  // s, largest stable step of that impact
   // s, min(fraction * t_R, t_c / kStepsPerCollision,
-  //        kRestitutionTolerance / kDashpotLagError * tau_d, bound / 2)
+  //        restitution_tolerance / kDashpotLagError * tau_d, bound / 2)
   double automatic = 0.0;
 };
 
 // For the particle materials in use (indices), the smallest diameter d_min
-// (m), the largest impact speed (m/s) and the Rayleigh fraction. Walls count
-// as infinitely large bodies of their material.
+// (m), the largest impact speed (m/s), the Rayleigh fraction and the relative
+// restitution error allowed. Walls count as infinitely large bodies of their
+// material.
 TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>& particle_materials,
                                      const std::vector<int>& wall_materials, double d_min,
-                                     double max_impact_speed, double rayleigh_fraction);
+                                     double max_impact_speed, double rayleigh_fraction,
+                                     double restitution_tolerance = kRestitutionTolerance);
 
 }  // namespace segfill

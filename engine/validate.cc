@@ -269,6 +269,10 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
   if (num.has_rayleigh_fraction()) {
     check.InRange("numerics.rayleigh_fraction", num.rayleigh_fraction(), 0.0, 1.0, true, false);
   }
+  if (num.has_restitution_tolerance()) {
+    check.InRange("numerics.restitution_tolerance", num.restitution_tolerance(), 0.0, 1.0, true,
+                  false);
+  }
   if (num.has_stiffness_scale())
     check.InRange("numerics.stiffness_scale", num.stiffness_scale(), 0.0, 1.0, true, false);
   if (num.has_neighbor_skin()) check.Positive("numerics.neighbor_skin", num.neighbor_skin());

@@ -4,6 +4,7 @@
 #include "model.h"
 #include "scene_io.h"
 #include "test_scenes.h"
+#include "time_step.h"
 
 namespace segfill {
 namespace {
@@ -17,6 +18,7 @@ v1::Scene SmallFilling() {
       << error;
   scene.mutable_chute()->set_height(0.1);
   scene.mutable_numerics()->clear_stiffness_scale();
+  scene.mutable_numerics()->clear_restitution_tolerance();
   return scene;
 }
 
@@ -33,6 +35,7 @@ TEST(AccuracyPreset, PresetResolvesToItsValues) {
     const auto& num = model.scene.numerics();
     EXPECT_EQ(num.rayleigh_fraction(), p.rayleigh_fraction) << AccuracyName(a);
     EXPECT_EQ(num.stiffness_scale(), p.stiffness_scale) << AccuracyName(a);
+    EXPECT_EQ(num.restitution_tolerance(), p.restitution_tolerance) << AccuracyName(a);
     EXPECT_DOUBLE_EQ(model.numerics.neighbor_skin, p.skin_fraction * model.d_min)
         << AccuracyName(a);
     EXPECT_DOUBLE_EQ(model.materials[0].youngs_modulus, 4.9e9 * p.stiffness_scale)
@@ -41,12 +44,29 @@ TEST(AccuracyPreset, PresetResolvesToItsValues) {
   EXPECT_EQ(PresetValues(v1::ACCURACY_DRAFT).stiffness_scale, 1e-3);
   EXPECT_EQ(PresetValues(v1::ACCURACY_STANDARD).stiffness_scale, 1e-2);
   EXPECT_EQ(PresetValues(v1::ACCURACY_FINE).stiffness_scale, 1e-1);
+  EXPECT_EQ(PresetValues(v1::ACCURACY_DRAFT).restitution_tolerance, 0.3);
+  EXPECT_EQ(PresetValues(v1::ACCURACY_STANDARD).restitution_tolerance, 0.1);
+  EXPECT_EQ(PresetValues(v1::ACCURACY_FINE).restitution_tolerance, 0.03);
+}
+
+// e = 0.0799 at full stiffness: the dashpot term dt = (tolerance / 0.32) m*/eta
+// is the binding limit at 3 % and at 10 %, so the step grows with the tolerance
+// in proportion.
+TEST(AccuracyPreset, RestitutionToleranceBuysSteps) {
+  auto step_at = [](double tolerance) {
+    v1::Scene scene = SmallFilling();
+    scene.mutable_numerics()->set_restitution_tolerance(tolerance);
+    return testing::CompileOrDie(scene).numerics.time_step;
+  };
+  EXPECT_NEAR(step_at(0.1) / step_at(0.03), 0.1 / 0.03, 1e-9);
+  EXPECT_GT(step_at(0.3), step_at(0.1));
 }
 
 TEST(AccuracyPreset, UnspecifiedKeepsTheEngineDefaults) {
   const Model model = Compiled(v1::ACCURACY_UNSPECIFIED);
   EXPECT_EQ(model.scene.numerics().rayleigh_fraction(), 0.2);
   EXPECT_EQ(model.scene.numerics().stiffness_scale(), 1.0);
+  EXPECT_EQ(model.scene.numerics().restitution_tolerance(), kRestitutionTolerance);
   EXPECT_DOUBLE_EQ(model.numerics.neighbor_skin, 0.2 * model.d_min);
 }
 

@@ -49,6 +49,7 @@ TEST(Validate, ReportsEveryBadValueWithItsFieldPath) {
   scene.mutable_wall_pairs(0)->set_sliding_friction(-0.1);
   scene.mutable_chute()->set_material("unobtainium");
   scene.mutable_numerics()->set_rayleigh_fraction(2);
+  scene.mutable_numerics()->set_restitution_tolerance(0);
   const std::string text = AllIssues(scene);
   EXPECT_NE(text.find("materials[1].youngs_modulus: must be > 0 (got 0)"), std::string::npos)
       << text;
@@ -58,6 +59,8 @@ TEST(Validate, ReportsEveryBadValueWithItsFieldPath) {
   EXPECT_NE(text.find("wall_pairs[0].sliding_friction: must be >= 0"), std::string::npos) << text;
   EXPECT_NE(text.find("chute.material: unknown material 'unobtainium'"), std::string::npos) << text;
   EXPECT_NE(text.find("numerics.rayleigh_fraction: must be in (0, 1]"), std::string::npos) << text;
+  EXPECT_NE(text.find("numerics.restitution_tolerance: must be in (0, 1]"), std::string::npos)
+      << text;
 }
 
 TEST(Validate, ThePapersHundredThousandParticlesDoNotFitItsChute) {
