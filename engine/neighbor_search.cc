@@ -33,6 +33,28 @@ void ZeroHistory(const HistoryKinds& kinds, ContactList* list) {
   list->wall_rolling.assign(kinds.rolling ? list->wall.size() : 0, Vec3::Zero());
 }
 
+// CSR rows of what for_each(i, emit) emits for each of n rows: counted in
+// parallel, prefix-summed, filled in parallel, each row sorted. row has n + 1
+// entries (row[0] = 0 on entry).
+template <typename ForEach>
+void FillRows(size_t n, int threads, const ForEach& for_each, std::vector<int32_t>* row,
+              std::vector<int32_t>* column) {
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (size_t i = 0; i < n; ++i) {
+    int32_t count = 0;
+    for_each(i, [&](size_t) { ++count; });
+    (*row)[i + 1] = count;
+  }
+  for (size_t i = 0; i < n; ++i) (*row)[i + 1] += (*row)[i];
+  column->resize(static_cast<size_t>((*row)[n]));
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (size_t i = 0; i < n; ++i) {
+    auto slot = static_cast<size_t>((*row)[i]);
+    for_each(i, [&](size_t j) { (*column)[slot++] = static_cast<int32_t>(j); });
+    std::sort(column->begin() + (*row)[i], column->begin() + (*row)[i + 1]);
+  }
+}
+
 }  // namespace
 
 void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,
@@ -148,21 +170,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   // each particle's row holds what its own query finds: partners on its own
   // level with a higher index and every partner on a coarser level, so each
   // pair is listed once, by the finer (or same-level lower-index) particle
-  std::vector<int32_t>& row = list->row;
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (size_t i = 0; i < n; ++i) {
-    int32_t count = 0;
-    for_each_candidate(i, [&](size_t) { ++count; });
-    row[i + 1] = count;
-  }
-  for (size_t i = 0; i < n; ++i) row[i + 1] += row[i];
-  list->partner.resize(static_cast<size_t>(row[n]));
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (size_t i = 0; i < n; ++i) {
-    auto slot = static_cast<size_t>(row[i]);
-    for_each_candidate(i, [&](size_t j) { list->partner[slot++] = static_cast<int32_t>(j); });
-    std::sort(list->partner.begin() + row[i], list->partner.begin() + row[i + 1]);
-  }
+  FillRows(n, threads, for_each_candidate, &list->row, &list->partner);
 
   // transposed index: pairs by partner, in ascending pair order
   list->partner_row.assign(n + 1, 0);
@@ -177,26 +185,15 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     }
   }
 
-  // wall candidates, walls in ascending order per particle
-  auto near_wall = [&](size_t i, size_t w) {
-    return WallDistance(walls[w], x[i]) < radius[i] + skin;
-  };
-  std::vector<int32_t>& wall_row = list->wall_row;
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (size_t i = 0; i < n; ++i) {
-    int32_t count = 0;
-    for (size_t w = 0; w < walls.size(); ++w) count += near_wall(i, w);
-    wall_row[i + 1] = count;
-  }
-  for (size_t i = 0; i < n; ++i) wall_row[i + 1] += wall_row[i];
-  list->wall.resize(static_cast<size_t>(wall_row[n]));
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (size_t i = 0; i < n; ++i) {
-    auto slot = static_cast<size_t>(wall_row[i]);
+  // wall candidates
+  auto for_each_wall = [&](size_t i, auto&& emit) {
     for (size_t w = 0; w < walls.size(); ++w) {
-      if (near_wall(i, w)) list->wall[slot++] = static_cast<int32_t>(w);
+      if (WallDistance(walls[w], x[i]) < radius[i] + skin) emit(w);
     }
-  }
+  };
+  FillRows(n, threads, for_each_wall, &list->wall_row, &list->wall);
+  const std::vector<int32_t>& row = list->row;
+  const std::vector<int32_t>& wall_row = list->wall_row;
   list->degree.resize(n);
   for (size_t i = 0; i < n; ++i) {
     list->degree[i] = (row[i + 1] - row[i]) + (list->partner_row[i + 1] - list->partner_row[i]) +

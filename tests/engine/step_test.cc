@@ -157,10 +157,11 @@ TEST(Step, FrictionWithoutRollingEqualsPaperRollingWithZeroAlpha) {
 
 class Determinism : public ::testing::TestWithParam<v1::RollingModel> {};
 
-TEST_P(Determinism, SameResultForAnyThreadCount) {
-  const v1::Scene scene = Pile(400, 0.4, 4e-5, GetParam());
-  Simulation one(CompileOrDie(scene), 1);
-  Simulation two(CompileOrDie(scene), 2);
+// A pile run on 1 and on 2 threads ends bitwise equal.
+void ExpectSameOnOneAndTwoThreads(v1::RollingModel rolling, size_t spatial_sort_min_particles) {
+  const v1::Scene scene = Pile(400, 0.4, 4e-5, rolling);
+  Simulation one(CompileOrDie(scene), 1, false, spatial_sort_min_particles);
+  Simulation two(CompileOrDie(scene), 2, false, spatial_sort_min_particles);
   one.Run(2000);
   two.Run(2000);
   EXPECT_GT(one.state.neighbor_rebuilds, 0);
@@ -168,17 +169,14 @@ TEST_P(Determinism, SameResultForAnyThreadCount) {
   EXPECT_EQ(one.state.energy.dissipated_friction, two.state.energy.dissipated_friction);
 }
 
+TEST_P(Determinism, SameResultForAnyThreadCount) {
+  ExpectSameOnOneAndTwoThreads(GetParam(), kSpatialSortMinParticles);
+}
+
 TEST_P(Determinism, SameResultForAnyThreadCountWithTheParticlesReordered) {
   // as a large bed runs: the particles are renumbered along a Morton curve at
   // every neighbour-list rebuild, and the contact history follows them
-  const v1::Scene scene = Pile(400, 0.4, 4e-5, GetParam());
-  Simulation one(CompileOrDie(scene), 1, false, 0);
-  Simulation two(CompileOrDie(scene), 2, false, 0);
-  one.Run(2000);
-  two.Run(2000);
-  EXPECT_GT(one.state.neighbor_rebuilds, 0);
-  ExpectSameState(one.state, two.state);
-  EXPECT_EQ(one.state.energy.dissipated_friction, two.state.energy.dissipated_friction);
+  ExpectSameOnOneAndTwoThreads(GetParam(), 0);
 }
 
 // Reordering renumbers the particles but must not change the motion: the
