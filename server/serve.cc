@@ -199,9 +199,7 @@ int BackupMain(int argc, char** argv) {
     std::fputs("usage: segfilld backup --db PATH OUT.db\n", stderr);
     return kExitUsage;
   }
-  std::unique_ptr<Store> store;
-  if (Status s = Store::Open(db, &store); !s.ok()) return Fail(s.message());
-  if (Status s = store->Backup(out); !s.ok()) return Fail(s.message());
+  if (Status s = Store::BackupFile(db, out); !s.ok()) return Fail(s.message());
   std::fprintf(stderr, "segfilld: %s backed up to %s\n", db.c_str(), out.c_str());
   return kExitOk;
 }

@@ -799,6 +799,27 @@ Status Store::ReadPragma(const std::string& name, std::string* value) {
   return q.status();
 }
 
+Status Store::BackupFile(const std::filesystem::path& database,
+                         const std::filesystem::path& target) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(database.c_str(), &db, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, nullptr) !=
+      SQLITE_OK) {
+    Status s = NotFound("cannot open database " + database.string() +
+                        " read-only: " + (db ? sqlite3_errmsg(db) : "out of memory"));
+    sqlite3_close(db);
+    return s;
+  }
+  sqlite3_busy_timeout(db, kBusyTimeoutMs);
+  Status result;
+  {
+    Stmt q(db, "VACUUM INTO ?;");
+    q.Bind(1, target.string());
+    result = q.Run();
+  }
+  sqlite3_close(db);
+  return result;
+}
+
 Status Store::Backup(const std::filesystem::path& target) {
   std::lock_guard lock(read_mu_);
   Stmt q(reader_, "VACUUM INTO ?;");

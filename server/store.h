@@ -154,6 +154,11 @@ class Store {
   Status ReadPragma(const std::string& name, std::string* value);
   // A consistent copy of the live database (VACUUM INTO).
   Status Backup(const std::filesystem::path& target);
+  // The same from outside the daemon: opens the database read-only (no
+  // migration, nothing created: a missing database is an error) and copies it
+  // while the daemon may keep writing.
+  static Status BackupFile(const std::filesystem::path& database,
+                           const std::filesystem::path& target);
 
  private:
   Store() = default;

@@ -290,6 +290,28 @@ TEST(Store, BackupIsAConsistentCopy) {
   EXPECT_EQ(Query(copy, "PRAGMA integrity_check;"), "ok");
 }
 
+TEST(Store, BackupFromOutsideReadsOnlyAndCreatesNothing) {
+  const fs::path db = TempDb("live-outside");
+  const fs::path copy = TempDb("copy-outside");
+  {
+    std::unique_ptr<Store> store;
+    ASSERT_TRUE(Store::Open(db, &store).ok());
+    SubmitOne(store.get(), MakeJob("c"));
+    // the daemon keeps its store open while the backup runs
+    ASSERT_TRUE(Store::BackupFile(db, copy).ok());
+  }
+  EXPECT_EQ(Query(copy, "SELECT count(*) FROM jobs;"), "1");
+  EXPECT_EQ(Query(copy, "PRAGMA integrity_check;"), "ok");
+  // an existing target is never overwritten
+  EXPECT_FALSE(Store::BackupFile(db, copy).ok());
+  // a mistyped database path is an error, not a new empty database
+  const fs::path missing = TempDb("missing");
+  const Status s = Store::BackupFile(missing, TempDb("copy-missing"));
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find(missing.string()), std::string::npos) << s.message();
+  EXPECT_FALSE(fs::exists(missing));
+}
+
 TEST(Sha256, KnownDigests) {
   EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
