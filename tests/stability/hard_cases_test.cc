@@ -46,6 +46,21 @@ v1::Scene GlassBeads(double stiffness_scale, double restitution = 0.0799) {
   return scene;
 }
 
+// An impact at closing speed v (m/s) along z of spheres of diameter d (m),
+// just apart: one on the floor plane z = 0, or two head on at +-v/2.
+void AddHeadOnImpact(v1::Scene* scene, bool wall, double d, double v) {
+  const double r = 0.5 * d;
+  if (wall) {
+    auto* w = scene->add_walls();
+    w->set_material("wall");
+    w->mutable_plane()->mutable_normal()->set_z(1.0);
+    AddParticle(scene, 0, 0, r + 1e-6, d)->mutable_velocity()->set_z(-v);
+  } else {
+    AddParticle(scene, 0, 0, -r - 1e-6, d)->mutable_velocity()->set_z(0.5 * v);
+    AddParticle(scene, 0, 0, r + 1e-6, d)->mutable_velocity()->set_z(-0.5 * v);
+  }
+}
+
 void AddBox(v1::Scene* scene, double x, double y, double z) {
   auto* box = scene->add_walls();
   box->set_material("wall");
@@ -267,15 +282,7 @@ TEST(RealStiffness, TenMetresPerSecondImpactsStayBoundedWithTheAutomaticStep) {
     scene.mutable_pairs(0)->set_sliding_friction(0.0);
     scene.mutable_wall_pairs(0)->set_sliding_friction(0.0);
     constexpr double d = 0.002, r = 0.001, v = 10.0;
-    if (wall) {
-      auto* w = scene.add_walls();
-      w->set_material("wall");
-      w->mutable_plane()->mutable_normal()->set_z(1.0);
-      AddParticle(&scene, 0, 0, r + 1e-6, d)->mutable_velocity()->set_z(-v);
-    } else {
-      AddParticle(&scene, 0, 0, -r - 1e-6, d)->mutable_velocity()->set_z(0.5 * v);
-      AddParticle(&scene, 0, 0, r + 1e-6, d)->mutable_velocity()->set_z(-0.5 * v);
-    }
+    AddHeadOnImpact(&scene, wall, d, v);
     Simulation sim(CompileOrDie(scene));
     const double e = wall ? 0.182 : 0.0799;
     const double e_star = wall ? kGlassWall : kGlassPair;
@@ -374,15 +381,7 @@ TEST_P(LowRestitution, NeverPullsNeverSticksAndRestsStably) {
     v1::Scene scene = GlassBeads(1.0, e);
     scene.mutable_gravity()->set_z(0.0);
     scene.mutable_wall_pairs(0)->set_restitution(e);
-    if (wall) {
-      auto* w = scene.add_walls();
-      w->set_material("wall");
-      w->mutable_plane()->mutable_normal()->set_z(1.0);
-      AddParticle(&scene, 0, 0, r + 1e-6, d)->mutable_velocity()->set_z(-v);
-    } else {
-      AddParticle(&scene, 0, 0, -r - 1e-6, d)->mutable_velocity()->set_z(0.5 * v);
-      AddParticle(&scene, 0, 0, r + 1e-6, d)->mutable_velocity()->set_z(-0.5 * v);
-    }
+    AddHeadOnImpact(&scene, wall, d, v);
     Simulation sim(CompileOrDie(scene));
     const size_t top = sim.state.size() - 1;
     bool touched = false, separated = false;
