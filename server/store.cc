@@ -154,6 +154,13 @@ Status OpenConnection(const std::filesystem::path& path, sqlite3** db) {
   return Exec(*db, "PRAGMA foreign_keys = ON; PRAGMA synchronous = FULL;");
 }
 
+// A consistent copy of db's database at target (which must not exist).
+Status VacuumInto(sqlite3* db, const std::filesystem::path& target) {
+  Stmt q(db, "VACUUM INTO ?;");
+  q.Bind(1, target.string());
+  return q.Run();
+}
+
 Status Migrate(sqlite3* db) {
   const auto& migrations = Migrations();
   if (Status s = Exec(db, "BEGIN IMMEDIATE;"); !s.ok()) return s;
@@ -810,21 +817,14 @@ Status Store::BackupFile(const std::filesystem::path& database,
     return s;
   }
   sqlite3_busy_timeout(db, kBusyTimeoutMs);
-  Status result;
-  {
-    Stmt q(db, "VACUUM INTO ?;");
-    q.Bind(1, target.string());
-    result = q.Run();
-  }
+  const Status result = VacuumInto(db, target);
   sqlite3_close(db);
   return result;
 }
 
 Status Store::Backup(const std::filesystem::path& target) {
   std::lock_guard lock(read_mu_);
-  Stmt q(reader_, "VACUUM INTO ?;");
-  q.Bind(1, target.string());
-  return q.Run();
+  return VacuumInto(reader_, target);
 }
 
 }  // namespace segfill::server

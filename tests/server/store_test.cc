@@ -279,6 +279,11 @@ TEST(Store, RequeueRunningAfterACrash) {
   EXPECT_EQ(c->job.attempts(), 2);
 }
 
+void ExpectIntactCopyWithOneJob(const fs::path& copy) {
+  EXPECT_EQ(Query(copy, "SELECT count(*) FROM jobs;"), "1");
+  EXPECT_EQ(Query(copy, "PRAGMA integrity_check;"), "ok");
+}
+
 TEST(Store, BackupIsAConsistentCopy) {
   const fs::path db = TempDb("live");
   const fs::path copy = TempDb("copy");
@@ -286,8 +291,7 @@ TEST(Store, BackupIsAConsistentCopy) {
   ASSERT_TRUE(Store::Open(db, &store).ok());
   SubmitOne(store.get(), MakeJob("b"));
   ASSERT_TRUE(store->Backup(copy).ok());
-  EXPECT_EQ(Query(copy, "SELECT count(*) FROM jobs;"), "1");
-  EXPECT_EQ(Query(copy, "PRAGMA integrity_check;"), "ok");
+  ExpectIntactCopyWithOneJob(copy);
 }
 
 TEST(Store, BackupFromOutsideReadsOnlyAndCreatesNothing) {
@@ -300,8 +304,7 @@ TEST(Store, BackupFromOutsideReadsOnlyAndCreatesNothing) {
     // the daemon keeps its store open while the backup runs
     ASSERT_TRUE(Store::BackupFile(db, copy).ok());
   }
-  EXPECT_EQ(Query(copy, "SELECT count(*) FROM jobs;"), "1");
-  EXPECT_EQ(Query(copy, "PRAGMA integrity_check;"), "ok");
+  ExpectIntactCopyWithOneJob(copy);
   // an existing target is never overwritten
   EXPECT_FALSE(Store::BackupFile(db, copy).ok());
   // a mistyped database path is an error, not a new empty database
