@@ -3,7 +3,7 @@
 material (scenes/demo-MATERIAL.json) with a shorter chute and a narrower,
 lower container, so a stiff, small-step run stays affordable.
 
-usage: make_scene.py MATERIAL RAYLEIGH_FRACTION STIFFNESS_SCALE SEED OUT.json [--probe]
+usage: make_scene.py MATERIAL RAYLEIGH_FRACTION STIFFNESS_SCALE RESTITUTION_TOLERANCE SEED OUT.json [--probe]
 --probe: end after 0.5 ms of simulated time (to read the resolved time step).
 """
 import json
@@ -21,10 +21,10 @@ CONTAINER_HEIGHT = 0.25
 
 
 def main(argv):
-    if len(argv) < 6:
+    if len(argv) < 7:
         sys.exit(__doc__)
-    material, fraction, stiffness, seed, out = argv[1:6]
-    probe = "--probe" in argv[6:]
+    material, fraction, stiffness, tolerance, seed, out = argv[1:7]
+    probe = "--probe" in argv[7:]
     with open(os.path.join(ROOT, "scenes", "demo-%s.json" % material)) as f:
         scene = json.load(f)
     scene["name"] = "study-%s" % material
@@ -35,6 +35,7 @@ def main(argv):
     num = scene.setdefault("numerics", {})
     num["rayleigh_fraction"] = float(fraction)
     num["stiffness_scale"] = float(stiffness)
+    num["restitution_tolerance"] = float(tolerance)
     num["seed"] = int(seed)
     num.pop("accuracy", None)
     if probe:

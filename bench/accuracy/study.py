@@ -1,73 +1,150 @@
 #!/usr/bin/env python3
 """Runs the accuracy/cost grid (bench/accuracy/run_study.sh is the one command).
 
-Each run is `segfilld run` of the study scene (make_scene.py) on one thread;
-JOBS runs go side by side. A run whose resolved time step and stiffness equal
-an earlier run's (e.g. when the collision cap binds, rayleigh_fraction 0.2 and
-0.35 give the same step) is bitwise the same run and is not repeated: its row
-points at the earlier one. Results: OUT/runs/NAME/{summary.json,cpu.json}.
+Each run is `segfilld run` of the study scene (make_scene.py) on one thread.
+Before anything runs, every candidate is probed for its resolved time step
+(a 0.5 ms run) and its CPU time predicted from it; the runs that fit the CPU
+budget are chosen by priority (tiers below) and then run cheapest first, the
+reference's predicted time kept in reserve. A run whose resolved time step,
+stiffness and tolerance equal an earlier run's (e.g. where the collision cap
+binds, rayleigh_fraction 0.2 and 0.35 give the same step) is bitwise the same
+run and is not repeated: its row points at the earlier one.
+
+Results: OUT/plan.json (every candidate, its probe dt, predicted CPU, chosen
+or cut and why), OUT/runs/NAME/{summary.json,cpu.json}, OUT/rebound.json.
+
+Environment: SEGFILLD (the binary), STUDY_OUT (default bench/accuracy/out),
+JOBS (runs side by side, default 1), STUDY_CPU_BUDGET (CPU s for the runs,
+default 3300), STUDY_DEADLINE (HH:MM UTC today or epoch s: no run starts that
+is predicted to end after it), STUDY_DRY=1 (probe and print the plan only).
 """
 import concurrent.futures as cf
+import datetime
 import json
 import os
+import statistics
 import subprocess
 import sys
+import threading
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import rebound  # noqa: E402
 
 MATERIALS = ["glass-beads", "ise-sand", "alumina"]
-FRACTIONS = [0.05, 0.1, 0.2, 0.35]
-STIFFNESS = [0.001, 0.01]
-SEEDS_AT = (0.2, 0.001)  # the setting run with every seed
-SEEDS = [1, 2, 3]
-STIFF_EXTRA = [(0.35, 0.1), (0.2, 0.1)]  # 1/10, last (the most expensive)
+GRID_FRACTION = 0.2  # the standard and fine presets' rayleigh_fraction
+STIFFNESS = [0.001, 0.01, 0.1]
+TOLERANCES = [0.3, 0.1, 0.03]
+FRACTIONS = [0.05, 0.1, 0.2, 0.35]  # swept at the draft setting
+DRAFT = (0.35, 0.001, 0.3)  # engine/accuracy.cc PresetValues(ACCURACY_DRAFT)
+SEEDS = [1, 2, 3]  # at the draft setting: the run-to-run noise
+FULL_GRID_MATERIAL = "glass-beads"  # gets the whole grid, the reference included
+REFERENCE = (FULL_GRID_MATERIAL, GRID_FRACTION, 0.1, 0.03, 1)  # the finest setting
+
+# Prediction before any run, from the previous study (2026-12-14): a run
+# simulates about 2.43 s (feed 1.6 s + fall 0.23 s + 0.6 s to rest, the
+# engine's estimate; measured 2.1-2.7 s), on average 66 % of its particles are
+# free (released), at about 3.5e6 particle-steps per CPU s on one thread.
+# Completed runs replace these by their medians.
+PRIOR_SIM_TIME = 2.43  # s
+PRIOR_FREE_FRACTION = 0.66
+PRIOR_PSS_CPU = 3.5e6  # particle-steps per CPU s
+PROBE_CPU_RESERVE = 60.0  # CPU s kept for probes and rebound runs
 
 
-def name(material, f, s, seed):
-    return "%s_f%g_s%g_seed%d" % (material, f, s, seed)
+def name(material, f, s, tol, seed):
+    return "%s_f%g_s%g_t%g_seed%d" % (material, f, s, tol, seed)
 
 
-def plan():
-    """Cheap runs first, so a study cut short still has its seeds."""
-    runs = []
+def candidates():
+    """(tier, run) in priority order: the seeds of every material, the whole
+    grid of one material (with the reference), then the grid of the others and
+    the fraction sweep of all (cheapest first when they are chosen)."""
+    out = []
     for m in MATERIALS:
         for seed in SEEDS:
-            runs.append((m, SEEDS_AT[0], SEEDS_AT[1], seed))
+            out.append((1, (m,) + DRAFT + (seed,)))
     for s in STIFFNESS:
-        for f in sorted(FRACTIONS, reverse=True):
-            for m in MATERIALS:
-                if (f, s) != SEEDS_AT:
-                    runs.append((m, f, s, 1))
-    if os.environ.get("STUDY_STIFF", "1") == "1":
-        for f, s in STIFF_EXTRA:
-            for m in MATERIALS:
-                runs.append((m, f, s, 1))
-    return runs
+        for tol in TOLERANCES:
+            out.append((2, (FULL_GRID_MATERIAL, GRID_FRACTION, s, tol, 1)))
+    for m in MATERIALS:
+        if m != FULL_GRID_MATERIAL:
+            for s in STIFFNESS:
+                for tol in TOLERANCES:
+                    out.append((3, (m, GRID_FRACTION, s, tol, 1)))
+        for f in FRACTIONS:
+            out.append((3, (m, f, DRAFT[1], DRAFT[2], 1)))
+    return out
 
 
-def probe_dt(segfilld, out, run):
-    m, f, s, seed = run
+def scene_args(run, path):
+    m, f, s, tol, seed = run
+    return [sys.executable, os.path.join(HERE, "make_scene.py"), m, str(f), str(s), str(tol), str(seed), path]
+
+
+def probe(segfilld, out, run):
+    """The resolved time step (s), particle count and impact speed (m/s)."""
     d = os.path.join(out, "probe", name(*run))
-    os.makedirs(d, exist_ok=True)
-    scene = os.path.join(d, "scene.json")
-    subprocess.run([sys.executable, os.path.join(HERE, "make_scene.py"), m, str(f), str(s), str(seed), scene,
-                    "--probe"], check=True)
-    subprocess.run([segfilld, "run", scene, "--out", d, "--threads", "1"], check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    with open(os.path.join(d, "summary.json")) as fh:
-        return json.load(fh)["summary"]["time_step"]
+    summary = os.path.join(d, "summary.json")
+    if not os.path.exists(summary):
+        os.makedirs(d, exist_ok=True)
+        scene = os.path.join(d, "input.json")
+        subprocess.run(scene_args(run, scene) + ["--probe"], check=True)
+        subprocess.run([segfilld, "run", scene, "--out", d, "--threads", "1"], check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    with open(summary) as fh:
+        s = json.load(fh)["summary"]
+    with open(os.path.join(d, "scene.json")) as fh:
+        v = json.load(fh)["numerics"]["max_impact_speed"]
+    return {"dt": s["time_step"], "particles": int(s["particles"]), "impact_speed": v}
+
+
+class Model:
+    """CPU and wall seconds of a run from its time step, calibrated by the
+    runs completed so far."""
+
+    def __init__(self):
+        self.done = []  # (particle-steps, steps, particles, simulated s, cpu s, wall s)
+
+    def add(self, cpu):
+        if cpu["rc"] == 0 and cpu.get("particle_steps"):
+            self.done.append((cpu["particle_steps"], cpu["steps"], cpu["particles"], cpu["simulated_time"],
+                              cpu["cpu_s"], cpu["wall_s"]))
+
+    def cpu(self, p):
+        """Predicted CPU s of a run with the probe's time step and particles."""
+        if self.done:
+            sim = statistics.median(d[3] for d in self.done)
+            free = statistics.median(d[0] / d[1] / d[2] for d in self.done)
+            pss = statistics.median(d[0] / d[4] for d in self.done)
+        else:
+            sim, free, pss = PRIOR_SIM_TIME, PRIOR_FREE_FRACTION, PRIOR_PSS_CPU
+        return sim / p["dt"] * free * p["particles"] / pss
+
+    def wall_per_cpu(self):
+        return max(1.0, statistics.median(d[5] / d[4] for d in self.done)) if self.done else 1.05
+
+
+def deadline_epoch():
+    v = os.environ.get("STUDY_DEADLINE")
+    if not v:
+        return None
+    if ":" not in v:
+        return float(v)
+    hh, mm = (int(x) for x in v.split(":"))
+    now = datetime.datetime.now(datetime.timezone.utc)
+    return now.replace(hour=hh, minute=mm, second=0, microsecond=0).timestamp()
 
 
 def execute(segfilld, out, run):
     d = os.path.join(out, "runs", name(*run))
     if os.path.exists(os.path.join(d, "cpu.json")):
-        return run, "cached"
+        with open(os.path.join(d, "cpu.json")) as fh:
+            return json.load(fh), True
     os.makedirs(d, exist_ok=True)
-    m, f, s, seed = run
     scene = os.path.join(d, "input.json")
-    subprocess.run([sys.executable, os.path.join(HERE, "make_scene.py"), m, str(f), str(s), str(seed), scene],
-                   check=True)
+    subprocess.run(scene_args(run, scene), check=True)
     t0 = time.monotonic()
     # CPU time of this run alone: a wrapper process reports its one child's usage
     proc = subprocess.run([sys.executable, "-c", (
@@ -78,36 +155,142 @@ def execute(segfilld, out, run):
         segfilld, "run", scene, "--out", d, "--threads", "1"], capture_output=True, text=True, check=True)
     info = json.loads(proc.stdout)
     info["wall_s"] = time.monotonic() - t0
-    info.update({"material": m, "rayleigh_fraction": f, "stiffness_scale": s, "seed": seed})
+    m, f, s, tol, seed = run
+    info.update({"material": m, "rayleigh_fraction": f, "stiffness_scale": s, "restitution_tolerance": tol,
+                 "seed": seed})
+    if info["rc"] == 0:
+        with open(os.path.join(d, "summary.json")) as fh:
+            sm = json.load(fh)["summary"]
+        info.update(particle_steps=sm["particle_steps_per_second"] * sm["wall_time"],
+                    simulated_time=sm["simulated_time"], particles=int(sm["particles"]), time_step=sm["time_step"],
+                    steps=int(sm["steps"]))
     with open(os.path.join(d, "cpu.json"), "w") as fh:
         json.dump(info, fh, indent=1)
-    return run, "rc=%d cpu=%.1fs wall=%.1fs" % (info["rc"], info["cpu_s"], info["wall_s"])
+    return info, False
 
 
 def main():
     segfilld = os.environ["SEGFILLD"]
     out = os.environ.get("STUDY_OUT", os.path.join(HERE, "out"))
-    jobs = int(os.environ.get("JOBS", "2"))
-    runs = plan()
-    # same (material, seed, stiffness, resolved dt) = the same run
-    index = {}
-    unique = []
-    aliases = {}
-    for r in runs:
-        key = (r[0], r[3], r[2], probe_dt(segfilld, out, r))
+    jobs = int(os.environ.get("JOBS", "1"))
+    budget = float(os.environ.get("STUDY_CPU_BUDGET", "3300"))
+    deadline = deadline_epoch()
+    os.makedirs(out, exist_ok=True)
+    cands, seen = [], set()
+    for tier, r in candidates():  # a setting listed twice keeps its first (higher) tier
+        if r not in seen:
+            seen.add(r)
+            cands.append((tier, r))
+    probes = {}
+    for _, r in cands:
+        if name(*r) not in probes:
+            probes[name(*r)] = probe(segfilld, out, r)
+    # same (material, seed, stiffness, tolerance, resolved dt) = the same run
+    index, aliases, unique = {}, {}, []
+    for tier, r in cands:
+        n = name(*r)
+        key = (r[0], r[4], r[2], r[3], probes[n]["dt"])
         if key in index:
-            aliases[name(*r)] = name(*index[key])
+            aliases[n] = name(*index[key])
         else:
             index[key] = r
-            unique.append(r)
-    os.makedirs(out, exist_ok=True)
-    with open(os.path.join(out, "plan.json"), "w") as fh:
-        json.dump({"runs": [name(*r) for r in runs], "aliases": aliases}, fh, indent=1)
-    print("%d runs, %d distinct" % (len(runs), len(unique)), flush=True)
+            unique.append((tier, r))
+    model = Model()
+    for _, r in unique:  # reruns: calibrate on what is there
+        p = os.path.join(out, "runs", name(*r), "cpu.json")
+        if os.path.exists(p):
+            with open(p) as fh:
+                model.add(json.load(fh))
+    pred = {name(*r): model.cpu(probes[name(*r)]) for _, r in unique}
+
+    # choose by tier (within a tier cheapest first) while the predicted CPU fits
+    left = budget - PROBE_CPU_RESERVE
+    if deadline is not None:
+        left = min(left, (deadline - time.time()) / model.wall_per_cpu() - PROBE_CPU_RESERVE)
+    chosen, cut = [], {}
+    for tier, r in sorted(unique, key=lambda tr: (tr[0], pred[name(*tr[1])])):
+        n = name(*r)
+        if pred[n] <= left:
+            chosen.append(r)
+            left -= pred[n]
+        else:
+            cut[n] = "predicted %.0f CPU s, %.0f left in the budget" % (pred[n], left)
+    order = sorted(chosen, key=lambda r: pred[name(*r)])
+
+    def save(extra=None):
+        plan = {"runs": [name(*r) for _, r in cands], "aliases": aliases, "budget_cpu_s": budget,
+                "deadline": deadline, "reference": name(*REFERENCE),
+                "candidates": {name(*r): dict(probes[name(*r)], tier=t, predicted_cpu_s=pred.get(name(*r)),
+                                              chosen=r in chosen, cut=cut.get(name(*r), ""),
+                                              same_as=aliases.get(name(*r), ""))
+                               for t, r in cands}}
+        plan.update(extra or {})
+        with open(os.path.join(out, "plan.json"), "w") as fh:
+            json.dump(plan, fh, indent=1)
+
+    save()
+    print("%d candidates, %d distinct, %d chosen (predicted %.0f CPU s of %.0f), %d cut" % (
+        len(cands), len(unique), len(chosen), sum(pred[name(*r)] for r in chosen), budget, len(cut)))
+    print("%-40s %4s %9s %10s %s" % ("run", "tier", "dt (us)", "pred CPU s", "plan"))
+    for t, r in cands:
+        n = name(*r)
+        what = ("= " + aliases[n]) if n in aliases else ("run #%d" % (order.index(r) + 1) if r in chosen
+                                                           else "CUT: " + cut[n])
+        print("%-40s %4d %9.3f %10s %s" % (n, t, probes[n]["dt"] * 1e6,
+                                            "" if n in aliases else "%.0f" % pred[n], what), flush=True)
+
+    rebound.measure(segfilld, out, {name(*r): probes[name(*r)] for _, r in unique}, HERE)
+    if os.environ.get("STUDY_DRY") == "1":
+        return
+
+    lock = threading.Lock()
+    spent = [0.0]
+    in_flight = {}
+    runtime_cut = {}
+    ref = name(*REFERENCE)
+    pending_ref = [ref in (name(*r) for r in order)]
+
+    def fits(n):
+        """Whether run n may start now (budget and deadline, the reference's time kept)."""
+        with lock:
+            p = model.cpu(probes[n])
+            reserve = 0.0 if (n == ref or not pending_ref[0]) else model.cpu(probes[ref])
+            committed = spent[0] + sum(in_flight.values())
+            if committed + p + reserve > budget - PROBE_CPU_RESERVE / 2:
+                return False, "at its start %.0f CPU s spent or running, predicted %.0f, reserve %.0f" % (
+                    committed, p, reserve)
+            if deadline is not None and time.time() + (p + reserve) * model.wall_per_cpu() > deadline:
+                return False, "predicted to end after the deadline (%.0f s with the reserve)" % (
+                    (p + reserve) * model.wall_per_cpu())
+            in_flight[n] = p
+            if n == ref:
+                pending_ref[0] = False
+            return True, ""
+
+    def work(r):
+        n = name(*r)
+        ok, why = fits(n)
+        if not ok:
+            return r, None, why
+        info, cached = execute(segfilld, out, r)
+        with lock:
+            in_flight.pop(n, None)
+            spent[0] += 0.0 if cached else info["cpu_s"]
+            model.add(info)
+        return r, info, "cached" if cached else ""
+
     with cf.ThreadPoolExecutor(max_workers=jobs) as pool:
-        for fut in cf.as_completed([pool.submit(execute, segfilld, out, r) for r in unique]):
-            r, msg = fut.result()
-            print(time.strftime("%H:%M:%S"), name(*r), msg, flush=True)
+        futs = [pool.submit(work, r) for r in order]
+        for fut in futs:
+            r, info, why = fut.result()
+            n = name(*r)
+            if info is None:
+                runtime_cut[n] = why
+                print(time.strftime("%H:%M:%S"), n, "CUT:", why, flush=True)
+            else:
+                print(time.strftime("%H:%M:%S"), n, "rc=%d cpu=%.1fs (predicted %.0f) wall=%.1fs %s" % (
+                    info["rc"], info["cpu_s"], pred[n], info["wall_s"], why), flush=True)
+    save({"cut_at_runtime": runtime_cut, "spent_cpu_s": spent[0]})
 
 
 if __name__ == "__main__":
