@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
 """The rebound restitution at the study's time steps: head-on impacts of two
-spheres of the smallest diameter of the study scene, at the impact speed its
-time step is resolved for (the probe's numerics.max_impact_speed), with the
-probe's step set explicitly, no gravity. N_PHASES pairs side by side start at
+spheres of the smallest diameter of a study run's bed (the step is resolved
+for it), at the impact speed its time step is resolved for (the run's
+numerics.max_impact_speed), with the run's step set explicitly, no gravity. N_PHASES pairs side by side start at
 gaps that put the first contact at evenly spread phases within a step (the
 dashpot's error depends on it). Costs well under a CPU second per step size.
 
-measure() is called by study.py; it writes OUT/rebound.json, one entry per
-distinct (material properties, stiffness, time step): the input restitution
+usage: rebound.py OUT SEGFILLD (study.py calls measure() after its runs).
+Writes OUT/rebound.json, one entry per distinct (material properties,
+stiffness, time step, diameter) of the completed runs: the input restitution
 of the pair, and the mean, smallest and largest measured one over the phases.
 """
 import json
@@ -28,14 +29,12 @@ def hertz_duration(material, stiffness_scale, d, speed):
     return 2.868 * (m_star ** 2 / (r_star * e_star ** 2 * speed)) ** 0.2
 
 
-def impact_scene(study_scene, dt, speed):
+def impact_scene(study_scene, dt, speed, d):
     """Two-sphere head-on impacts on the pair law of the study scene's material."""
     base = study_scene
     mat_name = base["chute"]["material"]
+    s = base["numerics"]["stiffness_scale"]
     mat = next(m for m in base["materials"] if m["name"] == mat_name)
-    num = base["numerics"]
-    s = num["stiffness_scale"]
-    d = base["chute"]["size_distribution"]["d_min"]
     t_c = hertz_duration(mat, s, d, speed)
     particles = []
     for k in range(N_PHASES):
@@ -56,40 +55,52 @@ def impact_scene(study_scene, dt, speed):
     }
 
 
-def measure(segfilld, out, probes, here):
-    """probes: run name -> probe dict (dt, impact_speed); the probe's input
-    scene lies in OUT/probe/NAME/input.json."""
+def measure(segfilld, out):
+    """For every completed run in OUT/runs (its input.json, summary.json,
+    scene.json and bed.csv)."""
     results = {}
-    for n, p in probes.items():
-        with open(os.path.join(out, "probe", n, "input.json")) as fh:
+    runs_dir = os.path.join(out, "runs")
+    for n in sorted(os.listdir(runs_dir)) if os.path.isdir(runs_dir) else []:
+        rd = os.path.join(runs_dir, n)
+        if not os.path.exists(os.path.join(rd, "summary.json")):
+            continue
+        with open(os.path.join(rd, "input.json")) as fh:
             study = json.load(fh)
+        with open(os.path.join(rd, "summary.json")) as fh:
+            dt = json.load(fh)["summary"]["time_step"]
+        with open(os.path.join(rd, "scene.json")) as fh:
+            speed = json.load(fh)["numerics"]["max_impact_speed"]
+        with open(os.path.join(rd, "bed.csv")) as fh:
+            d = min(float(line.split(",")[10]) for line in fh.read().splitlines()[1:])
         mat = next(m for m in study["materials"] if m["name"] == study["chute"]["material"])
         pair = next(q for q in study["pairs"] if q["material_a"] == mat["name"] == q["material_b"])
         s = study["numerics"]["stiffness_scale"]
-        key = "e%g_E%g_s%g_dt%.6g" % (pair["restitution"], mat["youngs_modulus"], s, p["dt"])
+        key = "e%g_E%g_s%g_dt%.6g_d%.6g" % (pair["restitution"], mat["youngs_modulus"], s, dt, d)
         if key in results:
             results[key]["runs"].append(n)
             continue
-        d = os.path.join(out, "rebound", key)
-        os.makedirs(d, exist_ok=True)
-        scene = os.path.join(d, "input.json")
+        d_out = os.path.join(out, "rebound", key)
+        os.makedirs(d_out, exist_ok=True)
+        scene = os.path.join(d_out, "input.json")
         with open(scene, "w") as fh:
-            json.dump(impact_scene(study, p["dt"], p["impact_speed"]), fh, indent=1)
-        if not os.path.exists(os.path.join(d, "bed.csv")):
-            subprocess.run([segfilld, "run", scene, "--out", d, "--threads", "1"], check=True,
+            json.dump(impact_scene(study, dt, speed, d), fh, indent=1)
+        if not os.path.exists(os.path.join(d_out, "bed.csv")):
+            subprocess.run([segfilld, "run", scene, "--out", d_out, "--threads", "1"], check=True,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        with open(os.path.join(d, "bed.csv")) as fh:
+        with open(os.path.join(d_out, "bed.csv")) as fh:
             rows = [line.split(",") for line in fh.read().splitlines()[1:]]
         vx = {int(r[0]): float(r[4]) for r in rows}
         ids = sorted(vx)
-        e = [(vx[ids[2 * k + 1]] - vx[ids[2 * k]]) / p["impact_speed"] for k in range(len(ids) // 2)]
-        results[key] = {"input": pair["restitution"], "stiffness_scale": s, "time_step": p["dt"],
-                        "impact_speed": p["impact_speed"], "mean": sum(e) / len(e), "min": min(e),
-                        "max": max(e), "phases": len(e), "runs": [n]}
+        e = [(vx[ids[2 * k + 1]] - vx[ids[2 * k]]) / speed for k in range(len(ids) // 2)]
+        results[key] = {"input": pair["restitution"], "stiffness_scale": s, "time_step": dt, "diameter": d,
+                        "impact_speed": speed, "mean": sum(e) / len(e), "min": min(e), "max": max(e),
+                        "phases": len(e), "runs": [n]}
     with open(os.path.join(out, "rebound.json"), "w") as fh:
         json.dump(results, fh, indent=1)
     return results
 
 
 if __name__ == "__main__":
-    sys.exit("called by study.py")
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    measure(sys.argv[2], sys.argv[1])

@@ -11,17 +11,21 @@ binds, rayleigh_fraction 0.2 and 0.35 give the same step) is bitwise the same
 run and is not repeated: its row points at the earlier one.
 
 Results: OUT/plan.json (every candidate, its probe dt, predicted CPU, chosen
-or cut and why), OUT/runs/NAME/{summary.json,cpu.json}, OUT/rebound.json.
+or cut and why), OUT/runs/NAME/{summary.json,cpu.json}, OUT/rebound.json
+(rebound.py, after the runs).
 
 Environment: SEGFILLD (the binary), STUDY_OUT (default bench/accuracy/out),
 JOBS (runs side by side, default 1), STUDY_CPU_BUDGET (CPU s for the runs,
 default 3300), STUDY_DEADLINE (HH:MM UTC today or epoch s: no run starts that
-is predicted to end after it), STUDY_DRY=1 (probe and print the plan only).
+is predicted to end after it), STUDY_WAIT_CMD (a shell command: while it exits
+non-zero, e.g. while another benchmark holds the machine, no run starts and a
+running one is paused; its paused time is left out of its wall time), STUDY_DRY=1 (probe and print the plan only).
 """
 import concurrent.futures as cf
 import datetime
 import json
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -97,7 +101,11 @@ def probe(segfilld, out, run):
         s = json.load(fh)["summary"]
     with open(os.path.join(d, "scene.json")) as fh:
         v = json.load(fh)["numerics"]["max_impact_speed"]
-    return {"dt": s["time_step"], "particles": int(s["particles"]), "impact_speed": v}
+    # at 0.5 ms the chute has released none: its particles are the unreleased ones
+    n = int(s["particles"]) + int(s.get("particles_unreleased", 0))
+    if n <= 0 or s["time_step"] <= 0:
+        raise RuntimeError("probe %s: no particles or no time step" % d)
+    return {"dt": s["time_step"], "particles": n, "impact_speed": v}
 
 
 class Model:
@@ -126,6 +134,12 @@ class Model:
         return max(1.0, statistics.median(d[5] / d[4] for d in self.done)) if self.done else 1.05
 
 
+def must_wait():
+    """True while STUDY_WAIT_CMD exits non-zero."""
+    wait = os.environ.get("STUDY_WAIT_CMD")
+    return bool(wait) and subprocess.run(wait, shell=True).returncode != 0
+
+
 def deadline_epoch():
     v = os.environ.get("STUDY_DEADLINE")
     if not v:
@@ -146,15 +160,34 @@ def execute(segfilld, out, run):
     scene = os.path.join(d, "input.json")
     subprocess.run(scene_args(run, scene), check=True)
     t0 = time.monotonic()
-    # CPU time of this run alone: a wrapper process reports its one child's usage
-    proc = subprocess.run([sys.executable, "-c", (
+    # CPU time of this run alone: a wrapper process reports its one child's usage.
+    # Its own session, so that it can be paused (SIGSTOP/SIGCONT) while STUDY_WAIT_CMD fails.
+    proc = subprocess.Popen([sys.executable, "-c", (
         "import resource,subprocess,sys,json;"
         "r=subprocess.run(sys.argv[1:],stdout=subprocess.DEVNULL,stderr=open(sys.argv[5]+'/stderr.txt','w'));"
         "u=resource.getrusage(resource.RUSAGE_CHILDREN);"
         "print(json.dumps({'rc':r.returncode,'cpu_s':u.ru_utime+u.ru_stime,'max_rss_kib':u.ru_maxrss}))"),
-        segfilld, "run", scene, "--out", d, "--threads", "1"], capture_output=True, text=True, check=True)
-    info = json.loads(proc.stdout)
-    info["wall_s"] = time.monotonic() - t0
+        segfilld, "run", scene, "--out", d, "--threads", "1"], stdout=subprocess.PIPE, text=True,
+        start_new_session=True)
+    paused, since = 0.0, None
+    while proc.poll() is None:
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            if not must_wait():
+                if since is not None:
+                    os.killpg(proc.pid, signal.SIGCONT)
+                    paused += time.monotonic() - since
+                    since = None
+            elif since is None:
+                os.killpg(proc.pid, signal.SIGSTOP)
+                since = time.monotonic()
+    stdout = proc.stdout.read()
+    if proc.returncode != 0:
+        raise RuntimeError("the CPU-time wrapper of %s failed" % d)
+    info = json.loads(stdout)
+    info["wall_s"] = time.monotonic() - t0 - paused
+    info["paused_s"] = paused
     m, f, s, tol, seed = run
     info.update({"material": m, "rayleigh_fraction": f, "stiffness_scale": s, "restitution_tolerance": tol,
                  "seed": seed})
@@ -239,7 +272,6 @@ def main():
         print("%-40s %4d %9.3f %10s %s" % (n, t, probes[n]["dt"] * 1e6,
                                             "" if n in aliases else "%.0f" % pred[n], what), flush=True)
 
-    rebound.measure(segfilld, out, {name(*r): probes[name(*r)] for _, r in unique}, HERE)
     if os.environ.get("STUDY_DRY") == "1":
         return
 
@@ -269,6 +301,8 @@ def main():
 
     def work(r):
         n = name(*r)
+        while must_wait():
+            time.sleep(30)
         ok, why = fits(n)
         if not ok:
             return r, None, why
@@ -291,6 +325,7 @@ def main():
                 print(time.strftime("%H:%M:%S"), n, "rc=%d cpu=%.1fs (predicted %.0f) wall=%.1fs %s" % (
                     info["rc"], info["cpu_s"], pred[n], info["wall_s"], why), flush=True)
     save({"cut_at_runtime": runtime_cut, "spent_cpu_s": spent[0]})
+    rebound.measure(segfilld, out)
 
 
 if __name__ == "__main__":
