@@ -23,6 +23,9 @@
 //   --settle-steps S         settling steps of 1e-5 s (default 60,000)
 //   --write-bed FILE         write the bed as it is after the measured run
 //   --label TEXT             a tag echoed on the result line
+//   --skin S                 neighbour skin of the measured run, m (default
+//                            0.2 d_min = 0.8 mm); the run also times 20 rebuilds of the
+//                            loaded bed's contact list (rebuild_ms)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -80,6 +83,9 @@ segfill::v1::Scene BedScene(const std::string& rolling = "paper", double frictio
                                                          : segfill::v1::ROLLING_PAPER);
   scene.mutable_rolling()->set_epsd_damping_ratio(0.3);
   scene.mutable_numerics()->set_time_step(1e-5);
+  // the yardstick's skin, 0.2 d_min, whatever the engine's default (which
+  // widens it for the free-fall speed of a filling: engine/neighbor_search.h)
+  scene.mutable_numerics()->set_neighbor_skin(0.2 * kDMin);
   // the settled bed's deepest contacts overlap slightly more than 1 %
   scene.mutable_numerics()->set_max_initial_overlap(0.05);
   scene.mutable_numerics()->mutable_end()->set_max_time(1.0);
@@ -254,7 +260,7 @@ void WriteBed(const std::vector<Row>& rows, const std::string& file) {
 int main(int argc, char** argv) {
   int threads = 1, steps = 20000, particles = 20000, tiles_x = 1, tiles_y = 1, settle_steps = 60000;
   std::string bed = "", rolling = "paper", write_bed = "", label = "-";
-  double friction = 0.3, crop = 1.0, d_max = 0.008, width = kBaseWidth;
+  double friction = 0.3, crop = 1.0, d_max = 0.008, width = kBaseWidth, skin = 0.0;
   bool derived = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
@@ -274,6 +280,7 @@ int main(int argc, char** argv) {
     if (flag == "--settle-steps") settle_steps = std::stoi(argv[i + 1]);
     if (flag == "--write-bed") write_bed = argv[i + 1];
     if (flag == "--label") label = argv[i + 1];
+    if (flag == "--skin") skin = std::stod(argv[i + 1]);
   }
   if (bed.empty()) {
     bed = "settled_bed_" + std::to_string(particles);
@@ -300,12 +307,22 @@ int main(int argc, char** argv) {
   const long rss_before = StatusKib("VmRSS");
   segfill::v1::Scene scene = BedScene(rolling, friction, width_x, width_y);
   scene.set_particles_csv(std::filesystem::absolute(bed).string());
+  if (skin > 0.0) scene.mutable_numerics()->set_neighbor_skin(skin);
   segfill::Model model;
   if (!Compile(scene, &model)) return 1;
   segfill::State state;
   segfill::Workspace ws;
   ws.threads = threads;
   segfill::InitializeState(model, &state, &ws);
+  // what one rebuild of the contact list costs (search, history carried,
+  // renumbering), ms: a filling's falling stream triggers one every few steps
+  constexpr int kTimedRebuilds = 20;
+  const auto rebuild_start = std::chrono::steady_clock::now();
+  for (int r = 0; r < kTimedRebuilds; ++r) segfill::RebuildContacts(model, &state, ws);
+  state.neighbor_rebuilds = 0;
+  const double rebuild_ms =
+      1e3 / kTimedRebuilds *
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - rebuild_start).count();
   // the peak of the run itself, not of reading the bed's CSV
   ResetPeakRss();
   const auto start = std::chrono::steady_clock::now();
@@ -338,14 +355,15 @@ int main(int argc, char** argv) {
       "peak_rss_per_particle_bytes %.0f (engine share %.0f: run peak less the process before "
       "loading) candidate_pairs_per_particle %.2f "
       "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g wall_contacts_per_particle %.3f "
-      "ns_per_particle_step %.2f ns_per_contact_step %.2f box %.4f %.4f d_mm %.2f %.2f label %s\n",
+      "ns_per_particle_step %.2f ns_per_contact_step %.2f box %.4f %.4f d_mm %.2f %.2f skin_m %.4g "
+      "rebuild_ms %.3f label %s\n",
       rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall,
       1024.0 * static_cast<double>(rss) / n, 1024.0 * static_cast<double>(rss - rss_before) / n,
       static_cast<double>(state.contacts.partner.size()) / n, static_cast<double>(contacts) / n,
       static_cast<long long>(state.neighbor_rebuilds), segfill::MeanKineticEnergy(state),
       static_cast<double>(wall_contacts) / n, 1e9 * wall / (n * steps),
       1e9 * wall / (static_cast<double>(contacts) * steps), width_x, width_y, d_lo * 1e3,
-      d_hi * 1e3, label.c_str());
+      d_hi * 1e3, model.numerics.neighbor_skin, rebuild_ms, label.c_str());
   if (!write_bed.empty())
     std::ofstream(write_bed) << segfill::BedCsv(segfill::BedRecords(model, state));
   PrintMemoryBreakdown(model, state, ws);

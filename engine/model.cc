@@ -337,7 +337,8 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   }
   n.neighbor_skin = num.has_neighbor_skin()
                         ? num.neighbor_skin()
-                        : PresetValues(num.accuracy()).skin_fraction * model->d_min;
+                        : DefaultNeighborSkin(model->d_min, n.max_impact_speed, n.time_step,
+                                              PresetValues(num.accuracy()).skin_fraction);
   n.max_time = num.end().max_time();
   n.rest_kinetic_energy = num.end().has_rest_kinetic_energy()
                               ? num.end().rest_kinetic_energy()

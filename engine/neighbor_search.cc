@@ -5,6 +5,10 @@
 #include <cmath>
 #include <cstdint>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace segfill {
 
 namespace {
@@ -33,25 +37,41 @@ void ZeroHistory(const HistoryKinds& kinds, ContactList* list) {
   list->wall_rolling.assign(kinds.rolling ? list->wall.size() : 0, Vec3::Zero());
 }
 
-// CSR rows of what for_each(i, emit) emits for each of n rows: counted in
-// parallel, prefix-summed, filled in parallel, each row sorted. row has n + 1
-// entries (row[0] = 0 on entry).
+// CSR rows of what for_each(i, emit) emits for each of n rows, each row
+// sorted. One query per row: each thread runs its contiguous share of rows
+// into its own buffer, then copies it to its place after the prefix sum (a
+// count pass and a fill pass would run every distance check twice: the
+// rebuild is most of a filling's cost when the falling stream triggers it
+// every few steps). The result does not depend on the thread count. row has
+// n + 1 entries (row[0] = 0 on entry).
 template <typename ForEach>
 void FillRows(size_t n, int threads, const ForEach& for_each, std::vector<int32_t>* row,
               std::vector<int32_t>* column) {
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (size_t i = 0; i < n; ++i) {
-    int32_t count = 0;
-    for_each(i, [&](size_t) { ++count; });
-    (*row)[i + 1] = count;
-  }
-  for (size_t i = 0; i < n; ++i) (*row)[i + 1] += (*row)[i];
-  column->resize(static_cast<size_t>((*row)[n]));
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (size_t i = 0; i < n; ++i) {
-    auto slot = static_cast<size_t>((*row)[i]);
-    for_each(i, [&](size_t j) { (*column)[slot++] = static_cast<int32_t>(j); });
-    std::sort(column->begin() + (*row)[i], column->begin() + (*row)[i + 1]);
+  std::vector<std::vector<int32_t>> found(static_cast<size_t>(std::max(1, threads)));
+#pragma omp parallel num_threads(threads)
+  {
+#ifdef _OPENMP
+    const auto team = static_cast<size_t>(omp_get_num_threads());
+    const auto t = static_cast<size_t>(omp_get_thread_num());
+#else
+    const size_t team = 1, t = 0;
+#endif
+    const size_t begin = n * t / team, end = n * (t + 1) / team;
+    std::vector<int32_t>& mine = found[t];
+    mine.reserve(4 * (end - begin));  // a few candidates per row; grows if more
+    for (size_t i = begin; i < end; ++i) {
+      const size_t start = mine.size();
+      for_each(i, [&](size_t j) { mine.push_back(static_cast<int32_t>(j)); });
+      std::sort(mine.begin() + static_cast<std::ptrdiff_t>(start), mine.end());
+      (*row)[i + 1] = static_cast<int32_t>(mine.size() - start);
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      for (size_t i = 0; i < n; ++i) (*row)[i + 1] += (*row)[i];
+      column->resize(static_cast<size_t>((*row)[n]));
+    }
+    if (begin < end) std::copy(mine.begin(), mine.end(), column->begin() + (*row)[begin]);
   }
 }
 
@@ -117,6 +137,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     g.cell_start.assign(static_cast<size_t>(cells) + 1, 0);
   }
   std::vector<int64_t> cell_of(n);
+  std::vector<int32_t> member_slot(n);  // where each particle sits in its level's members
   for (size_t i = 0; i < n; ++i) {
     const GridLevel& g = grid[static_cast<size_t>(level_of[i])];
     const int64_t cx = g.Clamp(x[i].x(), lo.x(), 0), cy = g.Clamp(x[i].y(), lo.y(), 1),
@@ -137,39 +158,62 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     }
     for (size_t i = 0; i < n; ++i) {
       auto& slot = fill[static_cast<size_t>(level_of[i])][static_cast<size_t>(cell_of[i])];
+      member_slot[i] = slot;
       grid[static_cast<size_t>(level_of[i])].members[static_cast<size_t>(slot++)] =
           static_cast<int32_t>(i);
     }
   }
 
-  // query: each particle against its own level (j > i) and every coarser level
+  // query: each particle against its own level in a half stencil and every
+  // coarser level in all 27 cells. On its own level a particle scans only what
+  // comes after it in the members' order (cells in (z, y, x) order, ascending
+  // index within a cell) among the 27 cells, i.e. the rest of its own x-run
+  // (its cell after it, then cell x + 1) and the 4 x-runs ahead of it (y + 1
+  // at z, and y - 1 .. y + 1 at z + 1): every same-level pair is found once,
+  // by the particle that comes first, with half the distance checks of a full
+  // stencil
   auto for_each_candidate = [&](size_t i, auto&& emit) {
     const int own = level_of[i];
+    auto scan = [&](const GridLevel& g, int32_t first, int32_t last) {
+      for (int32_t m = first; m < last; ++m) {
+        const auto j = static_cast<size_t>(g.members[static_cast<size_t>(m)]);
+        const double reach = radius[i] + radius[j] + skin;
+        if ((x[i] - x[j]).squaredNorm() < reach * reach) emit(j);
+      }
+    };
     for (int l = own; l < levels; ++l) {
       const GridLevel& g = grid[static_cast<size_t>(l)];
       if (g.members.empty()) continue;
       const int64_t cx = g.Clamp(x[i].x(), lo.x(), 0), cy = g.Clamp(x[i].y(), lo.y(), 1),
                     cz = g.Clamp(x[i].z(), lo.z(), 2);
-      for (int64_t z = std::max<int64_t>(0, cz - 1); z <= std::min(g.dims[2] - 1, cz + 1); ++z) {
-        for (int64_t y = std::max<int64_t>(0, cy - 1); y <= std::min(g.dims[1] - 1, cy + 1); ++y) {
-          const int64_t base = (z * g.dims[1] + y) * g.dims[0];
-          const int64_t c0 = base + std::max<int64_t>(0, cx - 1);
-          const int64_t c1 = base + std::min(g.dims[0] - 1, cx + 1);
-          for (int32_t m = g.cell_start[static_cast<size_t>(c0)];
-               m < g.cell_start[static_cast<size_t>(c1) + 1]; ++m) {
-            const auto j = static_cast<size_t>(g.members[static_cast<size_t>(m)]);
-            if (l == own && j <= i) continue;
-            const double reach = radius[i] + radius[j] + skin;
-            if ((x[i] - x[j]).squaredNorm() < reach * reach) emit(j);
-          }
+      // the cells x - 1 .. x + 1 of row (y, z), as one range of members
+      auto x_run = [&](int64_t y, int64_t z) {
+        const int64_t base = (z * g.dims[1] + y) * g.dims[0];
+        const int64_t c0 = base + std::max<int64_t>(0, cx - 1);
+        const int64_t c1 = base + std::min(g.dims[0] - 1, cx + 1);
+        scan(g, g.cell_start[static_cast<size_t>(c0)], g.cell_start[static_cast<size_t>(c1) + 1]);
+      };
+      if (l == own) {
+        const int64_t base = (cz * g.dims[1] + cy) * g.dims[0];
+        const int64_t last = base + std::min(g.dims[0] - 1, cx + 1);
+        scan(g, member_slot[i] + 1, g.cell_start[static_cast<size_t>(last) + 1]);
+        if (cy + 1 < g.dims[1]) x_run(cy + 1, cz);
+        if (cz + 1 < g.dims[2]) {
+          for (int64_t y = std::max<int64_t>(0, cy - 1); y <= std::min(g.dims[1] - 1, cy + 1); ++y)
+            x_run(y, cz + 1);
         }
+        continue;
+      }
+      for (int64_t z = std::max<int64_t>(0, cz - 1); z <= std::min(g.dims[2] - 1, cz + 1); ++z) {
+        for (int64_t y = std::max<int64_t>(0, cy - 1); y <= std::min(g.dims[1] - 1, cy + 1); ++y)
+          x_run(y, z);
       }
     }
   };
 
-  // each particle's row holds what its own query finds: partners on its own
-  // level with a higher index and every partner on a coarser level, so each
-  // pair is listed once, by the finer (or same-level lower-index) particle
+  // each particle's row holds what its own query finds: partners after it on
+  // its own level and every partner on a coarser level, so each pair is
+  // listed once, by the finer (or same-level first) particle
   FillRows(n, threads, for_each_candidate, &list->row, &list->partner);
 
   // transposed index: pairs by partner, in ascending pair order
@@ -276,6 +320,11 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list) {
 void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,
                   ContactList* new_list) {
   RestoreHistory(SaveHistory(old_list, old_to_new), new_list);
+}
+
+double DefaultNeighborSkin(double d_min, double max_speed, double dt, double floor_fraction) {
+  const double lasting = 2.0 * max_speed * dt * kStepsPerRebuild;
+  return std::max(floor_fraction * d_min, std::min(kMaxSkinFraction * d_min, lasting));
 }
 
 std::vector<std::pair<int, int>> BruteForcePairs(const std::vector<Vec3>& x,

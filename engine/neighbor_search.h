@@ -20,7 +20,8 @@ struct HistoryKinds {
 
 // Builds the half list and the wall candidates of the particles in x (m) with
 // radii r (m); skin in m. Each pair is listed once, in the row of the particle
-// on the finer grid level (same level: the lower index); rows are sorted.
+// on the finer grid level (same level: the one whose cell comes first in (z,
+// y, x) order, within a cell the lower index); rows are sorted.
 // History fields are sized and zeroed; use CarryHistory to keep what the old
 // list had.
 void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,
@@ -50,6 +51,18 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list);
 // old list's particles (the particles were reordered); nullptr: same order.
 void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,
                   ContactList* new_list);
+
+// The default Verlet skin, m. The list is rebuilt as soon as a particle has
+// moved half the skin, so a skin of a fifth of d_min (the floor) makes a
+// filling's falling stream (v up to feed + free fall, several m/s) rebuild
+// the whole bed every 3-4 steps, which then costs as much as the forces. The
+// skin is widened so that a particle at max_speed (m/s) moving dt (s) per
+// step triggers a rebuild no more often than every kStepsPerRebuild steps,
+// up to kMaxSkinFraction d_min (wider skins add candidate pairs to the whole
+// bed). Accuracy is unaffected: no contact is ever missed at any skin.
+inline constexpr double kStepsPerRebuild = 20.0;
+inline constexpr double kMaxSkinFraction = 1.0;
+double DefaultNeighborSkin(double d_min, double max_speed, double dt, double floor_fraction);
 
 // The O(N^2) reference: every pair (i < j) within r_i + r_j + skin.
 std::vector<std::pair<int, int>> BruteForcePairs(const std::vector<Vec3>& x,

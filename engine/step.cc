@@ -550,6 +550,8 @@ std::vector<int32_t> ReorderSpatially(State* s) {
   return old_to_new;
 }
 
+}  // namespace
+
 void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   const std::vector<int32_t> old_to_new =
       s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles) ? ReorderSpatially(s)
@@ -569,8 +571,6 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   s->x_at_build = s->x;
   ++s->neighbor_rebuilds;
 }
-
-}  // namespace
 
 double DeterministicSum(const std::vector<double>& values) {
   double total = 0.0;

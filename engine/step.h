@@ -49,6 +49,12 @@ struct Workspace {
 // initial forces. Call once before the first Step.
 void InitializeState(const Model& model, State* state, Workspace* ws);
 
+// Rebuilds the contact list around the particles' current positions (with
+// their history), renumbering them along a space-filling curve first in beds
+// of ws.spatial_sort_min_particles or more. Step calls it when a particle
+// moved half the skin or one was released.
+void RebuildContacts(const Model& model, State* state, Workspace& ws);
+
 // Advances the state by one time step. Returns an error (and leaves the state
 // as it was after the failed step) when the numbers went bad.
 std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws);
