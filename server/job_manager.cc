@@ -113,7 +113,9 @@ Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
   out->set_threads(threads);
   double pss = 0.0;
   int jobs = 0;
-  if (Status s = store_->RecentThroughput(threads, 20, &pss, &jobs); !s.ok()) return s;
+  const double mean_particles = e.steps > 0 ? e.particle_steps / static_cast<double>(e.steps) : 0.0;
+  if (Status s = store_->RecentThroughput(threads, mean_particles, 20, &pss, &jobs); !s.ok())
+    return s;
   if (jobs > 0) {
     out->set_throughput_source("past_jobs");
   } else {

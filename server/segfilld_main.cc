@@ -1,6 +1,9 @@
 // segfilld: `run` one scene here, `serve` the filling service, `backup` its
 // database.
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include "server/run_command.h"
@@ -15,9 +18,24 @@ const char* const kUsage = R"(usage: segfilld COMMAND [options]   (COMMAND --hel
   backup --db PATH OUT.db                  a consistent copy of the database
 )";
 
+// OpenMP's default lets an idle engine thread spin at each barrier for
+// milliseconds before it sleeps. On a machine with anything else running
+// (another job, a build, a second segfilld) a spinning thread holds a core
+// the thread it waits for needs: a 2-thread filling measured 31 steps/s
+// instead of about 900 beside one compiler process. Unless the user chose a
+// policy, segfilld re-executes itself once with OMP_WAIT_POLICY=PASSIVE (the
+// OpenMP runtime reads it when it loads, before main); bench/RESULTS.md has
+// what it costs on an idle machine. If the exec fails, it runs as it is.
+void PreferPassiveOpenMPWaits(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
+  if (setenv("OMP_WAIT_POLICY", "PASSIVE", 1) != 0) return;
+  execv("/proc/self/exe", argv);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  PreferPassiveOpenMPWaits(argv);
   const std::string command = argc > 1 ? argv[1] : "";
   if (command == "run") return segfill::server::RunMain(argc - 2, argv + 2);
   if (command == "serve") return segfill::server::ServeMain(argc - 2, argv + 2);

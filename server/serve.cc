@@ -6,6 +6,7 @@
 #include <signal.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -151,12 +152,14 @@ int ServeMain(int argc, char** argv) {
     std::ofstream(tmp) << port << "\n";
     std::filesystem::rename(tmp, cfg.port_file, ec);
   }
-  std::fprintf(stderr, "segfilld: serving on %s (port %d), database %s, %d %s%s\n",
-               cfg.listen.c_str(), port, cfg.db.c_str(), cfg.core.workers,
-               executor
-                   ? ("Slurm job(s) at once, shared dir " + cfg.slurm.shared_dir.string()).c_str()
-                   : "worker(s)",
-               auth.requires_tokens() ? ", tokens required" : "");
+  const char* wait_policy = std::getenv("OMP_WAIT_POLICY");
+  std::fprintf(
+      stderr, "segfilld: serving on %s (port %d), database %s, %d %s%s, OMP_WAIT_POLICY=%s\n",
+      cfg.listen.c_str(), port, cfg.db.c_str(), cfg.core.workers,
+      executor ? ("Slurm job(s) at once, shared dir " + cfg.slurm.shared_dir.string()).c_str()
+               : "worker(s)",
+      auth.requires_tokens() ? ", tokens required" : "",
+      wait_policy ? wait_policy : "(OpenMP default)");
 
   int sig = 0;
   sigwait(&signals, &sig);

@@ -694,12 +694,19 @@ Status Store::GetEstimate(int64_t job_id, v1::JobEstimate* e, bool* found) {
   return OkStatus();
 }
 
-Status Store::RecentThroughput(int threads, int limit, double* median, int* jobs) {
+Status Store::RecentThroughput(int threads, double mean_particles, int limit, double* median,
+                               int* jobs) {
   std::lock_guard lock(read_mu_);
+  // mean particles per step of a job = its particle-steps / steps
   Stmt q(reader_,
          "SELECT particle_steps_per_second FROM results WHERE threads = ? AND "
-         "particle_steps_per_second > 0 ORDER BY job_id DESC LIMIT ?;");
-  q.Bind(1, threads).Bind(2, limit);
+         "particle_steps_per_second > 0 AND steps > 0 AND "
+         "particle_steps_per_second * wall_time / steps BETWEEN ? AND ? "
+         "ORDER BY job_id DESC LIMIT ?;");
+  q.Bind(1, threads)
+      .Bind(2, mean_particles / kSimilarJobSize)
+      .Bind(3, mean_particles * kSimilarJobSize)
+      .Bind(4, limit);
   std::vector<double> v;
   while (q.Step()) v.push_back(q.Double(0));
   *jobs = static_cast<int>(v.size());

@@ -134,8 +134,14 @@ class Store {
   // false in *found when the job has none.
   Status GetEstimate(int64_t job_id, v1::JobEstimate* estimate, bool* found);
   // Median particle-steps per second of the last `limit` completed jobs that
-  // ran on `threads` threads (*jobs = how many; 0 leaves *median at 0).
-  Status RecentThroughput(int threads, int limit, double* median, int* jobs);
+  // ran on `threads` threads with a mean particle count per step within a
+  // factor kSimilarJobSize of mean_particles (*jobs = how many; 0 leaves
+  // *median at 0). The engine's throughput depends on the bed size (a step
+  // has a fixed cost, and a 1,800-particle demo ran at about half the rate
+  // per particle of a paper-scale filling), so jobs of another size do not
+  // predict it.
+  static constexpr double kSimilarJobSize = 3.0;
+  Status RecentThroughput(int threads, double mean_particles, int limit, double* median, int* jobs);
   Status PutCalibration(int threads, int64_t particles, double particle_steps_per_second,
                         double wall_time);
 

@@ -6,6 +6,7 @@
 #include <sqlite3.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -139,6 +140,29 @@ struct BadCase {
   std::function<void(v1::Scene*)> spoil;
   std::string field;
 };
+
+// Spinning OpenMP waits collapse a run on a busy machine: segfilld makes its
+// engine threads wait passively unless the user chose a policy.
+TEST(Daemon, EngineThreadsWaitPassivelyUnlessTheUserChoseAPolicy) {
+  const char* inherited = std::getenv("OMP_WAIT_POLICY");
+  const std::string restore = inherited ? inherited : "";
+  auto served_with = [](const std::string& name) {
+    Daemon d(FreshDir(name));
+    EXPECT_TRUE(d.Start({"--workers", "0"})) << d.log();
+    const std::string log = d.log();
+    const size_t at = log.find("OMP_WAIT_POLICY=");
+    return at == std::string::npos ? log : log.substr(at, log.find('\n', at) - at);
+  };
+  unsetenv("OMP_WAIT_POLICY");
+  EXPECT_EQ(served_with("wait-unset"), "OMP_WAIT_POLICY=PASSIVE");
+  setenv("OMP_WAIT_POLICY", "ACTIVE", 1);
+  EXPECT_EQ(served_with("wait-active"), "OMP_WAIT_POLICY=ACTIVE");
+  if (inherited) {
+    setenv("OMP_WAIT_POLICY", restore.c_str(), 1);
+  } else {
+    unsetenv("OMP_WAIT_POLICY");
+  }
+}
 
 TEST(Daemon, BadScenesGetInvalidArgumentAndTheDaemonStaysUp) {
   Daemon d(FreshDir("bad"));

@@ -103,6 +103,20 @@ TEST(DaemonEstimate, CalibrationThenPastJobsAndTheActualCostIsKept) {
   ASSERT_TRUE(Estimate(stub.get(), scene, &e).ok());
   EXPECT_EQ(e.throughput_source(), "past_jobs");
   EXPECT_DOUBLE_EQ(e.particle_steps_per_second(), result.summary().particle_steps_per_second());
+  // but not for a bed of another size: 5x the particles (the box 5x deeper,
+  // four more copies of each particle along y) falls back to the calibration
+  v1::Scene larger = scene;
+  larger.mutable_container()->set_depth(5 * scene.container().depth());
+  for (int copy = 1; copy < 5; ++copy) {
+    for (int k = 0; k < scene.particles_size(); ++k) {
+      v1::Particle* p = larger.add_particles();
+      *p = scene.particles(k);
+      p->mutable_position()->set_y(p->position().y() + copy * scene.container().depth());
+    }
+  }
+  ASSERT_TRUE(Estimate(stub.get(), larger, &e).ok());
+  EXPECT_EQ(e.particles(), 5 * scene.particles_size());
+  EXPECT_EQ(e.throughput_source(), "calibration");
 
   // a bad scene is refused with its field
   v1::Scene bad = scene;
