@@ -137,9 +137,9 @@ class Store {
   // ran on `threads` threads with a mean particle count per step within a
   // factor kSimilarJobSize of mean_particles (*jobs = how many; 0 leaves
   // *median at 0). The engine's throughput depends on the bed size (a step
-  // has a fixed cost, and a 1,800-particle demo ran at about half the rate
-  // per particle of a paper-scale filling), so jobs of another size do not
-  // predict it.
+  // has a fixed cost: the start calibration's 495-particle filling measured
+  // 1.6e6 particle-steps/s on 2 threads, the 20,000-sphere yardstick 6.8e6),
+  // so jobs of another size do not predict it.
   static constexpr double kSimilarJobSize = 3.0;
   Status RecentThroughput(int threads, double mean_particles, int limit, double* median, int* jobs);
   Status PutCalibration(int threads, int64_t particles, double particle_steps_per_second,
