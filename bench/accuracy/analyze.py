@@ -21,6 +21,7 @@ import sys
 
 MATERIALS = ["glass-beads", "ise-sand", "alumina"]
 SEED_SETTING = (0.35, 0.001, 0.3)  # study.py DRAFT
+CONTROL = (0.099, 0.1)  # study.py: the same physics, a 1 % smaller step
 TOL_COLORS = {0.3: "#d62728", 0.1: "#ff7f0e", 0.03: "#1f77b4"}
 MAT_LETTER = {"glass-beads": "G", "ise-sand": "S", "alumina": "A"}
 
@@ -100,6 +101,12 @@ def main(out):
                   key=lambda r: (r["s"], -r["summary"]["time_step"], r["same_as"] == ""))
         seeds = [r for r in mine if (r["f"], r["s"], r["tol"]) == SEED_SETTING]
         noise[m] = dict(seed_noise(seeds), reference=ref["name"])
+        pair = [r for f in CONTROL for r in mine
+                if (r["f"], r["s"], r["tol"], r["seed"]) == (f, SEED_SETTING[1], SEED_SETTING[2], 1)]
+        if len(pair) == 2:  # same seed, same physics: chaos alone
+            dI, dA = diffs(pair[0]["iseg"], pair[1]["iseg"]), diffs(pair[0]["a"], pair[1]["a"])
+            noise[m].update(chaos_iseg_mean=mean(dI), chaos_iseg_max=max(dI, default=None),
+                            chaos_a_mean=mean(dA), chaos_a_max=max(dA, default=None))
         for r in sorted(mine, key=lambda r: (r["s"], -r["tol"], r["f"])):
             if r["seed"] != 1:
                 continue
@@ -169,14 +176,16 @@ def write_table(out, rows, noise, tol_rows, failed, cut):
                          g(r["d_iseg_max"], "%.2f"), g(r["d_iseg_mean"], "%.2f"), g(r["d_a_max"], "%.3f"),
                          g(r["d_a_mean"], "%.3f")))
     lines += ["", "| material | seeds | mean pairwise ΔI_seg (pp) | max pairwise ΔI_seg | mean std I_seg "
-              "| max std I_seg | mean pairwise Δa | max pairwise Δa | mean std a | max std a | t_end (s) |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| max std I_seg | mean pairwise Δa | max pairwise Δa | mean std a | max std a | t_end (s) "
+              "| same seed, dt −1 %: mean ΔI_seg (max) | mean Δa (max) |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m, n in noise.items():
-        lines.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+        lines.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s (%s) | %s (%s) |" % (
             m, n["seeds"], g(n["iseg_mean_pair"], "%.2f"), g(n["iseg_max_pair"], "%.2f"),
             g(n["iseg_std_mean"], "%.2f"), g(n["iseg_std_max"], "%.2f"), g(n["a_mean_pair"], "%.3f"),
             g(n["a_max_pair"], "%.3f"), g(n["a_std_mean"], "%.3f"), g(n["a_std_max"], "%.3f"),
-            ", ".join("%.2f" % t for t in n["sim_time"])))
+            ", ".join("%.2f" % t for t in n["sim_time"]), g(n.get("chaos_iseg_mean"), "%.2f"),
+            g(n.get("chaos_iseg_max"), "%.2f"), g(n.get("chaos_a_mean"), "%.3f"), g(n.get("chaos_a_max"), "%.3f")))
     if tol_rows:
         lines += ["", "| material | f | E scale | tol vs | mean ΔI_seg (pp) | max ΔI_seg | mean Δa | max Δa "
                   "| Δt_end (s) | max overlap/d |", "|---|---|---|---|---|---|---|---|---|---|"]
@@ -192,6 +201,12 @@ def write_table(out, rows, noise, tol_rows, failed, cut):
     with open(os.path.join(out, "table.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+def nice_step(x):
+    """The smallest of 1, 2, 2.5, 5 times a power of ten that is >= x."""
+    e = 10 ** math.floor(math.log10(x))
+    return next(m * e for m in (1, 2, 2.5, 5, 10) if m * e >= x)
 
 
 def marker(svg, shape, x, y, color):
@@ -227,6 +242,8 @@ def plot(out, rows, noise):
         nv = [n[nkey] for n in noise.values() if n[nkey] is not None]
         vals = [r[key] for r in pts if r[key] is not None] + nv
         ymax = (max(vals, default=1.0) * 1.15) or 1.0
+        step = nice_step(ymax / 5)
+        ymax = step * math.ceil(ymax / step)
 
         def X(c):
             return left + (math.log10(c) - x0) / (x1 - x0) * pw
@@ -244,9 +261,10 @@ def plot(out, rows, noise):
                 if x0 <= math.log10(c) <= x1:
                     svg.append('<line x1="%.1f" y1="%d" x2="%.1f" y2="%d" stroke="#ddd"/>' % (X(c), top, X(c), top + ph))
                     svg.append('<text x="%.1f" y="%d" text-anchor="middle">%g</text>' % (X(c), top + ph + 15, c))
-        for t in range(0, 6):
-            v = ymax * t / 5
-            svg.append('<text x="%d" y="%.1f" text-anchor="end">%.2g</text>' % (left - 5, Y(v) + 4, v))
+        for t in range(0, int(round(ymax / step)) + 1):
+            v = step * t
+            svg.append('<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#eee"/>' % (left, Y(v), left + pw, Y(v)))
+            svg.append('<text x="%d" y="%.1f" text-anchor="end">%g</text>' % (left - 5, Y(v) + 4, round(v, 6)))
         if nv:  # seed noise: the band of the materials, their mean dashed
             svg.append('<rect x="%d" y="%.1f" width="%d" height="%.1f" fill="#000" fill-opacity="0.08"/>' % (
                 left, Y(max(nv)), pw, max(1.0, Y(min(nv)) - Y(max(nv)))))

@@ -16,7 +16,8 @@ or cut and why), OUT/runs/NAME/{summary.json,cpu.json}, OUT/rebound.json
 
 Environment: SEGFILLD (the binary), STUDY_OUT (default bench/accuracy/out),
 JOBS (runs side by side, default 1), STUDY_CPU_BUDGET (CPU s for the runs,
-default 3300), STUDY_DEADLINE (HH:MM UTC today or epoch s: no run starts that
+default 3300; on a rerun, what is left of it: finished runs are reused and
+cost nothing), STUDY_DEADLINE (HH:MM UTC today or epoch s: no run starts that
 is predicted to end after it), STUDY_WAIT_CMD (a shell command: while it exits
 non-zero, e.g. while another benchmark holds the machine, no run starts and a
 running one is paused; its paused time is left out of its wall time), STUDY_DRY=1 (probe and print the plan only).
@@ -24,6 +25,7 @@ running one is paused; its paused time is left out of its wall time), STUDY_DRY=
 import concurrent.futures as cf
 import datetime
 import json
+import math
 import os
 import signal
 import statistics
@@ -41,6 +43,9 @@ GRID_FRACTION = 0.2  # the standard and fine presets' rayleigh_fraction
 STIFFNESS = [0.001, 0.01, 0.1]
 TOLERANCES = [0.3, 0.1, 0.03]
 FRACTIONS = [0.05, 0.1, 0.2, 0.35]  # swept at the draft setting
+# f 0.099: f 0.1 with a 1 % smaller step (the Rayleigh limit binds there), the
+# same physics: how far two runs of the same seed drift apart by chaos alone
+CONTROL = (0.099, 0.1)
 DRAFT = (0.35, 0.001, 0.3)  # engine/accuracy.cc PresetValues(ACCURACY_DRAFT)
 SEEDS = [1, 2, 3]  # at the draft setting: the run-to-run noise
 FULL_GRID_MATERIAL = "glass-beads"  # gets the whole grid, the reference included
@@ -77,7 +82,7 @@ def candidates():
             for s in STIFFNESS:
                 for tol in TOLERANCES:
                     out.append((3, (m, GRID_FRACTION, s, tol, 1)))
-        for f in FRACTIONS:
+        for f in FRACTIONS + [CONTROL[0]]:
             out.append((3, (m, f, DRAFT[1], DRAFT[2], 1)))
     return out
 
@@ -125,7 +130,10 @@ class Model:
         if self.done:
             sim = statistics.median(d[3] for d in self.done)
             free = statistics.median(d[0] / d[1] / d[2] for d in self.done)
-            pss = statistics.median(d[0] / d[4] for d in self.done)
+            # the throughput grows as the step shrinks (rebuilds spread over more
+            # steps): the median of the three runs nearest in log dt
+            near = sorted(self.done, key=lambda d: abs(math.log(d[3] / d[1] / p["dt"])))[:3]
+            pss = statistics.median(d[0] / d[4] for d in near)
         else:
             sim, free, pss = PRIOR_SIM_TIME, PRIOR_FREE_FRACTION, PRIOR_PSS_CPU
         return sim / p["dt"] * free * p["particles"] / pss
@@ -241,9 +249,12 @@ def main():
     if deadline is not None:
         left = min(left, (deadline - time.time()) / model.wall_per_cpu() - PROBE_CPU_RESERVE)
     chosen, cut = [], {}
+    done = {n for n in pred if os.path.exists(os.path.join(out, "runs", n, "cpu.json"))}
     for tier, r in sorted(unique, key=lambda tr: (tr[0], pred[name(*tr[1])])):
         n = name(*r)
-        if pred[n] <= left:
+        if n in done:  # a rerun: finished runs cost nothing now
+            chosen.append(r)
+        elif pred[n] <= left:
             chosen.append(r)
             left -= pred[n]
         else:
@@ -262,8 +273,9 @@ def main():
             json.dump(plan, fh, indent=1)
 
     save()
-    print("%d candidates, %d distinct, %d chosen (predicted %.0f CPU s of %.0f), %d cut" % (
-        len(cands), len(unique), len(chosen), sum(pred[name(*r)] for r in chosen), budget, len(cut)))
+    print("%d candidates, %d distinct, %d chosen (%d done before; predicted %.0f CPU s of %.0f), %d cut" % (
+        len(cands), len(unique), len(chosen), len(done), sum(pred[name(*r)] for r in chosen if name(*r) not in done),
+        budget, len(cut)))
     print("%-40s %4s %9s %10s %s" % ("run", "tier", "dt (us)", "pred CPU s", "plan"))
     for t, r in cands:
         n = name(*r)
@@ -324,7 +336,13 @@ def main():
             else:
                 print(time.strftime("%H:%M:%S"), n, "rc=%d cpu=%.1fs (predicted %.0f) wall=%.1fs %s" % (
                     info["rc"], info["cpu_s"], pred[n], info["wall_s"], why), flush=True)
-    save({"cut_at_runtime": runtime_cut, "spent_cpu_s": spent[0]})
+    total = 0.0
+    for _, r in unique:
+        p = os.path.join(out, "runs", name(*r), "cpu.json")
+        if os.path.exists(p):
+            with open(p) as fh:
+                total += json.load(fh)["cpu_s"]
+    save({"cut_at_runtime": runtime_cut, "spent_cpu_s": spent[0], "runs_cpu_s_total": total})
     rebound.measure(segfilld, out)
 
 
