@@ -21,8 +21,9 @@ const char* const kUsage = R"(usage: segfilld COMMAND [options]   (COMMAND --hel
 // OpenMP's default lets an idle engine thread spin at each barrier for
 // milliseconds before it sleeps. On a machine with anything else running
 // (another job, a build, a second segfilld) a spinning thread holds a core
-// the thread it waits for needs: a 2-thread filling measured 31 steps/s
-// instead of about 900 beside one compiler process. Unless the user chose a
+// the thread it waits for needs: the same 2-thread filling at the same point
+// (3,640 particles) ran 31 steps/s spinning and about 500 passive beside one
+// other busy process. Unless the user chose a
 // policy, segfilld re-executes itself once with OMP_WAIT_POLICY=PASSIVE (the
 // OpenMP runtime reads it when it loads, before main); bench/RESULTS.md has
 // what it costs on an idle machine. If the exec fails, it runs as it is.
