@@ -147,7 +147,7 @@ def main(out):
                                  "overlap_fine": b["summary"]["max_overlap_ratio"]})
     failed = [{"name": r["name"], "error": r["error"]} for r in runs.values() if "error" in r]
     cut = {n: c["cut"] for n, c in plan.get("candidates", {}).items() if c.get("cut")}
-    cut.update(plan.get("cut_at_runtime", {}))
+    cut.update({n: "at run time: " + why for n, why in plan.get("cut_at_runtime", {}).items()})
     with open(os.path.join(out, "results.json"), "w") as fh:
         json.dump({"rows": rows, "noise": noise, "tolerance": tol_rows, "failed": failed, "cut": cut,
                    "spent_cpu_s": plan.get("spent_cpu_s")}, fh, indent=1)
@@ -197,7 +197,7 @@ def write_table(out, rows, noise, tol_rows, failed, cut):
     if failed:
         lines += ["", "Failed runs: " + "; ".join("%s: %s" % (f["name"], " ".join(f["error"])) for f in failed)]
     if cut:
-        lines += ["", "Not run (budget): " + ", ".join(sorted(cut))]
+        lines += ["", "Not run or not finished: " + "; ".join("%s (%s)" % kv for kv in sorted(cut.items()))]
     with open(os.path.join(out, "table.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))
