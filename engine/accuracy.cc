@@ -30,10 +30,11 @@ AccuracyPreset PresetValues(v1::Accuracy accuracy) {
 
 namespace {
 
-// One setting of the study (docs/accuracy-cost.md, bench/accuracy): means
-// over the materials run at it.
+// One setting of the study (docs/accuracy-cost.md, bench/accuracy), keyed by
+// (rayleigh_fraction, stiffness_scale, restitution_tolerance): means over the
+// materials run at it.
 struct StudyRow {
-  double rayleigh_fraction, stiffness_scale;
+  double rayleigh_fraction, stiffness_scale, restitution_tolerance;
   double iseg_deviation;  // pp, mean |dI_seg| over classes from the finest run
   double a_deviation;     // mean |da_ij| over indices
   double max_overlap_ratio;
@@ -44,29 +45,37 @@ struct StudyRow {
 // bench/accuracy/to_cc.py out/results.json
 constexpr StudyRow kStudy[] = {
     // STUDY_ROWS_BEGIN
-    {0.35, 0.1, 0.00, 0.000, 0.019, 3, 3},    // alumina, glass-beads, ise-sand
-    {0.05, 0.01, 1.13, 0.162, 0.059, 3, 0},   // alumina, glass-beads, ise-sand
-    {0.1, 0.01, 1.32, 0.169, 0.046, 3, 0},    // alumina, glass-beads, ise-sand
-    {0.2, 0.01, 0.74, 0.178, 0.069, 3, 0},    // alumina, glass-beads, ise-sand
-    {0.35, 0.01, 0.74, 0.178, 0.069, 3, 0},   // alumina, glass-beads, ise-sand
-    {0.05, 0.001, 0.82, 0.174, 0.161, 3, 0},  // alumina, glass-beads, ise-sand
-    {0.1, 0.001, 1.28, 0.173, 0.108, 3, 0},   // alumina, glass-beads, ise-sand
-    {0.2, 0.001, 0.99, 0.173, 0.155, 3, 0},   // alumina, glass-beads, ise-sand
-    {0.35, 0.001, 0.99, 0.173, 0.155, 3, 0},  // alumina, glass-beads, ise-sand
-                                              // STUDY_ROWS_END
+    {0.2, 0.1, 0.03, 0.00, 0.000, 0.019, 1, 1},     // glass-beads
+    {0.2, 0.1, 0.1, 0.32, 0.060, 0.020, 3, 2},      // alumina, glass-beads, ise-sand
+    {0.2, 0.1, 0.3, 0.85, 0.206, 0.019, 3, 0},      // alumina, glass-beads, ise-sand
+    {0.2, 0.01, 0.03, 0.64, 0.147, 0.061, 3, 0},    // alumina, glass-beads, ise-sand
+    {0.2, 0.01, 0.1, 0.78, 0.184, 0.046, 3, 0},     // alumina, glass-beads, ise-sand
+    {0.2, 0.01, 0.3, 0.94, 0.168, 0.046, 3, 0},     // alumina, glass-beads, ise-sand
+    {0.2, 0.001, 0.03, 1.04, 0.187, 0.107, 3, 0},   // alumina, glass-beads, ise-sand
+    {0.2, 0.001, 0.1, 0.81, 0.140, 0.107, 2, 0},    // alumina, glass-beads
+    {0.05, 0.001, 0.3, 1.10, 0.201, 0.147, 3, 0},   // alumina, glass-beads, ise-sand
+    {0.099, 0.001, 0.3, 1.04, 0.235, 0.151, 3, 0},  // alumina, glass-beads, ise-sand
+    {0.1, 0.001, 0.3, 1.14, 0.203, 0.139, 3, 0},    // alumina, glass-beads, ise-sand
+    {0.2, 0.001, 0.3, 1.07, 0.210, 0.130, 3, 0},    // alumina, glass-beads, ise-sand
+    {0.35, 0.001, 0.3, 1.07, 0.210, 0.130, 3, 0},   // alumina, glass-beads, ise-sand
+                                                    // STUDY_ROWS_END
 };
-// std over seeds 1-3 at (0.2, 1/1000), mean over classes / indices and materials
-constexpr double kSeedNoiseIseg = 1.11;
-constexpr double kSeedNoiseA = 0.137;
+// std over seeds 1-3 at the draft setting (0.35, 1/1000, 0.3), mean over
+// classes / indices and materials
+constexpr double kSeedNoiseIseg = 1.16;
+constexpr double kSeedNoiseA = 0.155;
 
 }  // namespace
 
-ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_scale) {
+ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_scale,
+                                     double restitution_tolerance) {
   ExpectedAccuracy e;
   e.iseg_seed_noise = kSeedNoiseIseg;
   e.a_seed_noise = kSeedNoiseA;
   for (const StudyRow& r : kStudy) {
-    if (r.rayleigh_fraction != rayleigh_fraction || r.stiffness_scale != stiffness_scale) continue;
+    if (r.rayleigh_fraction != rayleigh_fraction || r.stiffness_scale != stiffness_scale ||
+        r.restitution_tolerance != restitution_tolerance)
+      continue;
     e.measured = true;
     e.iseg_deviation = r.iseg_deviation;
     e.a_deviation = r.a_deviation;
@@ -79,14 +88,15 @@ ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_
     return e;
   }
   e.note =
-      "the study has no row for this setting (rayleigh_fraction, stiffness_scale): see "
+      "the study has no row for this setting (rayleigh_fraction, stiffness_scale, "
+      "restitution_tolerance): see "
       "docs/accuracy-cost.md";
   return e;
 }
 
 ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy) {
   const AccuracyPreset p = PresetValues(accuracy);
-  return ExpectedAccuracyFor(p.rayleigh_fraction, p.stiffness_scale);
+  return ExpectedAccuracyFor(p.rayleigh_fraction, p.stiffness_scale, p.restitution_tolerance);
 }
 
 std::string AccuracyName(v1::Accuracy accuracy) {

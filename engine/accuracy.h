@@ -21,21 +21,23 @@ struct AccuracyPreset {
 AccuracyPreset PresetValues(v1::Accuracy accuracy);
 
 // What the study (bench/accuracy, docs/accuracy-cost.md) measured for a
-// preset's setting on the demo-scale filling of the three paper materials:
+// preset's setting on the study-scale filling of the three paper materials:
 // deviations from the finest run, and the run-to-run noise over seeds.
 struct ExpectedAccuracy {
   bool measured = false;           // false: the study has no row for this setting
-  double iseg_deviation = 0.0;     // percentage points, largest |dI_seg| over classes and materials
-  double a_deviation = 0.0;        // largest |da_ij| over indices and materials
-  double iseg_seed_noise = 0.0;    // percentage points, largest std of I_seg over seeds
-  double a_seed_noise = 0.0;       // largest std of a_ij over seeds
+  double iseg_deviation = 0.0;     // percentage points, mean |dI_seg| over classes and materials
+  double a_deviation = 0.0;        // mean |da_ij| over indices and materials
+  double iseg_seed_noise = 0.0;    // percentage points, std of I_seg over seeds, mean over classes
+  double a_seed_noise = 0.0;       // std of a_ij over seeds, mean over indices
   double max_overlap_ratio = 0.0;  // largest overlap / smaller diameter seen
   std::string note;                // one line for users
 };
 
-// The study's numbers for a resolved (rayleigh_fraction, stiffness_scale):
-// measured = false, with a note, for a setting the study did not run.
-ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_scale);
+// The study's numbers for a resolved (rayleigh_fraction, stiffness_scale,
+// restitution_tolerance): measured = false, with a note, for a setting the
+// study did not run.
+ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_scale,
+                                     double restitution_tolerance);
 
 // The same for a preset's values.
 ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy);

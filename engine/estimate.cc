@@ -37,8 +37,9 @@ bool EstimateRun(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   e.preset_as_is = !given.has_time_step() && num.rayleigh_fraction() == preset.rayleigh_fraction &&
                    num.stiffness_scale() == preset.stiffness_scale;
   e.expected = given.has_time_step()
-                   ? ExpectedAccuracyFor(-1.0, num.stiffness_scale())
-                   : ExpectedAccuracyFor(num.rayleigh_fraction(), num.stiffness_scale());
+                   ? ExpectedAccuracyFor(-1.0, num.stiffness_scale(), num.restitution_tolerance())
+                   : ExpectedAccuracyFor(num.rayleigh_fraction(), num.stiffness_scale(),
+                                         num.restitution_tolerance());
 
   const double max_time = model.numerics.max_time;
   const std::vector<double>& release = model.feeder.release_time;

@@ -66,6 +66,28 @@ TEST(AccuracyPreset, RestitutionToleranceBuysSteps) {
   EXPECT_GT(step_at(0.3), step_at(0.1));
 }
 
+// The study's rows are keyed by the tolerance too: the draft preset's fraction
+// and stiffness at another tolerance are a setting the study did not run.
+TEST(AccuracyPreset, ExpectedAccuracyIsKeyedByTheTolerance) {
+  const AccuracyPreset d = PresetValues(v1::ACCURACY_DRAFT);
+  const ExpectedAccuracy at =
+      ExpectedAccuracyFor(d.rayleigh_fraction, d.stiffness_scale, d.restitution_tolerance);
+  EXPECT_TRUE(at.measured);  // the study's seed setting
+  EXPECT_EQ(at.iseg_deviation, ExpectedAccuracyOf(v1::ACCURACY_DRAFT).iseg_deviation);
+  EXPECT_GT(at.iseg_seed_noise, 0.0);
+  EXPECT_GT(at.a_seed_noise, 0.0);
+  const ExpectedAccuracy off = ExpectedAccuracyFor(d.rayleigh_fraction, d.stiffness_scale, 0.5);
+  EXPECT_FALSE(off.measured);
+  EXPECT_NE(off.note.find("restitution_tolerance"), std::string::npos) << off.note;
+}
+
+// The presets follow from the study: each one's setting is a row of it.
+TEST(AccuracyPreset, EveryPresetWasMeasuredByTheStudy) {
+  for (v1::Accuracy a : {v1::ACCURACY_DRAFT, v1::ACCURACY_STANDARD, v1::ACCURACY_FINE}) {
+    EXPECT_TRUE(ExpectedAccuracyOf(a).measured) << AccuracyName(a);
+  }
+}
+
 TEST(AccuracyPreset, UnspecifiedKeepsTheEngineDefaults) {
   const Model model = Compiled(v1::ACCURACY_UNSPECIFIED);
   EXPECT_EQ(model.scene.numerics().rayleigh_fraction(), 0.2);

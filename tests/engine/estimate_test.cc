@@ -68,6 +68,11 @@ TEST(Estimate, AccuracyOfThePresetAndOffIt) {
   EXPECT_EQ(e.resolved.stiffness_scale, 1e-3);
   EXPECT_TRUE(e.expected.measured);  // the study ran the draft setting
   EXPECT_EQ(e.expected.iseg_deviation, ExpectedAccuracyOf(v1::ACCURACY_DRAFT).iseg_deviation);
+  // the preset's fraction and stiffness at a tolerance the study did not run
+  scene.mutable_numerics()->set_restitution_tolerance(0.5);
+  ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
+  EXPECT_FALSE(e.expected.measured);
+  scene.mutable_numerics()->set_restitution_tolerance(0.3);
   scene.mutable_numerics()->set_stiffness_scale(0.5);
   ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
   EXPECT_FALSE(e.preset_as_is);
