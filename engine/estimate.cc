@@ -35,7 +35,8 @@ bool EstimateRun(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   const AccuracyPreset preset = PresetValues(e.accuracy);
   const v1::Numerics& given = scene.numerics();
   e.preset_as_is = !given.has_time_step() && num.rayleigh_fraction() == preset.rayleigh_fraction &&
-                   num.stiffness_scale() == preset.stiffness_scale;
+                   num.stiffness_scale() == preset.stiffness_scale &&
+                   num.restitution_tolerance() == preset.restitution_tolerance;
   e.expected = given.has_time_step()
                    ? ExpectedAccuracyFor(-1.0, num.stiffness_scale(), num.restitution_tolerance())
                    : ExpectedAccuracyFor(num.rayleigh_fraction(), num.stiffness_scale(),
