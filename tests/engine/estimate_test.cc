@@ -71,6 +71,7 @@ TEST(Estimate, AccuracyOfThePresetAndOffIt) {
   // the preset's fraction and stiffness at a tolerance the study did not run
   scene.mutable_numerics()->set_restitution_tolerance(0.5);
   ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
+  EXPECT_FALSE(e.preset_as_is);
   EXPECT_FALSE(e.expected.measured);
   scene.mutable_numerics()->set_restitution_tolerance(0.3);
   scene.mutable_numerics()->set_stiffness_scale(0.5);
