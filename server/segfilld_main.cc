@@ -25,8 +25,9 @@ const char* const kUsage = R"(usage: segfilld COMMAND [options]   (COMMAND --hel
 // (3,640 particles) ran 31 steps/s spinning and about 500 passive beside one
 // other busy process. Unless the user chose a
 // policy, segfilld re-executes itself once with OMP_WAIT_POLICY=PASSIVE (the
-// OpenMP runtime reads it when it loads, before main); what it costs on an
-// idle machine is what bench/run_wait_policy.sh measures. If the exec fails,
+// OpenMP runtime reads it when it loads, before main); on an idle machine it
+// costs about 5 % on a 20k bed and 1.6x on a small demo filling
+// (bench/run_wait_policy.sh, bench/RESULTS.md). If the exec fails,
 // it runs as it is.
 void PreferPassiveOpenMPWaits(char** argv) {
   if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
