@@ -193,21 +193,21 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
         const int64_t c1 = base + std::min(g.dims[0] - 1, cx + 1);
         scan(g, g.cell_start[static_cast<size_t>(c0)], g.cell_start[static_cast<size_t>(c1) + 1]);
       };
+      // the x-runs of rows y - 1 .. y + 1 in plane z
+      auto plane = [&](int64_t z) {
+        for (int64_t y = std::max<int64_t>(0, cy - 1); y <= std::min(g.dims[1] - 1, cy + 1); ++y)
+          x_run(y, z);
+      };
       if (l == own) {
         const int64_t base = (cz * g.dims[1] + cy) * g.dims[0];
         const int64_t last = base + std::min(g.dims[0] - 1, cx + 1);
         scan(g, member_slot[i] + 1, g.cell_start[static_cast<size_t>(last) + 1]);
         if (cy + 1 < g.dims[1]) x_run(cy + 1, cz);
-        if (cz + 1 < g.dims[2]) {
-          for (int64_t y = std::max<int64_t>(0, cy - 1); y <= std::min(g.dims[1] - 1, cy + 1); ++y)
-            x_run(y, cz + 1);
-        }
+        if (cz + 1 < g.dims[2]) plane(cz + 1);
         continue;
       }
-      for (int64_t z = std::max<int64_t>(0, cz - 1); z <= std::min(g.dims[2] - 1, cz + 1); ++z) {
-        for (int64_t y = std::max<int64_t>(0, cy - 1); y <= std::min(g.dims[1] - 1, cy + 1); ++y)
-          x_run(y, z);
-      }
+      for (int64_t z = std::max<int64_t>(0, cz - 1); z <= std::min(g.dims[2] - 1, cz + 1); ++z)
+        plane(z);
     }
   };
 
