@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "refill.h"
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -31,10 +33,10 @@ constexpr int64_t kMaxCellsPerLevel = int64_t{1} << 22;
 
 // Resizes the history vectors of list to its pair and wall counts, zeroed.
 void ZeroHistory(const HistoryKinds& kinds, ContactList* list) {
-  list->tangential.assign(kinds.tangential ? list->partner.size() : 0, Vec3::Zero());
-  list->rolling.assign(kinds.rolling ? list->partner.size() : 0, Vec3::Zero());
-  list->wall_tangential.assign(kinds.tangential ? list->wall.size() : 0, Vec3::Zero());
-  list->wall_rolling.assign(kinds.rolling ? list->wall.size() : 0, Vec3::Zero());
+  AssignForRefill(&list->tangential, kinds.tangential ? list->partner.size() : 0, Vec3::Zero());
+  AssignForRefill(&list->rolling, kinds.rolling ? list->partner.size() : 0, Vec3::Zero());
+  AssignForRefill(&list->wall_tangential, kinds.tangential ? list->wall.size() : 0, Vec3::Zero());
+  AssignForRefill(&list->wall_rolling, kinds.rolling ? list->wall.size() : 0, Vec3::Zero());
 }
 
 // CSR rows of what for_each(i, emit) emits for each of n rows, each row
@@ -69,7 +71,7 @@ void FillRows(size_t n, int threads, const ForEach& for_each, std::vector<int32_
 #pragma omp single
     {
       for (size_t i = 0; i < n; ++i) (*row)[i + 1] += (*row)[i];
-      column->resize(static_cast<size_t>((*row)[n]));
+      ResizeForRefill(column, static_cast<size_t>((*row)[n]));
     }
     if (begin < end) std::copy(mine.begin(), mine.end(), column->begin() + (*row)[begin]);
   }
@@ -81,9 +83,9 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
                       const std::vector<WallPlane>& walls, double skin, int threads,
                       const HistoryKinds& kinds, ContactList* list) {
   const size_t n = x.size();
-  list->row.assign(n + 1, 0);
+  AssignForRefill(&list->row, n + 1, 0);
   list->partner.clear();
-  list->wall_row.assign(n + 1, 0);
+  AssignForRefill(&list->wall_row, n + 1, 0);
   list->wall.clear();
   if (n == 0) {
     list->degree.clear();
@@ -217,10 +219,10 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   FillRows(n, threads, for_each_candidate, &list->row, &list->partner);
 
   // transposed index: pairs by partner, in ascending pair order
-  list->partner_row.assign(n + 1, 0);
+  AssignForRefill(&list->partner_row, n + 1, 0);
   for (const int32_t j : list->partner) ++list->partner_row[static_cast<size_t>(j) + 1];
   for (size_t i = 0; i < n; ++i) list->partner_row[i + 1] += list->partner_row[i];
-  list->partner_pair.resize(list->partner.size());
+  ResizeForRefill(&list->partner_pair, list->partner.size());
   {
     std::vector<int32_t> fill(list->partner_row.begin(), list->partner_row.end() - 1);
     for (size_t k = 0; k < list->partner.size(); ++k) {
@@ -238,7 +240,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   FillRows(n, threads, for_each_wall, &list->wall_row, &list->wall);
   const std::vector<int32_t>& row = list->row;
   const std::vector<int32_t>& wall_row = list->wall_row;
-  list->degree.resize(n);
+  ResizeForRefill(&list->degree, n);
   for (size_t i = 0; i < n; ++i) {
     list->degree[i] = (row[i + 1] - row[i]) + (list->partner_row[i + 1] - list->partner_row[i]) +
                       (wall_row[i + 1] - wall_row[i]);
@@ -258,12 +260,28 @@ int64_t FindInRow(const std::vector<int32_t>& row, const std::vector<int32_t>& c
 
 }  // namespace
 
-SavedHistory SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new) {
+void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new,
+                 SavedHistory* saved) {
   auto renumber = [&](size_t index) {
     return old_to_new ? (*old_to_new)[index] : static_cast<int32_t>(index);
   };
-  SavedHistory saved;
+  saved->tangential.clear(), saved->rolling.clear();
+  saved->wall_tangential.clear(), saved->wall_rolling.clear();
   const size_t rows = list.row.empty() ? 0 : list.row.size() - 1;
+  // sized first, with the refill slack: push_back's doubling would hold up
+  // to twice what is saved, for the whole run
+  auto reserve = [](const std::vector<Vec3>& values, std::vector<SavedHistory::Entry>* into) {
+    const auto count = static_cast<size_t>(std::count_if(
+        values.begin(), values.end(), [](const Vec3& v) { return v != Vec3::Zero(); }));
+    if (count > into->capacity()) {
+      std::vector<SavedHistory::Entry>().swap(*into);
+      into->reserve(count + count / kRefillSlackDivisor);
+    }
+  };
+  reserve(list.tangential, &saved->tangential);
+  reserve(list.rolling, &saved->rolling);
+  reserve(list.wall_tangential, &saved->wall_tangential);
+  reserve(list.wall_rolling, &saved->wall_rolling);
   auto save = [&](const std::vector<Vec3>& values, size_t k, int32_t i, int32_t other,
                   std::vector<SavedHistory::Entry>* into) {
     if (!values.empty() && values[k] != Vec3::Zero()) into->push_back({i, other, values[k]});
@@ -272,19 +290,18 @@ SavedHistory SaveHistory(const ContactList& list, const std::vector<int32_t>* ol
     for (int32_t kk = list.row[a]; kk < list.row[a + 1]; ++kk) {
       const auto k = static_cast<size_t>(kk);
       const int32_t i = renumber(a), j = renumber(static_cast<size_t>(list.partner[k]));
-      save(list.tangential, k, i, j, &saved.tangential);
-      save(list.rolling, k, i, j, &saved.rolling);
+      save(list.tangential, k, i, j, &saved->tangential);
+      save(list.rolling, k, i, j, &saved->rolling);
     }
   }
   const size_t wall_rows = list.wall_row.empty() ? 0 : list.wall_row.size() - 1;
   for (size_t a = 0; a < wall_rows; ++a) {
     for (int32_t kk = list.wall_row[a]; kk < list.wall_row[a + 1]; ++kk) {
       const auto k = static_cast<size_t>(kk);
-      save(list.wall_tangential, k, renumber(a), list.wall[k], &saved.wall_tangential);
-      save(list.wall_rolling, k, renumber(a), list.wall[k], &saved.wall_rolling);
+      save(list.wall_tangential, k, renumber(a), list.wall[k], &saved->wall_tangential);
+      save(list.wall_rolling, k, renumber(a), list.wall[k], &saved->wall_rolling);
     }
   }
-  return saved;
 }
 
 void RestoreHistory(const SavedHistory& saved, ContactList* list) {
@@ -319,7 +336,9 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list) {
 
 void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,
                   ContactList* new_list) {
-  RestoreHistory(SaveHistory(old_list, old_to_new), new_list);
+  SavedHistory saved;
+  SaveHistory(old_list, old_to_new, &saved);
+  RestoreHistory(saved, new_list);
 }
 
 double DefaultNeighborSkin(double d_min, double max_speed, double dt, double floor_fraction) {

@@ -39,9 +39,12 @@ struct SavedHistory {
   std::vector<Entry> tangential, rolling, wall_tangential, wall_rolling;
 };
 
-// Saves list's non-zero history; old_to_new renumbers its particles (they
-// were reordered), nullptr keeps their indices.
-SavedHistory SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new);
+// Saves list's non-zero history into saved (its capacity is kept, so a run
+// rebuilding every few steps allocates nothing here once it has grown);
+// old_to_new renumbers the particles (they were reordered), nullptr keeps
+// their indices.
+void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new,
+                 SavedHistory* saved);
 
 // Puts saved history into the contacts of list that still exist.
 void RestoreHistory(const SavedHistory& saved, ContactList* list);

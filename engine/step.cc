@@ -7,6 +7,7 @@
 
 #include "contact_laws.h"
 #include "neighbor_search.h"
+#include "refill.h"
 
 namespace segfill {
 
@@ -235,13 +236,11 @@ struct PairRecord {
   bool sliding() const { return std::signbit(signed_normal); }
 };
 
-// The records of the current contact list, in ws's buffer (freed at each
-// rebuild, so sized exactly here; every record is rewritten each step).
+// The records of the current contact list, in ws's buffer (every record is
+// rewritten each step).
 template <typename Record>
 Record* PairRecords(size_t pairs, Workspace* ws) {
-  const size_t bytes = pairs * sizeof(Record);
-  if (bytes > ws->pair_records.capacity()) ws->pair_records.reserve(bytes);
-  ws->pair_records.resize(bytes);
+  ResizeForRefill(&ws->pair_records, pairs * sizeof(Record));
   return reinterpret_cast<Record*>(ws->pair_records.data());
 }
 
@@ -512,8 +511,10 @@ uint64_t SpreadBits(uint64_t v) {
 
 // Reorders the particles along a Morton (Z-order) curve over cells of the
 // smallest diameter, so that particles near in space are near in memory.
-// Returns old index -> new index (empty when the order did not change).
-std::vector<int32_t> ReorderSpatially(State* s) {
+// Leaves old index -> new index in ws->old_to_new (empty when the order did
+// not change).
+void ReorderSpatially(State* s, Workspace* ws) {
+  ws->old_to_new.clear();
   const size_t n = s->size();
   Vec3 lo = s->x[0], hi = s->x[0];
   double d_min = 2.0 * s->radius[0];
@@ -525,7 +526,8 @@ std::vector<int32_t> ReorderSpatially(State* s) {
   // 21 bits per axis; a stray particle far out coarsens the cells
   constexpr double kCellsPerAxis = 2097151.0;
   const double cell = std::max(d_min, (hi - lo).maxCoeff() / kCellsPerAxis);
-  std::vector<std::pair<uint64_t, int32_t>> keyed(n);
+  std::vector<std::pair<uint64_t, int32_t>>& keyed = ws->morton_keys;
+  ResizeForRefill(&keyed, n);
   for (size_t i = 0; i < n; ++i) {
     const Vec3 c = (s->x[i] - lo) / cell;
     keyed[i] = {SpreadBits(static_cast<uint64_t>(c.x())) |
@@ -537,37 +539,45 @@ std::vector<int32_t> ReorderSpatially(State* s) {
   bool unchanged = true;
   for (size_t k = 0; k < n && unchanged; ++k)
     unchanged = keyed[k].second == static_cast<int32_t>(k);
-  if (unchanged) return {};
-  std::vector<int32_t> old_to_new(n);
+  if (unchanged) return;
+  ResizeForRefill(&ws->old_to_new, n);
   for (size_t k = 0; k < n; ++k)
-    old_to_new[static_cast<size_t>(keyed[k].second)] = static_cast<int32_t>(k);
+    ws->old_to_new[static_cast<size_t>(keyed[k].second)] = static_cast<int32_t>(k);
+  // array[k] = old array[keyed[k].second], in place: each cycle of the
+  // permutation is walked once, one element held aside (no second array)
+  std::vector<bool> placed(n);
   s->ForEachParticleArray([&](auto& array) {
-    std::remove_reference_t<decltype(array)> sorted;
-    sorted.reserve(array.capacity());  // room for the particles still to be fed
-    for (size_t k = 0; k < n; ++k) sorted.push_back(array[static_cast<size_t>(keyed[k].second)]);
-    array.swap(sorted);
+    placed.assign(n, false);
+    for (size_t start = 0; start < n; ++start) {
+      if (placed[start]) continue;
+      auto held = array[start];
+      size_t k = start;
+      for (;;) {
+        placed[k] = true;
+        const auto from = static_cast<size_t>(keyed[k].second);
+        if (from == start) break;
+        array[k] = array[from];
+        k = from;
+      }
+      array[k] = held;
+    }
   });
-  return old_to_new;
 }
 
 }  // namespace
 
 void RebuildContacts(const Model& model, State* s, Workspace& ws) {
-  const std::vector<int32_t> old_to_new =
-      s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles) ? ReorderSpatially(s)
-                                                                      : std::vector<int32_t>();
-  // keep only the history, free the old list and the pair records (rewritten
-  // by the next force stage anyway), then build the new list: the two lists
-  // never coexist and the rebuild's peak stays under the stepping one (memory)
-  std::vector<std::byte>().swap(ws.pair_records);
-  const SavedHistory history = SaveHistory(s->contacts, old_to_new.empty() ? nullptr : &old_to_new);
-  s->contacts = ContactList();
+  ws.old_to_new.clear();
+  if (s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles)) ReorderSpatially(s, &ws);
+  // keep only the history, then build the new list into the old one's
+  // arrays: the two lists never coexist (memory)
+  SaveHistory(s->contacts, ws.old_to_new.empty() ? nullptr : &ws.old_to_new, &ws.saved_history);
   HistoryKinds kinds;
   kinds.tangential = model.effects.friction || ws.force_general;
   kinds.rolling = model.effects.rolling == RollingKind::kEpsd;
   BuildContactList(s->x, s->radius, model.walls, model.numerics.neighbor_skin, ws.threads, kinds,
                    &s->contacts);
-  RestoreHistory(history, &s->contacts);
+  RestoreHistory(ws.saved_history, &s->contacts);
   s->x_at_build = s->x;
   ++s->neighbor_rebuilds;
 }

@@ -11,9 +11,11 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "model.h"
+#include "neighbor_search.h"
 #include "state.h"
 
 namespace segfill {
@@ -33,11 +35,16 @@ struct HealthError {
 // than the reordering.
 constexpr size_t kSpatialSortMinParticles = 4096;
 
-// Per-pair results of the force stage (transient, not part of State), read
-// back when the forces are gathered per particle: one record per candidate
-// pair, laid out for the scene's effects (engine/step.cc, PairRecord).
+// What the stages need besides the State: the per-pair results of the force
+// stage, read back when the forces are gathered per particle (one record per
+// candidate pair, laid out for the scene's effects: engine/step.cc,
+// PairRecord), and the rebuild's scratch. All of it keeps its storage from
+// one rebuild to the next, as the contact list does (engine/refill.h).
 struct Workspace {
   std::vector<std::byte> pair_records;
+  SavedHistory saved_history;
+  std::vector<std::pair<uint64_t, int32_t>> morton_keys;  // (key, old index)
+  std::vector<int32_t> old_to_new;                        // empty: order unchanged
   int threads = 1;
   // testing: run the general (all effects) force stage regardless of Effects
   bool force_general = false;

@@ -8,6 +8,7 @@ set(SEGFILL_ENGINE_TESTS
     impact_test.cc
     neighbor_search_test.cc
     output_test.cc
+    refill_test.cc
     restitution_test.cc
     runner_test.cc
     size_distribution_test.cc

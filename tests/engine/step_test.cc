@@ -209,6 +209,43 @@ TEST(Step, ReorderingTheParticlesDoesNotChangeTheMotion) {
 INSTANTIATE_TEST_SUITE_P(Rolling, Determinism,
                          ::testing::Values(v1::ROLLING_NONE, v1::ROLLING_PAPER, v1::ROLLING_EPSD));
 
+// A rebuild refills the contact list, the pair records and its own scratch in
+// the storage they already have (engine/refill.h): rebuilt at the same
+// positions, nothing moves in memory, the particles' arrays included (they
+// are renumbered in place). A rebuild that freed and reallocated them let
+// the heap fragment.
+TEST(Step, ARebuildRefillsTheStorageItAlreadyHas) {
+  Simulation sim(CompileOrDie(Pile(400, 0.4, 4e-5, v1::ROLLING_PAPER)), 1, false, 0);
+  sim.Run(10000);  // the pile has fallen onto the floor and onto itself
+  ASSERT_GT(sim.state.neighbor_rebuilds, 0);
+  RebuildContacts(sim.model, &sim.state, sim.ws);  // saves the pile's friction history
+  ASSERT_FALSE(sim.ws.saved_history.tangential.empty());
+  const ContactList& list = sim.state.contacts;
+  const std::vector<const void*> before = {list.row.data(),
+                                           list.partner.data(),
+                                           list.tangential.data(),
+                                           list.partner_pair.data(),
+                                           list.wall.data(),
+                                           sim.ws.pair_records.data(),
+                                           sim.ws.saved_history.tangential.data(),
+                                           sim.state.x.data(),
+                                           sim.state.v.data()};
+  const size_t pairs = list.partner.size();
+  RebuildContacts(sim.model, &sim.state, sim.ws);
+  ASSERT_FALSE(Step(sim.model, &sim.state, &sim.ws).has_value());
+  ASSERT_EQ(list.partner.size(), pairs);
+  const std::vector<const void*> after = {list.row.data(),
+                                          list.partner.data(),
+                                          list.tangential.data(),
+                                          list.partner_pair.data(),
+                                          list.wall.data(),
+                                          sim.ws.pair_records.data(),
+                                          sim.ws.saved_history.tangential.data(),
+                                          sim.state.x.data(),
+                                          sim.state.v.data()};
+  EXPECT_EQ(before, after);
+}
+
 TEST(Step, HealthCheckStopsAnExplodingRun) {
   // a sphere driven into a soft floor at 100 m/s while the time step was
   // chosen for 1 cm/s: the overlap passes half the radius and the step says so
