@@ -86,7 +86,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   const auto start = Clock::now();
   auto last_poll = start, last_progress = start, last_checkpoint = start;
   int64_t steps_at_progress = state.step;
-  const double start_particle_steps = state.particle_steps;
+  // a resumed run goes on counting from the wall time its checkpoint carries
+  const double wall_before = state.wall_time;
   const double dt = model.numerics.time_step;
   const double expected = ExpectedDuration(model);
   const auto check_every = std::max<int64_t>(1, static_cast<int64_t>(std::llround(1e-3 / dt)));
@@ -98,6 +99,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   auto write_checkpoint = [&]() -> bool {
     if (control.checkpoint_path.empty()) return true;
     std::string error;
+    state.wall_time = wall_before + Seconds(Clock::now() - start);
     return WriteCheckpoint(control.checkpoint_path, model, state, &error);
   };
   auto progress = [&](double rate) {
@@ -181,7 +183,9 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     }
   }
 
-  const double wall = Seconds(Clock::now() - start);
+  // the whole run's, over every segment of a resumed one: what its estimate
+  // is compared with
+  const double wall = wall_before + Seconds(Clock::now() - start);
   RunOutcome out;
   out.status = RunStatus::kCompleted;
   out.resumed = resumed;
@@ -198,7 +202,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   sum.set_simulated_time(state.time);
   sum.set_wall_time(wall);
   sum.set_particle_steps_per_second(
-      wall > 0.0 ? (state.particle_steps - start_particle_steps) / wall : 0.0);
+      wall > 0.0 ? state.particle_steps / wall : 0.0);
   sum.set_threads(threads);
   sum.set_end_reason(end_reason);
   sum.set_max_overlap_ratio(state.max_overlap_ratio);

@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 
+#include "checkpoint.h"
 #include "scene_io.h"
 #include "test_scenes.h"
 
@@ -73,6 +75,24 @@ TEST(Runner, BitwiseIdenticalOnOneAndTwoThreads) {
   EXPECT_EQ(a.summary.energy().dissipated_damping(), b.summary.energy().dissipated_damping());
 }
 
+// Runs TinyFilling on 2 threads until its simulated time passes stop_at (s),
+// then requests a checkpoint at checkpoint and stops there.
+void RunUntilCheckpoint(const std::filesystem::path& checkpoint, double stop_at) {
+  std::atomic<bool> request{false};
+  RunControl first;
+  first.threads = 2;
+  first.checkpoint_path = checkpoint;
+  first.checkpoint_request = &request;
+  first.stop_after_checkpoint_request = true;
+  first.progress_interval_s = 0.0;
+  first.on_progress = [&](const Progress& p) {
+    if (p.simulated_time > stop_at) request.store(true);
+  };
+  const RunOutcome stopped = RunScene(TinyFilling(), first);
+  ASSERT_EQ(stopped.status, RunStatus::kCancelled);
+  ASSERT_TRUE(std::filesystem::exists(checkpoint));
+}
+
 TEST(Runner, CheckpointResumeIsBitwiseIdentical) {
   const auto dir =
       std::filesystem::temp_directory_path() / ("segfill_ckpt_" + std::to_string(::getpid()));
@@ -82,31 +102,54 @@ TEST(Runner, CheckpointResumeIsBitwiseIdentical) {
   const RunOutcome reference = RunScene(TinyFilling(), plain);
   ASSERT_EQ(reference.status, RunStatus::kCompleted);
 
-  // interrupt: request a checkpoint at the first progress report, then stop
-  std::atomic<bool> request{false};
-  RunControl first;
-  first.threads = 2;
-  first.checkpoint_path = dir / "run.ckpt";
-  first.checkpoint_request = &request;
-  first.stop_after_checkpoint_request = true;
-  first.progress_interval_s = 0.0;
-  first.on_progress = [&](const Progress& p) {
-    if (p.simulated_time > 0.05) request.store(true);
-  };
-  const RunOutcome stopped = RunScene(TinyFilling(), first);
-  ASSERT_EQ(stopped.status, RunStatus::kCancelled);
-  ASSERT_TRUE(std::filesystem::exists(first.checkpoint_path));
-
+  // interrupt early in the feed, then resume
+  const std::filesystem::path checkpoint = dir / "run.ckpt";
+  RunUntilCheckpoint(checkpoint, 0.05);
   RunControl second;
   second.threads = 1;  // resume on another thread count, too
-  second.checkpoint_path = first.checkpoint_path;
+  second.checkpoint_path = checkpoint;
   const RunOutcome resumed = RunScene(TinyFilling(), second);
   ASSERT_EQ(resumed.status, RunStatus::kCompleted) << resumed.error.message();
   EXPECT_TRUE(resumed.resumed);
   ExpectSameBed(reference, resumed);
   EXPECT_EQ(reference.summary.steps(), resumed.summary.steps());
-  EXPECT_FALSE(std::filesystem::exists(first.checkpoint_path))
-      << "finished runs remove their checkpoint";
+  // its rate is over every particle-step of the run, as the reference's
+  const auto particle_steps = [](const v1::RunSummary& sum) {
+    return sum.particle_steps_per_second() * sum.wall_time();
+  };
+  EXPECT_NEAR(particle_steps(resumed.summary), particle_steps(reference.summary),
+              1e-9 * particle_steps(reference.summary));
+  EXPECT_FALSE(std::filesystem::exists(checkpoint)) << "finished runs remove their checkpoint";
+  std::filesystem::remove_all(dir);
+}
+
+// A resumed run's summary is the whole run's: the wall time the checkpoint
+// carried plus the resumed segment's, and a rate over all its particle-steps
+// (what the daemon compares with the job's estimate).
+TEST(Runner, AResumedRunReportsTheWallTimeOfEverySegment) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("segfill_ckpt3_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path checkpoint = dir / "run.ckpt";
+  RunUntilCheckpoint(checkpoint, 0.5);  // most of the run before the checkpoint
+  State at_checkpoint;
+  std::string error;
+  ASSERT_TRUE(
+      ReadCheckpoint(checkpoint, testing::CompileOrDie(TinyFilling()), &at_checkpoint, &error))
+      << error;
+  ASSERT_GT(at_checkpoint.wall_time, 0.0);
+
+  RunControl second;
+  second.threads = 2;
+  second.checkpoint_path = checkpoint;
+  const auto start = std::chrono::steady_clock::now();
+  const RunOutcome resumed = RunScene(TinyFilling(), second);
+  const double second_call =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_EQ(resumed.status, RunStatus::kCompleted) << resumed.error.message();
+  const double resumed_segment = resumed.summary.wall_time() - at_checkpoint.wall_time;
+  EXPECT_GT(resumed_segment, 0.0);
+  EXPECT_LT(resumed_segment, second_call);
   std::filesystem::remove_all(dir);
 }
 
