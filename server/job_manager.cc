@@ -82,6 +82,10 @@ void JobManager::Calibrate() {
   {
     std::lock_guard lock(mu_);
     calibrated_pss_ = sum.particle_steps_per_second();
+    calibrated_mean_particles_ =
+        sum.steps() > 0
+            ? sum.particle_steps_per_second() * sum.wall_time() / static_cast<double>(sum.steps())
+            : 0.0;
   }
   if (Status s = store_->PutCalibration(control.threads, sum.particles(),
                                         sum.particle_steps_per_second(), sum.wall_time());
@@ -111,17 +115,30 @@ Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
                           ? JobThreads()
                           : scene.numerics().threads();
   out->set_threads(threads);
-  double pss = 0.0;
+  double pss = 0.0, measured_on = 0.0;
   int jobs = 0;
   const double mean_particles = e.steps > 0 ? e.particle_steps / static_cast<double>(e.steps) : 0.0;
-  if (Status s = store_->RecentThroughput(threads, mean_particles, 20, &pss, &jobs); !s.ok())
+  if (Status s = store_->RecentThroughput(threads, mean_particles, 20, &pss, &jobs, &measured_on);
+      !s.ok())
     return s;
   if (jobs > 0) {
     out->set_throughput_source("past_jobs");
   } else {
     std::lock_guard lock(mu_);
     pss = calibrated_pss_;
+    measured_on = calibrated_mean_particles_;
     if (pss > 0) out->set_throughput_source("calibration");
+  }
+  out->set_mean_particles(mean_particles);
+  out->set_throughput_mean_particles(pss > 0 ? measured_on : 0.0);
+  if (pss > 0 && mean_particles > Store::kSimilarJobSize * measured_on) {
+    char note[320];
+    std::snprintf(note, sizeof note,
+                  "throughput measured on %.0f particles per step, this scene averages %.0f: "
+                  "larger beds run slower per particle-step here, so the wall time is "
+                  "optimistic until a job of this size has run (bench/RESULTS.md)",
+                  measured_on, mean_particles);
+    out->set_throughput_note(note);
   }
   out->set_particle_steps_per_second(pss);
   out->set_wall_seconds(pss > 0 ? e.particle_steps / pss : 0.0);

@@ -695,11 +695,12 @@ Status Store::GetEstimate(int64_t job_id, v1::JobEstimate* e, bool* found) {
 }
 
 Status Store::RecentThroughput(int threads, double mean_particles, int limit, double* median,
-                               int* jobs) {
+                               int* jobs, double* jobs_mean_particles) {
   std::lock_guard lock(read_mu_);
   // mean particles per step of a job = its particle-steps / steps
   Stmt q(reader_,
-         "SELECT particle_steps_per_second FROM results WHERE threads = ? AND "
+         "SELECT particle_steps_per_second, particle_steps_per_second * wall_time / steps "
+         "FROM results WHERE threads = ? AND "
          "particle_steps_per_second > 0 AND steps > 0 AND "
          "particle_steps_per_second * wall_time / steps BETWEEN ? AND ? "
          "ORDER BY job_id DESC LIMIT ?;");
@@ -708,8 +709,13 @@ Status Store::RecentThroughput(int threads, double mean_particles, int limit, do
       .Bind(3, mean_particles * kSimilarJobSize)
       .Bind(4, limit);
   std::vector<double> v;
-  while (q.Step()) v.push_back(q.Double(0));
+  double particles_sum = 0.0;
+  while (q.Step()) {
+    v.push_back(q.Double(0));
+    particles_sum += q.Double(1);
+  }
   *jobs = static_cast<int>(v.size());
+  *jobs_mean_particles = v.empty() ? 0.0 : particles_sum / static_cast<double>(v.size());
   *median = 0.0;
   if (!v.empty()) {
     std::sort(v.begin(), v.end());

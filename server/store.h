@@ -136,12 +136,15 @@ class Store {
   // Median particle-steps per second of the last `limit` completed jobs that
   // ran on `threads` threads with a mean particle count per step within a
   // factor kSimilarJobSize of mean_particles (*jobs = how many; 0 leaves
-  // *median at 0). The engine's throughput depends on the bed size (a step
-  // has a fixed cost: the start calibration's 495-particle filling measured
-  // 1.6e6 particle-steps/s on 2 threads, the 20,000-sphere yardstick 6.8e6),
-  // so jobs of another size do not predict it.
+  // *median at 0), and the mean over those jobs of their particles per step
+  // (*jobs_mean_particles). The engine's throughput depends on the bed size
+  // (per-step costs weigh on small beds, caches on large ones: the start
+  // calibration, about 250 particles per step, ran at 8.0e6 particle-steps/s
+  // on one thread, the paper-scale glass filling, 28,626 particles, at
+  // 2.0e6; bench/RESULTS.md), so jobs of another size do not predict it.
   static constexpr double kSimilarJobSize = 3.0;
-  Status RecentThroughput(int threads, double mean_particles, int limit, double* median, int* jobs);
+  Status RecentThroughput(int threads, double mean_particles, int limit, double* median, int* jobs,
+                          double* jobs_mean_particles);
   Status PutCalibration(int threads, int64_t particles, double particle_steps_per_second,
                         double wall_time);
 

@@ -56,6 +56,7 @@ void PrintEstimate(const v1::JobEstimate& e, std::ostream& out) {
     out << line;
   }
   out << "\n";
+  if (!e.throughput_note().empty()) out << "  note: " << e.throughput_note() << "\n";
   std::string preset = v1::Accuracy_Name(e.accuracy());
   std::snprintf(line, sizeof line, "  accuracy %s: rayleigh_fraction %g, stiffness_scale %g\n",
                 preset.c_str(), e.rayleigh_fraction(), e.stiffness_scale());

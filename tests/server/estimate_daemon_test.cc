@@ -43,6 +43,21 @@ std::string QueryOne(const fs::path& db, const std::string& sql) {
   return out;
 }
 
+// The scene with its box `copies` times deeper and its particles copied into
+// the new depth along y.
+v1::Scene DeeperBy(const v1::Scene& scene, int copies) {
+  v1::Scene deeper = scene;
+  deeper.mutable_container()->set_depth(copies * scene.container().depth());
+  for (int copy = 1; copy < copies; ++copy) {
+    for (int k = 0; k < scene.particles_size(); ++k) {
+      v1::Particle* p = deeper.add_particles();
+      *p = scene.particles(k);
+      p->mutable_position()->set_y(p->position().y() + copy * scene.container().depth());
+    }
+  }
+  return deeper;
+}
+
 TEST(DaemonEstimate, CalibrationThenPastJobsAndTheActualCostIsKept) {
   Daemon d(FreshDir("estimate"));
   ASSERT_TRUE(d.Start({"--calibrate", "1"})) << d.log();
@@ -66,6 +81,10 @@ TEST(DaemonEstimate, CalibrationThenPastJobsAndTheActualCostIsKept) {
   EXPECT_NEAR(e.wall_seconds(), e.particle_steps() / e.particle_steps_per_second(), 1e-9);
   EXPECT_EQ(e.threads(), 1);
   EXPECT_EQ(QueryOne(d.db(), "SELECT COUNT(*) FROM calibrations;"), "1");
+  // the 24-sphere scene is smaller than the calibration's filling: no warning
+  EXPECT_DOUBLE_EQ(e.mean_particles(), 24.0);
+  EXPECT_GT(e.throughput_mean_particles(), 3 * 24.0);
+  EXPECT_TRUE(e.throughput_note().empty()) << e.throughput_note();
 
   // the submission answers with the estimate; the result keeps it with the actual cost
   v1::SubmitJobRequest req;
@@ -105,18 +124,21 @@ TEST(DaemonEstimate, CalibrationThenPastJobsAndTheActualCostIsKept) {
   EXPECT_DOUBLE_EQ(e.particle_steps_per_second(), result.summary().particle_steps_per_second());
   // but not for a bed of another size: 5x the particles (the box 5x deeper,
   // four more copies of each particle along y) falls back to the calibration
-  v1::Scene larger = scene;
-  larger.mutable_container()->set_depth(5 * scene.container().depth());
-  for (int copy = 1; copy < 5; ++copy) {
-    for (int k = 0; k < scene.particles_size(); ++k) {
-      v1::Particle* p = larger.add_particles();
-      *p = scene.particles(k);
-      p->mutable_position()->set_y(p->position().y() + copy * scene.container().depth());
-    }
-  }
+  const v1::Scene larger = DeeperBy(scene, 5);
   ASSERT_TRUE(Estimate(stub.get(), larger, &e).ok());
   EXPECT_EQ(e.particles(), 5 * scene.particles_size());
   EXPECT_EQ(e.throughput_source(), "calibration");
+  const double calibration_particles = e.throughput_mean_particles();
+  EXPECT_TRUE(e.throughput_note().empty()) << "120 spheres are within 3x of the calibration";
+
+  // a bed more than 3x the calibration's mean particles per step is warned
+  // about: larger beds run slower per particle-step than the calibration
+  const v1::Scene much_larger = DeeperBy(
+      larger, static_cast<int>(std::ceil(4 * calibration_particles / larger.particles_size())));
+  ASSERT_TRUE(Estimate(stub.get(), much_larger, &e).ok());
+  EXPECT_EQ(e.throughput_source(), "calibration");
+  EXPECT_GT(e.mean_particles(), 3 * calibration_particles);
+  EXPECT_NE(e.throughput_note().find("optimistic"), std::string::npos) << e.throughput_note();
 
   // a bad scene is refused with its field
   v1::Scene bad = scene;
