@@ -221,28 +221,23 @@ TEST(Step, ARebuildRefillsTheStorageItAlreadyHas) {
   RebuildContacts(sim.model, &sim.state, sim.ws);  // saves the pile's friction history
   ASSERT_FALSE(sim.ws.saved_history.tangential.empty());
   const ContactList& list = sim.state.contacts;
-  const std::vector<const void*> before = {list.row.data(),
-                                           list.partner.data(),
-                                           list.tangential.data(),
-                                           list.partner_pair.data(),
-                                           list.wall.data(),
-                                           sim.ws.pair_records.data(),
-                                           sim.ws.saved_history.tangential.data(),
-                                           sim.state.x.data(),
-                                           sim.state.v.data()};
+  auto storage = [&] {
+    return std::vector<const void*>{list.row.data(),
+                                    list.partner.data(),
+                                    list.tangential.data(),
+                                    list.partner_pair.data(),
+                                    list.wall.data(),
+                                    sim.ws.pair_records.data(),
+                                    sim.ws.saved_history.tangential.data(),
+                                    sim.state.x.data(),
+                                    sim.state.v.data()};
+  };
+  const std::vector<const void*> before = storage();
   const size_t pairs = list.partner.size();
   RebuildContacts(sim.model, &sim.state, sim.ws);
   ASSERT_FALSE(Step(sim.model, &sim.state, &sim.ws).has_value());
   ASSERT_EQ(list.partner.size(), pairs);
-  const std::vector<const void*> after = {list.row.data(),
-                                          list.partner.data(),
-                                          list.tangential.data(),
-                                          list.partner_pair.data(),
-                                          list.wall.data(),
-                                          sim.ws.pair_records.data(),
-                                          sim.ws.saved_history.tangential.data(),
-                                          sim.state.x.data(),
-                                          sim.state.v.data()};
+  const std::vector<const void*> after = storage();
   EXPECT_EQ(before, after);
 }
 
