@@ -201,8 +201,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   sum.set_time_step(dt);
   sum.set_simulated_time(state.time);
   sum.set_wall_time(wall);
-  sum.set_particle_steps_per_second(
-      wall > 0.0 ? state.particle_steps / wall : 0.0);
+  sum.set_particle_steps_per_second(wall > 0.0 ? state.particle_steps / wall : 0.0);
   sum.set_threads(threads);
   sum.set_end_reason(end_reason);
   sum.set_max_overlap_ratio(state.max_overlap_ratio);

@@ -62,7 +62,7 @@ struct State {
   double rest_since = -1.0;        // s, start of the current at-rest period (-1: moving)
   double max_overlap_ratio = 0.0;  // largest overlap / smaller diameter seen
   int64_t neighbor_rebuilds = 0;
-  double particle_steps = 0.0;      // sum over steps of the free particles
+  double particle_steps = 0.0;  // sum over steps of the free particles
   double wall_time = 0.0;  // s of wall time the run took up to its last checkpoint (all segments)
   double next_snapshot_time = 0.0;  // s
   int32_t snapshot_index = 0;

@@ -99,7 +99,7 @@ class JobManager {
   int JobThreads() const;  // threads a worker gives one job
   void Calibrate();
 
-  double calibrated_pss_ = 0.0;  // under mu_: particle-steps/s of the start calibration
+  double calibrated_pss_ = 0.0;             // under mu_: particle-steps/s of the start calibration
   double calibrated_mean_particles_ = 0.0;  // under mu_: its particles per step, on average
   std::thread calibration_;
 
