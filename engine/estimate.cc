@@ -28,6 +28,8 @@ bool EstimateRun(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   const auto& num = model.scene.numerics();
   e.particles = model.TotalParticles();
   e.time_step = model.numerics.time_step;
+  e.impact_overlap_ratio = model.numerics.impact_overlap_ratio;
+  e.max_impact_speed = model.numerics.max_impact_speed;
   e.accuracy = num.accuracy();
   e.resolved.rayleigh_fraction = num.rayleigh_fraction();
   e.resolved.stiffness_scale = num.stiffness_scale();

@@ -29,6 +29,11 @@ struct RunEstimate {
       resolved;  // rayleigh fraction, stiffness scale and skin (fraction of d_min) in use
   bool preset_as_is = false;  // the scene uses its preset's values unchanged
   ExpectedAccuracy expected;  // from the study; measured = false off the presets
+  // the design impact (smallest sphere at max_impact_speed on a wall or its
+  // like, undamped Hertz): peak overlap / d_min; a run stops beyond
+  // kOverlapAbortRatio
+  double impact_overlap_ratio = 0.0;
+  double max_impact_speed = 0.0;  // m/s, as resolved
 };
 
 // Settling after the last release, s of simulated time: the fall from the

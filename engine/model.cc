@@ -321,6 +321,7 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
       num.rayleigh_fraction(), num.restitution_tolerance());
   n.rayleigh_time = limits.rayleigh_time;
   n.stability_bound = limits.stability_bound;
+  n.impact_overlap_ratio = limits.impact_overlap / model->d_min;
   if (num.has_time_step()) {
     if (num.time_step() > limits.stability_bound) {
       issues->push_back({"numerics.time_step",

@@ -76,14 +76,15 @@ struct Feeder {
 };
 
 struct Numerics {
-  double time_step = 0.0;            // s
-  double rayleigh_time = 0.0;        // s, smallest particle, scaled stiffness
-  double stability_bound = 0.0;      // s, largest stable step
-  double max_impact_speed = 0.0;     // m/s
-  double neighbor_skin = 0.0;        // m
-  double max_time = 0.0;             // s
-  double rest_kinetic_energy = 0.0;  // J per particle
-  double hold_time = 0.0;            // s
+  double time_step = 0.0;             // s
+  double rayleigh_time = 0.0;         // s, smallest particle, scaled stiffness
+  double stability_bound = 0.0;       // s, largest stable step
+  double max_impact_speed = 0.0;      // m/s
+  double impact_overlap_ratio = 0.0;  // the design impact's overlap / d_min (TimeStepLimits)
+  double neighbor_skin = 0.0;         // m
+  double max_time = 0.0;              // s
+  double rest_kinetic_energy = 0.0;   // J per particle
+  double hold_time = 0.0;             // s
   double epsd_damping_ratio = 0.0;
   double snapshot_interval = 0.0;  // s, 0 = none
   bool write_vtk = false;

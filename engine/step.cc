@@ -678,7 +678,7 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
     return HealthError{"diverged", "particle velocity is not finite", s.step, s.id[i],
                        s.v[i].allFinite() ? "angular_velocity" : "velocity"};
   }
-  if (s.max_overlap_ratio > 0.25) {
+  if (s.max_overlap_ratio > kOverlapAbortRatio) {
     // an overlap beyond half the smaller radius: find the pair for the report
     for (size_t i = 0; i < m; ++i) {
       for (int32_t kk = s.contacts.row[i]; kk < s.contacts.row[i + 1]; ++kk) {

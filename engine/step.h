@@ -62,6 +62,10 @@ void InitializeState(const Model& model, State* state, Workspace* ws);
 // moved half the skin or one was released.
 void RebuildContacts(const Model& model, State* state, Workspace& ws);
 
+// A run stops with an "overlap" error when a contact's overlap passes this
+// fraction of the smaller diameter (half the smaller radius).
+inline constexpr double kOverlapAbortRatio = 0.25;
+
 // Advances the state by one time step. Returns an error (and leaves the state
 // as it was after the failed step) when the numbers went bad.
 std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws);

@@ -32,6 +32,7 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
     const double zeta = 0.5 * c.damping_prefactor;
     const double bound = 2.0 / omega * (std::sqrt(1.0 + zeta * zeta) - zeta);
     limits.collision_time = std::min(limits.collision_time, t_c);
+    limits.impact_overlap = std::max(limits.impact_overlap, peak);
     // the dashpot's relaxation time m* / eta = 1 / (c0 omega) at the peak
     if (c.damping_prefactor > 0.0) {
       limits.damping_time = std::min(limits.damping_time, 1.0 / (c.damping_prefactor * omega));

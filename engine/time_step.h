@@ -30,6 +30,10 @@ struct TimeStepLimits {
   double collision_time = 0.0;   // s, Hertz duration, smallest pair at max impact speed
   double damping_time = 0.0;     // s, m* / eta at the peak overlap of that impact (inf: e = 1)
   double stability_bound = 0.0;  // s, largest stable step of that impact
+  // m, undamped Hertz peak overlap of that impact, the larger of the pair and
+  // the wall impact: what the design speed asks of the stiffness (a damped
+  // impact stays below it; a bed's weight, or several impacts at once, add)
+  double impact_overlap = 0.0;
   // s, min(fraction * t_R, t_c / kStepsPerCollision,
   //        restitution_tolerance / kDashpotLagError * tau_d, bound / 2)
   double automatic = 0.0;

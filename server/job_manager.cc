@@ -151,6 +151,8 @@ Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
   out->set_iseg_seed_noise(e.expected.iseg_seed_noise);
   out->set_a_seed_noise(e.expected.a_seed_noise);
   out->set_expected_max_overlap_ratio(e.expected.max_overlap_ratio);
+  out->set_max_impact_speed(e.max_impact_speed);
+  out->set_impact_overlap_ratio(e.impact_overlap_ratio);
   out->set_accuracy_note(e.expected.note);
   return OkStatus();
 }

@@ -70,6 +70,13 @@ void PrintEstimate(const v1::JobEstimate& e, std::ostream& out) {
     out << line;
   }
   if (!e.accuracy_note().empty()) out << "  " << e.accuracy_note() << "\n";
+  if (e.impact_overlap_ratio() > 0) {
+    std::snprintf(line, sizeof line,
+                  "  design impact: the smallest sphere at %.2g m/s overlaps %.1f %% of its "
+                  "diameter (undamped Hertz); a run stops at 25 %%\n",
+                  e.max_impact_speed(), 100 * e.impact_overlap_ratio());
+    out << line;
+  }
 }
 
 int RunEstimate(std::span<const std::string> args, std::ostream& out, std::ostream& err) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "model.h"
 #include "runner.h"
@@ -55,6 +56,30 @@ TEST(Estimate, ExplicitParticlesAreFreeEveryStepUntilMaxTime) {
   EXPECT_TRUE(e.ends_at_max_time);
   EXPECT_DOUBLE_EQ(e.simulated_time, 0.01);
   EXPECT_DOUBLE_EQ(e.particle_steps, 4.0 * static_cast<double>(e.steps));
+}
+
+// The design impact's overlap in closed form (Johnson 1985): a sphere of
+// diameter d, mass m at speed v on a flat wall, E* = 1 / sum (1 - nu^2) / E,
+// delta = (15 m v^2 / (16 E* sqrt(d / 2)))^(2/5). Here the wall impact
+// (R* = r, m* = m) overlaps more than the pair impact (r / 2, m / 2) by
+// 2^(1/5) and sets the ratio.
+TEST(Estimate, DesignImpactOverlapIsTheHertzPeakOfTheSmallestSphereOnTheWall) {
+  const double youngs = 1e7, nu = 0.25, density = 2500, d = 0.005, v = 2.0;
+  v1::Scene scene = testing::TwoMaterialScene(youngs, 0.5, 0.3, 0.0);
+  testing::AddParticle(&scene, 0, 0, 0.01, d);
+  testing::AddParticle(&scene, 0.02, 0, 0.01, 2 * d);
+  auto* floor = scene.add_walls();
+  floor->set_material("wall");
+  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  scene.mutable_numerics()->set_max_impact_speed(v);
+  RunEstimate e;
+  std::vector<SceneIssue> issues;
+  ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues)) << FormatIssues(issues);
+  const double e_star = 1.0 / (2.0 * (1.0 - nu * nu) / youngs);  // both bodies alike
+  const double m = density * std::numbers::pi / 6.0 * d * d * d;
+  const double overlap = std::pow(15.0 * m * v * v / (16.0 * e_star * std::sqrt(0.5 * d)), 0.4);
+  EXPECT_DOUBLE_EQ(e.max_impact_speed, v);
+  EXPECT_NEAR(e.impact_overlap_ratio, overlap / d, 1e-12 * overlap / d);
 }
 
 TEST(Estimate, AccuracyOfThePresetAndOffIt) {
