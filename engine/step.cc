@@ -567,8 +567,11 @@ void ReorderSpatially(State* s, Workspace* ws) {
 }  // namespace
 
 void RebuildContacts(const Model& model, State* s, Workspace& ws) {
-  ws.old_to_new.clear();
-  if (s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles)) ReorderSpatially(s, &ws);
+  if (s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles)) {
+    ReorderSpatially(s, &ws);
+  } else {
+    ws.old_to_new.clear();  // order kept
+  }
   // keep only the history, then build the new list into the old one's
   // arrays: the two lists never coexist (memory)
   SaveHistory(s->contacts, ws.old_to_new.empty() ? nullptr : &ws.old_to_new, &ws.saved_history);

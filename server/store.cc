@@ -699,10 +699,10 @@ Status Store::RecentThroughput(int threads, double mean_particles, int limit, do
   std::lock_guard lock(read_mu_);
   // mean particles per step of a job = its particle-steps / steps
   Stmt q(reader_,
-         "SELECT particle_steps_per_second, particle_steps_per_second * wall_time / steps "
-         "FROM results WHERE threads = ? AND "
-         "particle_steps_per_second > 0 AND steps > 0 AND "
-         "particle_steps_per_second * wall_time / steps BETWEEN ? AND ? "
+         "SELECT particle_steps_per_second, "
+         "particle_steps_per_second * wall_time / steps AS mean_particles "
+         "FROM results WHERE threads = ? AND particle_steps_per_second > 0 AND steps > 0 AND "
+         "mean_particles BETWEEN ? AND ? "
          "ORDER BY job_id DESC LIMIT ?;");
   q.Bind(1, threads)
       .Bind(2, mean_particles / kSimilarJobSize)
