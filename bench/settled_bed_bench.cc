@@ -121,7 +121,7 @@ void PrintMemoryBreakdown(const segfill::Model& model, segfill::State& state,
                           Bytes(c.partner_row) + Bytes(c.partner_pair) + Bytes(c.wall_row) +
                           Bytes(c.wall) + Bytes(c.wall_tangential) + Bytes(c.wall_rolling) +
                           Bytes(c.degree);
-  const double workspace = Bytes(ws.pair_records);
+  const double workspace = Bytes(ws.pair_records) + Bytes(ws.wall_records);
   const double scene = Bytes(model.particles) + Bytes(model.feeder.column);
   std::printf(
       "memory_bytes_per_particle particles %.0f contact_list %.0f pair_results %.0f "

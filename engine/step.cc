@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 
+#include "contact_batch.h"
 #include "contact_laws.h"
 #include "neighbor_search.h"
 #include "refill.h"
@@ -31,148 +32,6 @@ struct Dissipation {
   }
 };
 
-// The geometry and kinematics of one contact, from body i's side.
-struct ContactInput {
-  Vec3 normal;             // unit, from i towards j (or the wall)
-  double overlap;          // m, > 0
-  Vec3 v_rel;              // v_i - v_j (centres), m/s
-  Vec3 v_spin;             // tangential contact-point velocity from spin, m/s (friction)
-  Vec3 w_rel;              // w_i - w_j, rad/s
-  double r_star;           // m
-  double m_star;           // kg
-  double r_roll;           // m, arm of the paper's rolling moment
-  double inv_inertia_sum;  // 1/I_i + 1/I_j, 1/(kg m^2)
-  double limit_share;      // 1 / contacts of the busier body: the limiter's share
-  double arm_inertia;      // r_i / I_i - r_j / I_j: spin change per unit n x F_t, 1/(kg m)
-  double rolling_inertia;  // EPSD: [1/(I_i + m_i r_i^2) + 1/(I_j + m_j r_j^2)]^-1
-};
-
-// What one contact exerts on body i (body j gets the opposite force and
-// rolling moment), and what its non-potential springs stored this step.
-struct ContactOutput {
-  double normal_force = 0.0;       // f_n >= 0, N, along -n
-  double damping = 0.0;            // f_n - f_elastic, N (> 0 pushes apart)
-  Vec3 tangential = Vec3::Zero();  // F_t, N
-  Vec3 rolling = Vec3::Zero();     // rolling moment, N m
-  double tangential_stored = 0.0;  // J, change of the Mindlin spring energy this step
-  double rolling_stored = 0.0;     // J, change of the EPSD spring energy this step
-  bool sliding = false;            // F_t sat on the Coulomb limit
-};
-
-// Hertz normal force with a dashpot that never pulls; Mindlin tangential
-// spring with Coulomb sliding; rolling resistance per the scene's model.
-// Updates the contact's history (tangential spring, EPSD rolling spring).
-// Keeps a history spring in the tangent plane of normal n, at its length.
-inline void ProjectToTangentPlane(const Vec3& n, Vec3& spring) {
-  const double length2 = spring.squaredNorm();
-  if (length2 == 0.0) return;
-  const double along = n.dot(spring);
-  spring -= along * n;
-  // the contact turns little per step: rescale by 1/sqrt(1 - eps) with
-  // eps = along^2/length^2, as a series while eps is small (error < 1e-16)
-  const double eps = along * along / length2;
-  if (eps < 1e-6) {
-    spring *= 1.0 + eps * (0.5 + 0.375 * eps);
-  } else if (eps < 1.0) {
-    spring *= std::sqrt(1.0 / (1.0 - eps));
-  }
-}
-
-// Step constants of the contact laws.
-struct StepConstants {
-  double dt;            // s
-  double inv_dt;        // 1/s
-  double epsd_damping;  // EPSD rolling damping ratio
-};
-
-template <bool kFriction, RollingKind kRolling>
-[[gnu::always_inline]] inline ContactOutput EvaluateContact(const PairCoefficients& c,
-                                                            const ContactInput& in,
-                                                            const StepConstants& k, Vec3& spring,
-                                                            Vec3& rolling_spring) {
-  const double dt = k.dt;
-  ContactOutput out;
-  const Vec3& n = in.normal;
-  const double sqrt_rd = std::sqrt(in.r_star * in.overlap);
-  const double s_n = 2.0 * c.youngs_star * sqrt_rd;       // N/m
-  const double f_elastic = 2.0 / 3.0 * s_n * in.overlap;  // (4/3) E* sqrt(R*) delta^1.5
-  const double v_n = in.v_rel.dot(n);                     // approach speed, m/s
-  const double eta_n = c.damping_prefactor * std::sqrt(s_n * in.m_star);
-  const double f_n = std::max(0.0, f_elastic + eta_n * v_n);
-  out.normal_force = f_n;
-  out.damping = f_n - f_elastic;
-  // the springs' energy as measured at the end of the last step, at the
-  // stiffness of the overlap then (delta - v_n dt): the tangential and EPSD
-  // springs are not potentials (their stiffness follows the overlap), so what
-  // they gain or lose by that is theirs to account, not the bodies'
-  [[maybe_unused]] const double sqrt_rd_before =
-      std::sqrt(in.r_star * std::max(0.0, in.overlap - v_n * dt));
-
-  if constexpr (kFriction) {
-    const Vec3 v_t = in.v_rel - v_n * n + in.v_spin;
-    ProjectToTangentPlane(n, spring);
-    const double s_t = 8.0 * c.shear_star * sqrt_rd;
-    const double stored_before = 0.5 * (8.0 * c.shear_star * sqrt_rd_before) * spring.squaredNorm();
-    spring += v_t * dt;
-    const double eta_t = eta_n * c.tangential_damping_scale;  // c0 sqrt(s_t m*)
-    Vec3 f_t = -s_t * spring - eta_t * v_t;
-    const double f_t_max = c.friction * f_n;
-    const double f_t2 = f_t.squaredNorm();
-    if (f_t2 > f_t_max * f_t_max) {
-      // sliding: the force sits on the Coulomb limit and the spring holds it
-      f_t *= f_t_max / std::sqrt(f_t2);
-      spring = f_t * (-1.0 / s_t);
-      out.sliding = true;
-    }
-    out.tangential = f_t;
-    out.tangential_stored = 0.5 * s_t * spring.squaredNorm() - stored_before;
-  }
-
-  if constexpr (kRolling != RollingKind::kNone) {
-    const Vec3 w_r = in.w_rel - n * n.dot(in.w_rel);  // spin about n removed
-    if constexpr (kRolling == RollingKind::kPaper) {
-      // M = alpha |w_r|^2 R |F_n|, capped so that it cannot reverse w_r in one
-      // step, even with every other contact of the body pushing the same way.
-      // Per unit |w_r| (M = m |w_r|): m = alpha |w_r| R F_n, and the cap is
-      // the rate at which |w_r| may fall, share |w_r|/dt less what friction
-      // already takes, over the inertia sum.
-      const double w2 = w_r.squaredNorm();
-      if (w2 > 0.0) {
-        double allowed = in.limit_share * k.inv_dt;  // 1/s^2 per rad/s
-        if constexpr (kFriction) {
-          const double slowing = -in.arm_inertia * n.cross(out.tangential).dot(w_r) / w2;
-          allowed = std::max(0.0, allowed - std::max(0.0, slowing));
-        }
-        const double per_rate =
-            std::min(c.alpha * std::sqrt(w2) * in.r_roll * f_n, allowed / in.inv_inertia_sum);
-        out.rolling = -per_rate * w_r;
-      }
-    } else {
-      // EPSD (Ai et al. 2011): spring k_r = 2.25 S_n mu_r^2 R*^2, plastic at
-      // mu_r R* F_n, dashpot 2 zeta sqrt(I_r k_r) while elastic
-      ProjectToTangentPlane(n, rolling_spring);
-      const double k_r =
-          2.25 * s_n * c.rolling_friction * c.rolling_friction * in.r_star * in.r_star;
-      const double k_r_before = k_r * sqrt_rd_before / sqrt_rd;
-      const double stored_before =
-          k_r_before > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r_before : 0.0;
-      rolling_spring -= k_r * dt * w_r;
-      const double m_max = c.rolling_friction * in.r_star * f_n;
-      const double m2 = rolling_spring.squaredNorm();
-      if (m2 > m_max * m_max) {
-        rolling_spring *= m_max / std::sqrt(m2);
-        out.rolling = rolling_spring;
-      } else {
-        const double eta_r = 2.0 * k.epsd_damping * std::sqrt(in.rolling_inertia * k_r);
-        out.rolling = rolling_spring - eta_r * w_r;
-      }
-      out.rolling_stored =
-          (k_r > 0.0 ? 0.5 * rolling_spring.squaredNorm() / k_r : 0.0) - stored_before;
-    }
-  }
-  return out;
-}
-
 // The stored-energy part of one contact's dissipation, J (the rest is the
 // work of its dissipative forces, taken when the velocities are known).
 template <bool kFriction, RollingKind kRolling>
@@ -198,13 +57,13 @@ struct DissipativeLoads {
            bool sliding, const Vec3& rolling_moment) {
     force -= damping * n;
     if constexpr (kFriction) {
-      if (sliding) {
-        sliding_force += tangential;
-        sliding_torque += arm_torque;
-      } else {
-        force += tangential;
-        torque += arm_torque;
-      }
+      // both sums take the force, one of them times zero: in a dense bed
+      // sliding is too irregular for a branch to be predicted
+      const double slide = sliding ? 1.0 : 0.0, stick = 1.0 - slide;
+      sliding_force += slide * tangential;
+      sliding_torque += slide * arm_torque;
+      force += stick * tangential;
+      torque += stick * arm_torque;
     }
     if constexpr (kRolling != RollingKind::kNone) rolling += rolling_moment;
   }
@@ -236,16 +95,83 @@ struct PairRecord {
   bool sliding() const { return std::signbit(signed_normal); }
 };
 
-// The records of the current contact list, in ws's buffer (every record is
-// rewritten each step).
+// Records in a workspace buffer, count of them (every record is rewritten
+// each step).
 template <typename Record>
-Record* PairRecords(size_t pairs, Workspace* ws) {
-  ResizeForRefill(&ws->pair_records, pairs * sizeof(Record));
-  return reinterpret_cast<Record*>(ws->pair_records.data());
+Record* RecordsIn(std::vector<std::byte>* buffer, size_t count) {
+  ResizeForRefill(buffer, count * sizeof(Record));
+  return reinterpret_cast<Record*>(buffer->data());
 }
 
-// The force stage: pair contacts evaluated once per pair, then gathered per
-// particle in a fixed order (wall contacts evaluated there), then - with
+// A candidate out of contact: nothing acts, the history springs relax.
+template <bool kFriction, RollingKind kRolling>
+void ClearContact(PairRecord<kFriction, kRolling>& rec, Vec3* spring, Vec3* rolling_spring) {
+  rec.normal.setZero();
+  rec.signed_normal = 0.0;
+  rec.damping = 0.0;
+  if constexpr (kFriction) {
+    rec.tangential.setZero();
+    spring->setZero();
+  }
+  if constexpr (kRolling != RollingKind::kNone) rec.rolling.setZero();
+  if constexpr (kRolling == RollingKind::kEpsd) rolling_spring->setZero();
+}
+
+// The touching contacts of one block, batched for the contact law: each lane
+// remembers where its record and history springs live, and a full batch is
+// evaluated and written back at once.
+template <bool kFriction, RollingKind kRolling>
+class ContactBatcher {
+ public:
+  using Record = PairRecord<kFriction, kRolling>;
+
+  ContactBatcher(const StepConstants& constants, Dissipation* lost)
+      : constants_(constants), lost_(lost) {}
+  ~ContactBatcher() { Flush(); }
+
+  // Queues a touching contact whose results go to rec and whose history
+  // springs are spring (friction) and rolling_spring (EPSD).
+  void Add(const ContactInput& in, const PairCoefficients& c, Record* rec, Vec3* spring,
+           Vec3* rolling_spring) {
+    const Vec3 zero = Vec3::Zero();
+    const int l = batch_.Add(in, c, kFriction ? *spring : zero,
+                             kRolling == RollingKind::kEpsd ? *rolling_spring : zero);
+    record_[l] = rec, spring_[l] = spring, rolling_spring_[l] = rolling_spring;
+    if (batch_.count == kContactLanes) Flush();
+  }
+
+  void Flush() {
+    if (batch_.count == 0) return;
+    EvaluateContacts<kFriction, kRolling>(constants_, batch_);
+    for (int l = 0; l < batch_.count; ++l) {
+      const ContactOutput out = batch_.Output(l);
+      BookStored<kFriction, kRolling>(out, lost_);
+      Record& rec = *record_[l];
+      rec.normal = batch_.normal.Get(l);
+      rec.signed_normal = out.sliding ? -out.normal_force : out.normal_force;
+      rec.damping = out.damping;
+      if constexpr (kFriction) {
+        rec.tangential = out.tangential;
+        *spring_[l] = batch_.spring.Get(l);
+      }
+      if constexpr (kRolling != RollingKind::kNone) rec.rolling = out.rolling;
+      if constexpr (kRolling == RollingKind::kEpsd)
+        *rolling_spring_[l] = batch_.rolling_spring.Get(l);
+    }
+    batch_.count = 0;
+  }
+
+ private:
+  const StepConstants constants_;
+  Dissipation* const lost_;
+  ContactBatch batch_;
+  Record* record_[kContactLanes];
+  Vec3* spring_[kContactLanes];
+  Vec3* rolling_spring_[kContactLanes];
+};
+
+// The force stage: pair and wall contacts evaluated once each, in batches of
+// the contact law, then gathered per particle in a fixed order, then - with
 // closing_kick - the second half kick of velocity Verlet. The dissipation is
 // booked from the gathered dissipative loads at the full-step velocities
 // (velocity Verlet changes the kinetic energy between half steps by exactly
@@ -257,14 +183,15 @@ template <bool kFriction, RollingKind kRolling>
 int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
   constexpr bool kRotation = kFriction || kRolling != RollingKind::kNone;
   constexpr bool kRollingOn = kRolling != RollingKind::kNone;
+  constexpr bool kEpsd = kRolling == RollingKind::kEpsd;
   ContactList& cl = s.contacts;
   const size_t n = s.size();
-  const size_t pairs = cl.partner.size();
   const double dt = model.numerics.time_step;
   const double dt_booked = closing_kick ? dt : 0.5 * dt;
   const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
   using Record = PairRecord<kFriction, kRolling>;
-  Record* const records = PairRecords<Record>(pairs, &ws);
+  Record* const records = RecordsIn<Record>(&ws.pair_records, cl.partner.size());
+  Record* const wall_records = RecordsIn<Record>(&ws.wall_records, cl.wall.size());
   const size_t blocks = BlockCount(n);
   std::vector<Dissipation> stored_by_block(blocks), worked_by_block(blocks);
   double max_ratio = 0.0;
@@ -272,29 +199,23 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
 
 #pragma omp parallel num_threads(ws.threads)
   {
-    // pair contacts: one result per pair, no shared writes
+    // contacts: one result per pair or wall contact, no shared writes
 #pragma omp for schedule(static) reduction(max : max_ratio)
     for (size_t b = 0; b < blocks; ++b) {
       Dissipation lost;
+      ContactBatcher<kFriction, kRolling> batcher(constants, &lost);
       const size_t end = std::min(n, (b + 1) * kBlock);
       for (size_t i = b * kBlock; i < end; ++i) {
         for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
           const auto k = static_cast<size_t>(kk);
           const auto j = static_cast<size_t>(cl.partner[k]);
+          Vec3* const spring = kFriction ? &cl.tangential[k] : nullptr;
+          Vec3* const rolling_spring = kEpsd ? &cl.rolling[k] : nullptr;
           const Vec3 d = s.x[j] - s.x[i];
           const double dist2 = d.squaredNorm();
           const double reach = s.radius[i] + s.radius[j];
           if (dist2 >= reach * reach) {
-            Record& rec = records[k];
-            rec.normal.setZero();
-            rec.signed_normal = 0.0;
-            rec.damping = 0.0;
-            if constexpr (kFriction) {
-              rec.tangential.setZero();
-              cl.tangential[k].setZero();
-            }
-            if constexpr (kRollingOn) rec.rolling.setZero();
-            if constexpr (kRolling == RollingKind::kEpsd) cl.rolling[k].setZero();
+            ClearContact(records[k], spring, rolling_spring);
             continue;
           }
           const double dist = std::sqrt(dist2);
@@ -313,7 +234,7 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
             in.limit_share = 1.0 / std::max({cl.degree[i], cl.degree[j], 1});
             in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
           }
-          if constexpr (kRolling == RollingKind::kEpsd) {
+          if constexpr (kEpsd) {
             const double ri = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
             const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
             in.rolling_inertia = ri * rj / (ri + rj);
@@ -321,65 +242,17 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           in.m_star = 1.0 / (s.inv_mass[i] + s.inv_mass[j]);
           const double d_min = 2.0 * std::min(s.radius[i], s.radius[j]);
           if (in.overlap > max_ratio * d_min) max_ratio = in.overlap / d_min;
-          Vec3 unused = Vec3::Zero();
-          Vec3& spring = kFriction ? cl.tangential[k] : unused;
-          Vec3& rolling_spring = kRolling == RollingKind::kEpsd ? cl.rolling[k] : unused;
-          const ContactOutput out = EvaluateContact<kFriction, kRolling>(
-              model.Pair(s.material[i], s.material[j]), in, constants, spring, rolling_spring);
-          BookStored<kFriction, kRolling>(out, &lost);
-          Record& rec = records[k];
-          rec.normal = in.normal;
-          rec.signed_normal = out.sliding ? -out.normal_force : out.normal_force;
-          rec.damping = out.damping;
-          if constexpr (kFriction) rec.tangential = out.tangential;
-          if constexpr (kRollingOn) rec.rolling = out.rolling;
-        }
-      }
-      stored_by_block[b] = lost;
-    }
-
-    // gather per particle in a fixed order; wall contacts evaluated here
-#pragma omp for schedule(static) reduction(max : max_ratio) reduction(min : bad)
-    for (size_t b = 0; b < blocks; ++b) {
-      Dissipation lost;
-      const size_t end = std::min(n, (b + 1) * kBlock);
-      for (size_t i = b * kBlock; i < end; ++i) {
-        Vec3 f = s.mass[i] * model.gravity;
-        Vec3 t = Vec3::Zero();
-        DissipativeLoads<kFriction, kRolling> loads;
-        // one contact on particle i: outward normal n, F_t and moment on i
-        auto act = [&](const Vec3& normal, double f_n, double damping, const Vec3& f_t,
-                       bool sliding, const Vec3& moment) {
-          f -= f_n * normal;
-          Vec3 arm_torque = Vec3::Zero();
-          if constexpr (kFriction) {
-            f += f_t;
-            arm_torque = s.radius[i] * normal.cross(f_t);
-            t += arm_torque;
-          }
-          if constexpr (kRollingOn) t += moment;
-          loads.Add(normal, damping, f_t, arm_torque, sliding, moment);
-        };
-        // a pair contact, side +1 for the pair's first particle, -1 for its second
-        auto act_pair = [&](const Record& rec, double side) {
-          Vec3 f_t = Vec3::Zero(), moment = Vec3::Zero();
-          if constexpr (kFriction) f_t = side * rec.tangential;
-          if constexpr (kRollingOn) moment = side * rec.rolling;
-          act(side * rec.normal, rec.normal_force(), rec.damping, f_t, rec.sliding(), moment);
-        };
-        for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk)
-          act_pair(records[static_cast<size_t>(kk)], 1.0);
-        for (int32_t q = cl.partner_row[i]; q < cl.partner_row[i + 1]; ++q) {
-          const auto k = static_cast<size_t>(cl.partner_pair[static_cast<size_t>(q)]);
-          act_pair(records[k], -1.0);
+          batcher.Add(in, model.Pair(s.material[i], s.material[j]), &records[k], spring,
+                      rolling_spring);
         }
         for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
           const auto k = static_cast<size_t>(kk);
           const WallPlane& wall = model.walls[static_cast<size_t>(cl.wall[k])];
+          Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
+          Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
           const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
           if (overlap <= 0.0) {
-            if constexpr (kFriction) cl.wall_tangential[k].setZero();
-            if constexpr (kRolling == RollingKind::kEpsd) cl.wall_rolling[k].setZero();
+            ClearContact(wall_records[k], spring, rolling_spring);
             continue;
           }
           ContactInput in;
@@ -394,20 +267,53 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
             in.limit_share = 1.0 / std::max(cl.degree[i], 1);
             in.arm_inertia = s.radius[i] * s.inv_inertia[i];
           }
-          if constexpr (kRolling == RollingKind::kEpsd) {
+          if constexpr (kEpsd) {
             in.rolling_inertia = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
           }
           in.r_star = s.radius[i];
           in.m_star = s.mass[i];
           max_ratio = std::max(max_ratio, overlap / (2.0 * s.radius[i]));
-          Vec3 unused = Vec3::Zero();
-          Vec3& spring = kFriction ? cl.wall_tangential[k] : unused;
-          Vec3& rolling_spring = kRolling == RollingKind::kEpsd ? cl.wall_rolling[k] : unused;
-          const ContactOutput out = EvaluateContact<kFriction, kRolling>(
-              model.Pair(s.material[i], wall.material), in, constants, spring, rolling_spring);
-          BookStored<kFriction, kRolling>(out, &lost);
-          act(in.normal, out.normal_force, out.damping, out.tangential, out.sliding, out.rolling);
+          batcher.Add(in, model.Pair(s.material[i], wall.material), &wall_records[k], spring,
+                      rolling_spring);
         }
+      }
+      batcher.Flush();
+      stored_by_block[b] = lost;
+    }
+
+    // gather per particle in a fixed order
+#pragma omp for schedule(static) reduction(min : bad)
+    for (size_t b = 0; b < blocks; ++b) {
+      Dissipation lost;
+      const size_t end = std::min(n, (b + 1) * kBlock);
+      for (size_t i = b * kBlock; i < end; ++i) {
+        Vec3 f = s.mass[i] * model.gravity;
+        Vec3 t = Vec3::Zero();
+        DissipativeLoads<kFriction, kRolling> loads;
+        // one contact on particle i, side +1 when i is the record's first
+        // body (or the wall's particle), -1 when it is the second
+        auto act = [&](const Record& rec, double side) {
+          const Vec3 normal = side * rec.normal;  // out of particle i
+          f -= rec.normal_force() * normal;
+          Vec3 f_t = Vec3::Zero(), arm_torque = Vec3::Zero(), moment = Vec3::Zero();
+          if constexpr (kFriction) {
+            f_t = side * rec.tangential;
+            f += f_t;
+            arm_torque = s.radius[i] * normal.cross(f_t);
+            t += arm_torque;
+          }
+          if constexpr (kRollingOn) {
+            moment = side * rec.rolling;
+            t += moment;
+          }
+          loads.Add(normal, rec.damping, f_t, arm_torque, rec.sliding(), moment);
+        };
+        for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk)
+          act(records[static_cast<size_t>(kk)], 1.0);
+        for (int32_t q = cl.partner_row[i]; q < cl.partner_row[i + 1]; ++q)
+          act(records[static_cast<size_t>(cl.partner_pair[static_cast<size_t>(q)])], -1.0);
+        for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk)
+          act(wall_records[static_cast<size_t>(kk)], 1.0);
         s.force[i] = f;
         if constexpr (kRotation) s.torque[i] = t;
         if (closing_kick) {

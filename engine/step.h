@@ -42,6 +42,7 @@ constexpr size_t kSpatialSortMinParticles = 4096;
 // one rebuild to the next, as the contact list does (engine/refill.h).
 struct Workspace {
   std::vector<std::byte> pair_records;
+  std::vector<std::byte> wall_records;  // likewise, one per wall candidate
   SavedHistory saved_history;
   std::vector<std::pair<uint64_t, int32_t>> morton_keys;  // (key, old index)
   std::vector<int32_t> old_to_new;                        // empty: order unchanged

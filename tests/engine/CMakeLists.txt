@@ -2,6 +2,7 @@
 set(SEGFILL_ENGINE_TESTS
     accuracy_preset_test.cc
     chute_packing_test.cc
+    contact_batch_test.cc
     checkpoint_test.cc
     contact_laws_test.cc
     estimate_test.cc

@@ -1,0 +1,140 @@
+#include "contact_batch.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "contact_laws.h"
+
+namespace segfill {
+namespace {
+
+constexpr StepConstants kStep{1e-5, 1e5, 0.3};
+
+PairCoefficients Glass() {
+  PairCoefficients c;
+  c.youngs_star = 2.6e9;
+  c.shear_star = 1.1e9;
+  c.damping_prefactor = 0.5;
+  c.tangential_damping_scale = std::sqrt(4.0 * 1.1e9 / 2.6e9);
+  c.friction = 0.3;
+  c.alpha = 0.02;
+  c.rolling_friction = 0.1;
+  return c;
+}
+
+// A contact of two 4 mm spheres, 1 um deep, moving and spinning.
+ContactInput Touching(double overlap) {
+  ContactInput in;
+  in.normal = Vec3(0.6, 0.0, 0.8);
+  in.overlap = overlap;
+  in.v_rel = Vec3(0.01, -0.02, 0.005);
+  in.v_spin = Vec3(0.003, 0.001, -0.002).cross(in.normal);  // tangential, as (r w) x n
+  in.w_rel = Vec3(1.0, -2.0, 0.5);
+  in.r_star = 0.001;
+  in.m_star = 3e-5;
+  in.r_roll = 0.002;
+  in.inv_inertia_sum = 2e8;
+  in.limit_share = 0.25;
+  in.arm_inertia = 1e5;
+  in.rolling_inertia = 1e-9;
+  return in;
+}
+
+template <bool kFriction, RollingKind kRolling>
+ContactOutput EvaluateOne(const ContactInput& in, const PairCoefficients& c, Vec3* spring) {
+  ContactBatch b;
+  b.Add(in, c, *spring, Vec3::Zero());
+  EvaluateContacts<kFriction, kRolling>(kStep, b);
+  *spring = b.spring.Get(0);
+  return b.Output(0);
+}
+
+TEST(ContactBatch, AtRestTheNormalForceIsHertz) {
+  ContactInput in = Touching(1e-6);
+  in.v_rel.setZero(), in.v_spin.setZero(), in.w_rel.setZero();
+  Vec3 spring = Vec3::Zero();
+  const ContactOutput out = EvaluateOne<true, RollingKind::kPaper>(in, Glass(), &spring);
+  EXPECT_DOUBLE_EQ(out.normal_force, contact::HertzForce(2.6e9, 0.001, 1e-6));
+  EXPECT_EQ(out.damping, 0.0);
+  EXPECT_EQ(out.tangential, Vec3::Zero());
+  EXPECT_EQ(out.rolling, Vec3::Zero());  // w_r = 0: no rolling moment, no 0/0
+  EXPECT_FALSE(out.sliding);
+}
+
+TEST(ContactBatch, TheDashpotNeverPulls) {
+  ContactInput in = Touching(1e-9);
+  in.v_rel = -5.0 * in.normal;  // separating fast: elastic + viscous < 0
+  Vec3 spring = Vec3::Zero();
+  const ContactOutput out = EvaluateOne<false, RollingKind::kNone>(in, Glass(), &spring);
+  EXPECT_EQ(out.normal_force, 0.0);
+  EXPECT_DOUBLE_EQ(out.damping, -contact::HertzForce(2.6e9, 0.001, 1e-9));
+}
+
+TEST(ContactBatch, ASlidingContactSitsOnTheCoulombLimit) {
+  const ContactInput in = Touching(1e-6);
+  // a stretched spring far beyond mu f_n / S_t
+  Vec3 spring = 1e-3 * in.normal.cross(Vec3::UnitY()).normalized();
+  const ContactOutput out = EvaluateOne<true, RollingKind::kNone>(in, Glass(), &spring);
+  ASSERT_TRUE(out.sliding);
+  EXPECT_NEAR(out.tangential.norm(), 0.3 * out.normal_force, 1e-12 * out.normal_force);
+  EXPECT_NEAR(out.tangential.dot(in.normal), 0.0, 1e-12 * out.normal_force);
+  // the spring holds the force: F_t = -S_t xi
+  const double s_t = contact::MindlinTangentialStiffness(1.1e9, 0.001, 1e-6);
+  EXPECT_LT((out.tangential + s_t * spring).norm(), 1e-12 * out.normal_force);
+}
+
+TEST(ContactBatch, ThePapersRollingMomentIsAlphaOmegaSquaredRFn) {
+  ContactInput in = Touching(1e-6);
+  in.w_rel = Vec3(0.0, 0.3, 0.0);  // normal to n: all of it rolls
+  in.limit_share = 1e6;            // the one-step cap far away
+  Vec3 spring = Vec3::Zero();
+  const ContactOutput out = EvaluateOne<false, RollingKind::kPaper>(in, Glass(), &spring);
+  const Vec3 w_r = in.w_rel - in.normal * in.normal.dot(in.w_rel);
+  const double expected = 0.02 * w_r.squaredNorm() * in.r_roll * out.normal_force;
+  EXPECT_NEAR(out.rolling.norm(), expected, 1e-12 * expected);
+  EXPECT_NEAR(out.rolling.normalized().dot(w_r.normalized()), -1.0, 1e-12);
+}
+
+TEST(ContactBatch, ALanesResultDoesNotDependOnItsLaneOrNeighbours) {
+  const PairCoefficients c = Glass();
+  const ContactInput probe = Touching(2e-6);
+  const Vec3 spring_in(1e-7, 2e-7, -1.5e-7);
+  ContactBatch alone;
+  alone.Add(probe, c, spring_in, Vec3::Zero());
+  EvaluateContacts<true, RollingKind::kEpsd>(kStep, alone);
+
+  ContactBatch full;
+  for (int l = 0; l < kContactLanes; ++l) {
+    const bool is_probe = l == 5;
+    ContactInput other = Touching(1e-7 * (l + 1));
+    other.w_rel *= -3.0 * l;
+    full.Add(is_probe ? probe : other, c, is_probe ? spring_in : Vec3(1e-6, 0, 0), Vec3::Zero());
+  }
+  EvaluateContacts<true, RollingKind::kEpsd>(kStep, full);
+  const ContactOutput a = alone.Output(0), b = full.Output(5);
+  EXPECT_EQ(a.normal_force, b.normal_force);
+  EXPECT_EQ(a.damping, b.damping);
+  EXPECT_EQ(a.tangential, b.tangential);
+  EXPECT_EQ(a.rolling, b.rolling);
+  EXPECT_EQ(a.tangential_stored, b.tangential_stored);
+  EXPECT_EQ(a.rolling_stored, b.rolling_stored);
+  EXPECT_EQ(alone.spring.Get(0), full.spring.Get(5));
+  EXPECT_EQ(alone.rolling_spring.Get(0), full.rolling_spring.Get(5));
+}
+
+TEST(ContactBatch, ProjectingKeepsASpringsLengthAndAZeroSpringZero) {
+  const lane::V3 n{0.0, 0.0, 1.0};
+  const lane::V3 zero = lane::ProjectToTangentPlane(n, {0.0, 0.0, 0.0});
+  EXPECT_EQ(zero.x, 0.0);
+  EXPECT_EQ(zero.y, 0.0);
+  EXPECT_EQ(zero.z, 0.0);
+  for (const double tilt : {1e-5, 0.3}) {  // the series and the exact rescale
+    const lane::V3 p = lane::ProjectToTangentPlane(n, {1.0, 0.0, tilt});
+    EXPECT_NEAR(std::sqrt(lane::Dot(p, p)), std::sqrt(1.0 + tilt * tilt), 1e-15);
+    EXPECT_EQ(p.z, 0.0);
+  }
+}
+
+}  // namespace
+}  // namespace segfill
