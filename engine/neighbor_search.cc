@@ -306,16 +306,23 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
 
 void RestoreHistory(const SavedHistory& saved, ContactList* list) {
   const size_t rows = list->row.empty() ? 0 : list->row.size() - 1;
-  // a pair may be listed under either of its particles in the new list
+  // a pair may be listed under either of its particles in the new list; a
+  // history vector is seen from the row's particle (the tangential spring
+  // follows v_i - v_j, the EPSD moment acts on i), so listed under the other
+  // particle it changes sign
   auto restore_pairs = [&](const std::vector<SavedHistory::Entry>& entries,
                            std::vector<Vec3>* values) {
     if (values->empty()) return;
     for (const SavedHistory::Entry& e : entries) {
       const auto i = static_cast<size_t>(e.particle), j = static_cast<size_t>(e.other);
       if (i >= rows || j >= rows) continue;
-      int64_t slot = FindInRow(list->row, list->partner, i, e.other);
-      if (slot < 0) slot = FindInRow(list->row, list->partner, j, e.particle);
-      if (slot >= 0) (*values)[static_cast<size_t>(slot)] = e.value;
+      const int64_t slot = FindInRow(list->row, list->partner, i, e.other);
+      if (slot >= 0) {
+        (*values)[static_cast<size_t>(slot)] = e.value;
+        continue;
+      }
+      const int64_t flipped = FindInRow(list->row, list->partner, j, e.particle);
+      if (flipped >= 0) (*values)[static_cast<size_t>(flipped)] = -e.value;
     }
   };
   restore_pairs(saved.tangential, &list->tangential);

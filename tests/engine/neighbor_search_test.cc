@@ -113,7 +113,9 @@ TEST(NeighborSearchEdge, WallCandidatesAndHistoryCarryOver) {
   EXPECT_EQ(a.wall_tangential, b.wall_tangential);
 }
 
-// History keyed by the pair's particles (original numbering) and the walls.
+// History keyed by the pair's particles (original numbering), seen from the
+// first of them: a row's history vector is its own particle's view (the
+// tangential spring follows v_row - v_partner), the partner's is its negative.
 std::map<std::pair<int, int>, Vec3> PairHistory(const ContactList& list,
                                                 const std::vector<int>& original) {
   std::map<std::pair<int, int>, Vec3> history;
@@ -121,10 +123,26 @@ std::map<std::pair<int, int>, Vec3> PairHistory(const ContactList& list,
     for (int32_t k = list.row[i]; k < list.row[i + 1]; ++k) {
       const int a = original[i],
                 b = original[static_cast<size_t>(list.partner[static_cast<size_t>(k)])];
-      history[{std::min(a, b), std::max(a, b)}] = list.tangential[static_cast<size_t>(k)];
+      const Vec3& seen_from_row = list.tangential[static_cast<size_t>(k)];
+      history[{std::min(a, b), std::max(a, b)}] = a < b ? seen_from_row : Vec3(-seen_from_row);
     }
   }
   return history;
+}
+
+// Pairs (original numbering, first index lower) listed in the row of their
+// higher-numbered particle.
+std::set<std::pair<int, int>> ListedByTheHigher(const ContactList& list,
+                                                const std::vector<int>& original) {
+  std::set<std::pair<int, int>> pairs;
+  for (size_t i = 0; i + 1 < list.row.size(); ++i) {
+    for (int32_t k = list.row[i]; k < list.row[i + 1]; ++k) {
+      const int a = original[i],
+                b = original[static_cast<size_t>(list.partner[static_cast<size_t>(k)])];
+      if (a > b) pairs.insert({b, a});
+    }
+  }
+  return pairs;
 }
 
 TEST(NeighborSearchEdge, HistoryFollowsTheParticlesWhenTheyAreRenumbered) {
@@ -159,6 +177,9 @@ TEST(NeighborSearchEdge, HistoryFollowsTheParticlesWhenTheyAreRenumbered) {
   std::vector<int> identity(c.x.size());
   std::iota(identity.begin(), identity.end(), 0);
   EXPECT_EQ(PairHistory(a, identity), PairHistory(b, order));
+  // the renumbering moved pairs from one particle's row to the other's (the
+  // history then changes sign): else the comparison above would not test it
+  EXPECT_NE(ListedByTheHigher(a, identity), ListedByTheHigher(b, order));
   std::map<int, Vec3> wall_a, wall_b;
   for (size_t i = 0; i < c.x.size(); ++i) {
     for (int32_t k = a.wall_row[i]; k < a.wall_row[i + 1]; ++k)
