@@ -77,6 +77,36 @@ void FillRows(size_t n, int threads, const ForEach& for_each, std::vector<int32_
   }
 }
 
+// Moves each pair of the half list to the row of its lower-index particle
+// (rows sorted), so that a particle's pairs are all listed by itself or by
+// particles before it: the force stage gathers a particle's forces as soon as
+// the contact stage has passed it. partner_row and partner_pair serve as the
+// scratch; the caller rebuilds them.
+void ListUnderTheLowerIndex(ContactList* list) {
+  const size_t n = list->row.size() - 1;
+  std::vector<int32_t>& row = list->row;
+  std::vector<int32_t>& start = list->partner_row;  // of each new row, then its end
+  std::vector<int32_t>& moved = list->partner_pair;
+  AssignForRefill(&start, n + 1, 0);
+  for (size_t a = 0; a < n; ++a) {
+    for (int32_t k = row[a]; k < row[a + 1]; ++k)
+      ++start[std::min(a, static_cast<size_t>(list->partner[static_cast<size_t>(k)])) + 1];
+  }
+  for (size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  ResizeForRefill(&moved, list->partner.size());
+  for (size_t a = 0; a < n; ++a) {
+    for (int32_t k = row[a]; k < row[a + 1]; ++k) {
+      const auto b = static_cast<size_t>(list->partner[static_cast<size_t>(k)]);
+      moved[static_cast<size_t>(start[std::min(a, b)]++)] = static_cast<int32_t>(std::max(a, b));
+    }
+  }
+  // start[i] is now where row i ends
+  row[0] = 0;
+  for (size_t i = 0; i < n; ++i) row[i + 1] = start[i];
+  for (size_t i = 0; i < n; ++i) std::sort(moved.begin() + row[i], moved.begin() + row[i + 1]);
+  std::copy(moved.begin(), moved.end(), list->partner.begin());  // each keeps its storage
+}
+
 }  // namespace
 
 void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,
@@ -215,8 +245,10 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
 
   // each particle's row holds what its own query finds: partners after it on
   // its own level and every partner on a coarser level, so each pair is
-  // listed once, by the finer (or same-level first) particle
+  // listed once, by the finer (or same-level first) particle; then each pair
+  // moves to the row of its lower-index particle
   FillRows(n, threads, for_each_candidate, &list->row, &list->partner);
+  ListUnderTheLowerIndex(list);
 
   // transposed index: pairs by partner, in ascending pair order
   AssignForRefill(&list->partner_row, n + 1, 0);

@@ -19,9 +19,8 @@ struct HistoryKinds {
 };
 
 // Builds the half list and the wall candidates of the particles in x (m) with
-// radii r (m); skin in m. Each pair is listed once, in the row of the particle
-// on the finer grid level (same level: the one whose cell comes first in (z,
-// y, x) order, within a cell the lower index); rows are sorted.
+// radii r (m); skin in m. Each pair is listed once, in the row of its
+// lower-index particle; rows are sorted.
 // History fields are sized and zeroed; use CarryHistory to keep what the old
 // list had.
 void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,

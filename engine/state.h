@@ -12,7 +12,7 @@ namespace segfill {
 
 // Candidate contacts within the Verlet skin, as a half list in CSR form: the
 // partners of particle i are partner[row[i] .. row[i+1]) in ascending order;
-// each pair appears once (see BuildContactList for which row holds it).
+// each pair appears once, in the row of its lower-index particle.
 // Wall candidates likewise, one entry per (particle, wall) pair.
 struct ContactList {
   std::vector<int32_t> row;      // size n + 1
