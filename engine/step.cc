@@ -20,6 +20,21 @@ constexpr size_t kBlock = 256;
 
 size_t BlockCount(size_t n) { return (n + kBlock - 1) / kBlock; }
 
+// True when every component of a and b is finite (x - x is 0 unless x is
+// infinite or NaN), inline: Eigen's allFinite is a call in the large loops.
+inline bool BothFinite(const Vec3& a, const Vec3& b) {
+  const Vec3 zero = (a - a) + (b - b);
+  return zero.x() + zero.y() + zero.z() == 0.0;
+}
+
+// *to += c from, component by component, inline (Eigen's += of a scaled
+// vector is a call in the large loops).
+inline void AddScaled(double c, const Vec3& from, Vec3* to) {
+  to->x() += c * from.x();
+  to->y() += c * from.y();
+  to->z() += c * from.z();
+}
+
 // Dissipation of one step, J, by mechanism; summed per block.
 struct Dissipation {
   double damping = 0.0;
@@ -317,10 +332,9 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
         s.force[i] = f;
         if constexpr (kRotation) s.torque[i] = t;
         if (closing_kick) {
-          s.v[i] += 0.5 * dt * s.inv_mass[i] * f;
-          if constexpr (kRotation) s.w[i] += 0.5 * dt * s.inv_inertia[i] * t;
-          if (!s.v[i].allFinite() || !s.w[i].allFinite())
-            bad = std::min(bad, static_cast<int64_t>(i));
+          AddScaled(0.5 * dt * s.inv_mass[i], f, &s.v[i]);
+          if constexpr (kRotation) AddScaled(0.5 * dt * s.inv_inertia[i], t, &s.w[i]);
+          if (!BothFinite(s.v[i], s.w[i])) bad = std::min(bad, static_cast<int64_t>(i));
         }
         loads.Book(s.v[i], s.w[i], dt_booked, &lost);
       }
@@ -533,10 +547,10 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
     reduction(min                                                                          \
               : bad)
   for (size_t i = 0; i < n; ++i) {
-    s.v[i] += 0.5 * dt * s.inv_mass[i] * s.force[i];
-    if (rotation) s.w[i] += 0.5 * dt * s.inv_inertia[i] * s.torque[i];
-    s.x[i] += dt * s.v[i];
-    if (!s.x[i].allFinite() || !s.w[i].allFinite()) bad = std::min(bad, static_cast<int64_t>(i));
+    AddScaled(0.5 * dt * s.inv_mass[i], s.force[i], &s.v[i]);
+    if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &s.w[i]);
+    AddScaled(dt, s.v[i], &s.x[i]);
+    if (!BothFinite(s.x[i], s.w[i])) bad = std::min(bad, static_cast<int64_t>(i));
     max_moved2 = std::max(max_moved2, (s.x[i] - s.x_at_build[i]).squaredNorm());
   }
   s.time = static_cast<double>(s.step + 1) * dt;
