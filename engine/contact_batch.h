@@ -47,6 +47,23 @@ struct ContactInput {
   double rolling_inertia = 0.0;  // EPSD: [1/(I_i + m_i r_i^2) + 1/(I_j + m_j r_j^2)]^-1
 };
 
+// A pair contact as the contact stage finds it: the kernel derives the
+// normal, overlap, R*, m*, the spin's contact-point velocity, the rolling arm
+// and the limiter's share from these (vectorised, as the law itself).
+struct PairInput {
+  Vec3 separation = Vec3::Zero();         // x_j - x_i, m
+  double distance2 = 0.0;                 // |x_j - x_i|^2 < (r_i + r_j)^2, m^2
+  double radius_i = 0.0, radius_j = 0.0;  // m
+  double inv_mass_sum = 0.0;              // 1/m_i + 1/m_j, 1/kg
+  Vec3 spin_arms = Vec3::Zero();          // r_i w_i + r_j w_j, m/s (friction)
+  double busiest = 1.0;                   // max(candidates of i, of j, 1) (rolling)
+  Vec3 v_rel = Vec3::Zero();              // v_i - v_j, m/s
+  Vec3 w_rel = Vec3::Zero();              // w_i - w_j, rad/s (rolling)
+  double inv_inertia_sum = 0.0;           // 1/I_i + 1/I_j, 1/(kg m^2) (rolling)
+  double arm_inertia = 0.0;               // r_i / I_i - r_j / I_j, 1/(kg m) (rolling)
+  double rolling_inertia = 0.0;           // EPSD, as ContactInput's
+};
+
 // What one contact exerts on body i (body j gets the opposite force and
 // rolling moment), and what its non-potential springs stored this step.
 struct ContactOutput {
@@ -80,13 +97,44 @@ struct ContactBatch {
       tangential_damping_scale, friction, alpha, rolling_friction;
   // history, updated in place: tangential spring (m) and EPSD spring (N m)
   LaneVectors spring, rolling_spring;
+  // a pair lane's raw geometry (PairInput; is_pair 1), from which the kernel
+  // sets its inputs above; a lane put in with its inputs has is_pair 0
+  LaneVectors separation, spin_arms;
+  alignas(64) LaneScalars is_pair, distance2, radius_i, radius_j, inv_mass_sum, busiest;
   // results (ContactOutput, lane by lane; sliding 1 or 0)
   LaneVectors tangential, rolling;
   alignas(64) LaneScalars normal_force, damping, tangential_stored, rolling_stored, sliding;
 
-  // Puts a contact into the next lane; returns the lane.
+  // Puts a contact into the next lane with its inputs; returns the lane.
   int Add(const ContactInput& in, const PairCoefficients& c, const Vec3& spring_in,
           const Vec3& rolling_spring_in) {
+    const int l = AddInputs(in, c, spring_in, rolling_spring_in);
+    is_pair[l] = 0.0;
+    // a geometry the kernel derives (and discards) without dividing by zero
+    separation.Set(l, Vec3::Zero()), spin_arms.Set(l, Vec3::Zero());
+    distance2[l] = radius_i[l] = radius_j[l] = inv_mass_sum[l] = busiest[l] = 1.0;
+    return l;
+  }
+
+  // Puts a pair contact into the next lane, its inputs to be derived by the
+  // kernel; returns the lane.
+  int AddPair(const PairInput& in, const PairCoefficients& c, const Vec3& spring_in,
+              const Vec3& rolling_spring_in) {
+    ContactInput given;
+    given.v_rel = in.v_rel, given.w_rel = in.w_rel;
+    given.inv_inertia_sum = in.inv_inertia_sum, given.arm_inertia = in.arm_inertia;
+    given.rolling_inertia = in.rolling_inertia;
+    const int l = AddInputs(given, c, spring_in, rolling_spring_in);
+    is_pair[l] = 1.0;
+    separation.Set(l, in.separation), spin_arms.Set(l, in.spin_arms);
+    distance2[l] = in.distance2, radius_i[l] = in.radius_i, radius_j[l] = in.radius_j;
+    inv_mass_sum[l] = in.inv_mass_sum, busiest[l] = in.busiest;
+    return l;
+  }
+
+ private:
+  int AddInputs(const ContactInput& in, const PairCoefficients& c, const Vec3& spring_in,
+                const Vec3& rolling_spring_in) {
     const int l = count++;
     normal.Set(l, in.normal), v_rel.Set(l, in.v_rel), v_spin.Set(l, in.v_spin);
     w_rel.Set(l, in.w_rel);
@@ -102,6 +150,7 @@ struct ContactBatch {
     return l;
   }
 
+ public:
   ContactOutput Output(int l) const {
     ContactOutput out;
     out.normal_force = normal_force[l];
@@ -160,8 +209,28 @@ void EvaluateContacts(const StepConstants& k, ContactBatch& b) {
   using lane::V3;
   const double dt = k.dt;
   const int count = b.count;
-  // a plain loop: GCC 12 vectorises it (-fopt-info-vec), but gives up under
+  // plain loops: GCC 12 vectorises them (-fopt-info-vec), but gives up under
   // `omp simd`, which makes per-lane arrays of the V3 temporaries
+  for (int l = 0; l < count; ++l) {
+    // a pair lane's inputs from its geometry (a wall lane keeps its own)
+    const bool pair = b.is_pair[l] != 0.0;
+    const double dist = std::sqrt(b.distance2[l]);
+    const double reach = b.radius_i[l] + b.radius_j[l];
+    const V3 normal = (1.0 / dist) * lane::Load(b.separation, l);
+    const double r_star = b.radius_i[l] * b.radius_j[l] / reach;
+    lane::Store(b.normal, l, lane::Select(pair, normal, lane::Load(b.normal, l)));
+    b.overlap[l] = pair ? reach - dist : b.overlap[l];
+    b.r_star[l] = pair ? r_star : b.r_star[l];
+    b.m_star[l] = pair ? 1.0 / b.inv_mass_sum[l] : b.m_star[l];
+    if constexpr (kFriction) {
+      const V3 v_spin = lane::Cross(lane::Load(b.spin_arms, l), normal);
+      lane::Store(b.v_spin, l, lane::Select(pair, v_spin, lane::Load(b.v_spin, l)));
+    }
+    if constexpr (kRolling != RollingKind::kNone) {
+      b.r_roll[l] = pair ? 2.0 * r_star : b.r_roll[l];
+      b.limit_share[l] = pair ? 1.0 / b.busiest[l] : b.limit_share[l];
+    }
+  }
   for (int l = 0; l < count; ++l) {
     const V3 n = lane::Load(b.normal, l);
     const double overlap = b.overlap[l], r_star = b.r_star[l];

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <type_traits>
 
 #include "contact_batch.h"
 #include "contact_laws.h"
@@ -140,17 +141,27 @@ class ContactBatcher {
  public:
   using Record = PairRecord<kFriction, kRolling>;
 
-  ContactBatcher(const StepConstants& constants, Dissipation* lost)
-      : constants_(constants), lost_(lost) {}
+  // lost gets what the springs stored; max_ratio the largest pair overlap
+  // over the smaller diameter
+  ContactBatcher(const StepConstants& constants, Dissipation* lost, double* max_ratio)
+      : constants_(constants), lost_(lost), max_ratio_(max_ratio) {}
   ~ContactBatcher() { Flush(); }
 
-  // Queues a touching contact whose results go to rec and whose history
-  // springs are spring (friction) and rolling_spring (EPSD).
-  void Add(const ContactInput& in, const PairCoefficients& c, Record* rec, Vec3* spring,
+  // Queues a touching contact (a wall's with its inputs, ContactInput; a
+  // pair's with its geometry, PairInput) whose results go to rec and whose
+  // history springs are spring (friction) and rolling_spring (EPSD).
+  template <typename Input>
+  void Add(const Input& in, const PairCoefficients& c, Record* rec, Vec3* spring,
            Vec3* rolling_spring) {
     const Vec3 zero = Vec3::Zero();
-    const int l = batch_.Add(in, c, kFriction ? *spring : zero,
-                             kRolling == RollingKind::kEpsd ? *rolling_spring : zero);
+    const Vec3& spring_in = kFriction ? *spring : zero;
+    const Vec3& rolling_in = kRolling == RollingKind::kEpsd ? *rolling_spring : zero;
+    int l;
+    if constexpr (std::is_same_v<Input, PairInput>) {
+      l = batch_.AddPair(in, c, spring_in, rolling_in);
+    } else {
+      l = batch_.Add(in, c, spring_in, rolling_in);
+    }
     record_[l] = rec, spring_[l] = spring, rolling_spring_[l] = rolling_spring;
     if (batch_.count == kContactLanes) Flush();
   }
@@ -159,6 +170,10 @@ class ContactBatcher {
     if (batch_.count == 0) return;
     EvaluateContacts<kFriction, kRolling>(constants_, batch_);
     for (int l = 0; l < batch_.count; ++l) {
+      if (batch_.is_pair[l] != 0.0) {
+        const double d_min = 2.0 * std::min(batch_.radius_i[l], batch_.radius_j[l]);
+        if (batch_.overlap[l] > *max_ratio_ * d_min) *max_ratio_ = batch_.overlap[l] / d_min;
+      }
       const ContactOutput out = batch_.Output(l);
       BookStored<kFriction, kRolling>(out, lost_);
       Record& rec = *record_[l];
@@ -179,6 +194,7 @@ class ContactBatcher {
  private:
   const StepConstants constants_;
   Dissipation* const lost_;
+  double* const max_ratio_;
   ContactBatch batch_;
   Record* record_[kContactLanes];
   Vec3* spring_[kContactLanes];
@@ -218,7 +234,7 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
 #pragma omp for schedule(static) reduction(max : max_ratio)
     for (size_t b = 0; b < blocks; ++b) {
       Dissipation lost;
-      ContactBatcher<kFriction, kRolling> batcher(constants, &lost);
+      ContactBatcher<kFriction, kRolling> batcher(constants, &lost, &max_ratio);
       const size_t end = std::min(n, (b + 1) * kBlock);
       for (size_t i = b * kBlock; i < end; ++i) {
         for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
@@ -233,20 +249,17 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
             ClearContact(records[k], spring, rolling_spring);
             continue;
           }
-          const double dist = std::sqrt(dist2);
-          ContactInput in;
-          in.normal = d * (1.0 / dist);
-          in.overlap = reach - dist;
-          in.r_star = s.radius[i] * s.radius[j] / reach;
+          PairInput in;
+          in.separation = d;
+          in.distance2 = dist2;
+          in.radius_i = s.radius[i], in.radius_j = s.radius[j];
+          in.inv_mass_sum = s.inv_mass[i] + s.inv_mass[j];
           in.v_rel = s.v[i] - s.v[j];
-          if constexpr (kFriction) {
-            in.v_spin = (s.radius[i] * s.w[i] + s.radius[j] * s.w[j]).cross(in.normal);
-          }
+          if constexpr (kFriction) in.spin_arms = s.radius[i] * s.w[i] + s.radius[j] * s.w[j];
           if constexpr (kRollingOn) {
             in.w_rel = s.w[i] - s.w[j];
             in.inv_inertia_sum = s.inv_inertia[i] + s.inv_inertia[j];
-            in.r_roll = 2.0 * in.r_star;
-            in.limit_share = 1.0 / std::max({cl.degree[i], cl.degree[j], 1});
+            in.busiest = std::max({cl.degree[i], cl.degree[j], 1});
             in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
           }
           if constexpr (kEpsd) {
@@ -254,9 +267,6 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
             const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
             in.rolling_inertia = ri * rj / (ri + rj);
           }
-          in.m_star = 1.0 / (s.inv_mass[i] + s.inv_mass[j]);
-          const double d_min = 2.0 * std::min(s.radius[i], s.radius[j]);
-          if (in.overlap > max_ratio * d_min) max_ratio = in.overlap / d_min;
           batcher.Add(in, model.Pair(s.material[i], s.material[j]), &records[k], spring,
                       rolling_spring);
         }

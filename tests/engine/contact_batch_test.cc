@@ -123,6 +123,53 @@ TEST(ContactBatch, ALanesResultDoesNotDependOnItsLaneOrNeighbours) {
   EXPECT_EQ(alone.rolling_spring.Get(0), full.rolling_spring.Get(5));
 }
 
+TEST(ContactBatch, APairLaneDerivesTheInputsOfItsGeometry) {
+  // spheres of 3 and 5 mm radius, 10 um deep, masses 0.3 and 1.4 g
+  const double r_i = 0.003, r_j = 0.005, m_i = 3e-4, m_j = 1.4e-3;
+  const Vec3 d = (r_i + r_j - 1e-5) * Vec3(2.0, -1.0, 2.0).normalized();
+  const Vec3 w_i(3.0, 1.0, -2.0), w_j(-1.0, 4.0, 0.5);
+  PairInput raw;
+  raw.separation = d;
+  raw.distance2 = d.squaredNorm();
+  raw.radius_i = r_i, raw.radius_j = r_j;
+  raw.inv_mass_sum = 1.0 / m_i + 1.0 / m_j;
+  raw.spin_arms = r_i * w_i + r_j * w_j;
+  raw.busiest = 4.0;
+  raw.v_rel = Vec3(0.02, 0.01, -0.03);
+  raw.w_rel = w_i - w_j;
+  raw.inv_inertia_sum = 1e7, raw.arm_inertia = 2e3;
+  ContactInput given = Touching(0.0);  // what the wall path is handed
+  given.normal = d.normalized();
+  given.overlap = 1e-5;
+  given.r_star = r_i * r_j / (r_i + r_j);
+  given.m_star = m_i * m_j / (m_i + m_j);
+  given.v_rel = raw.v_rel, given.w_rel = raw.w_rel;
+  given.v_spin = raw.spin_arms.cross(given.normal);
+  given.r_roll = 2.0 * given.r_star;
+  given.limit_share = 0.25;
+  given.inv_inertia_sum = raw.inv_inertia_sum, given.arm_inertia = raw.arm_inertia;
+  ContactBatch b;
+  b.Add(given, Glass(), Vec3::Zero(), Vec3::Zero());
+  b.AddPair(raw, Glass(), Vec3::Zero(), Vec3::Zero());
+  EvaluateContacts<true, RollingKind::kPaper>(kStep, b);
+  // the lane handed its inputs keeps them
+  EXPECT_EQ(b.normal.Get(0), given.normal);
+  EXPECT_EQ(b.overlap[0], given.overlap);
+  EXPECT_EQ(b.v_spin.Get(0), given.v_spin);
+  EXPECT_EQ(b.limit_share[0], given.limit_share);
+  EXPECT_NEAR((b.normal.Get(1) - given.normal).norm(), 0.0, 1e-15);
+  EXPECT_NEAR(b.overlap[1], 1e-5, 1e-17);
+  EXPECT_DOUBLE_EQ(b.r_star[1], given.r_star);
+  EXPECT_DOUBLE_EQ(b.m_star[1], given.m_star);
+  EXPECT_DOUBLE_EQ(b.r_roll[1], given.r_roll);
+  EXPECT_EQ(b.limit_share[1], 0.25);
+  EXPECT_NEAR((b.v_spin.Get(1) - given.v_spin).norm(), 0.0, 1e-15);
+  const ContactOutput a = b.Output(0), p = b.Output(1);
+  EXPECT_NEAR(p.normal_force, a.normal_force, 1e-9 * a.normal_force);
+  EXPECT_NEAR((p.tangential - a.tangential).norm(), 0.0, 1e-9 * a.normal_force);
+  EXPECT_NEAR((p.rolling - a.rolling).norm(), 0.0, 1e-9 * a.rolling.norm());
+}
+
 TEST(ContactBatch, ProjectingKeepsASpringsLengthAndAZeroSpringZero) {
   const lane::V3 n{0.0, 0.0, 1.0};
   const lane::V3 zero = lane::ProjectToTangentPlane(n, {0.0, 0.0, 0.0});
