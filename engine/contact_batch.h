@@ -85,7 +85,9 @@ struct LaneVectors {
 using LaneScalars = double[kContactLanes];
 
 // Up to kContactLanes contacts: their inputs, the history springs they carry
-// in and out, and the contact law's results.
+// in and out, and the contact law's results. Value-initialise it
+// (ContactBatch b{}): a lane's fields of effects that are off, and a pair
+// lane's derived inputs before the kernel, are then zeros from the start.
 struct ContactBatch {
   int count = 0;
   // inputs (ContactInput, lane by lane)
@@ -106,47 +108,70 @@ struct ContactBatch {
   alignas(64) LaneScalars normal_force, damping, tangential_stored, rolling_stored, sliding;
 
   // Puts a contact into the next lane with its inputs; returns the lane.
+  // Only the fields of the effects on are written (as the kernel reads).
+  template <bool kFriction, RollingKind kRolling>
   int Add(const ContactInput& in, const PairCoefficients& c, const Vec3& spring_in,
           const Vec3& rolling_spring_in) {
-    const int l = AddInputs(in, c, spring_in, rolling_spring_in);
+    const int l = AddInputs<kFriction, kRolling, true>(in, c, spring_in, rolling_spring_in);
     is_pair[l] = 0.0;
     // a geometry the kernel derives (and discards) without dividing by zero
-    separation.Set(l, Vec3::Zero()), spin_arms.Set(l, Vec3::Zero());
-    distance2[l] = radius_i[l] = radius_j[l] = inv_mass_sum[l] = busiest[l] = 1.0;
+    separation.Set(l, Vec3::Zero());
+    distance2[l] = radius_i[l] = radius_j[l] = inv_mass_sum[l] = 1.0;
+    if constexpr (kFriction) spin_arms.Set(l, Vec3::Zero());
+    if constexpr (kRolling != RollingKind::kNone) busiest[l] = 1.0;
     return l;
   }
 
   // Puts a pair contact into the next lane, its inputs to be derived by the
   // kernel; returns the lane.
+  template <bool kFriction, RollingKind kRolling>
   int AddPair(const PairInput& in, const PairCoefficients& c, const Vec3& spring_in,
               const Vec3& rolling_spring_in) {
     ContactInput given;
     given.v_rel = in.v_rel, given.w_rel = in.w_rel;
     given.inv_inertia_sum = in.inv_inertia_sum, given.arm_inertia = in.arm_inertia;
     given.rolling_inertia = in.rolling_inertia;
-    const int l = AddInputs(given, c, spring_in, rolling_spring_in);
+    const int l = AddInputs<kFriction, kRolling, false>(given, c, spring_in, rolling_spring_in);
     is_pair[l] = 1.0;
-    separation.Set(l, in.separation), spin_arms.Set(l, in.spin_arms);
+    separation.Set(l, in.separation);
     distance2[l] = in.distance2, radius_i[l] = in.radius_i, radius_j[l] = in.radius_j;
-    inv_mass_sum[l] = in.inv_mass_sum, busiest[l] = in.busiest;
+    inv_mass_sum[l] = in.inv_mass_sum;
+    if constexpr (kFriction) spin_arms.Set(l, in.spin_arms);
+    if constexpr (kRolling != RollingKind::kNone) busiest[l] = in.busiest;
     return l;
   }
 
  private:
+  // kGeometry: the normal, overlap, R*, m*, spin velocity, rolling arm and
+  // limiter share are given (else the kernel derives them)
+  template <bool kFriction, RollingKind kRolling, bool kGeometry>
   int AddInputs(const ContactInput& in, const PairCoefficients& c, const Vec3& spring_in,
                 const Vec3& rolling_spring_in) {
     const int l = count++;
-    normal.Set(l, in.normal), v_rel.Set(l, in.v_rel), v_spin.Set(l, in.v_spin);
-    w_rel.Set(l, in.w_rel);
-    overlap[l] = in.overlap, r_star[l] = in.r_star, m_star[l] = in.m_star;
-    r_roll[l] = in.r_roll, inv_inertia_sum[l] = in.inv_inertia_sum;
-    limit_share[l] = in.limit_share, arm_inertia[l] = in.arm_inertia;
-    rolling_inertia[l] = in.rolling_inertia;
-    youngs_star[l] = c.youngs_star, shear_star[l] = c.shear_star;
-    damping_prefactor[l] = c.damping_prefactor;
-    tangential_damping_scale[l] = c.tangential_damping_scale;
-    friction[l] = c.friction, alpha[l] = c.alpha, rolling_friction[l] = c.rolling_friction;
-    spring.Set(l, spring_in), rolling_spring.Set(l, rolling_spring_in);
+    v_rel.Set(l, in.v_rel);
+    youngs_star[l] = c.youngs_star, damping_prefactor[l] = c.damping_prefactor;
+    if constexpr (kGeometry) {
+      normal.Set(l, in.normal);
+      overlap[l] = in.overlap, r_star[l] = in.r_star, m_star[l] = in.m_star;
+      if constexpr (kFriction) v_spin.Set(l, in.v_spin);
+      if constexpr (kRolling != RollingKind::kNone) {
+        r_roll[l] = in.r_roll, limit_share[l] = in.limit_share;
+      }
+    }
+    if constexpr (kFriction) {
+      shear_star[l] = c.shear_star, tangential_damping_scale[l] = c.tangential_damping_scale;
+      friction[l] = c.friction;
+      spring.Set(l, spring_in);
+    }
+    if constexpr (kRolling != RollingKind::kNone) w_rel.Set(l, in.w_rel);
+    if constexpr (kRolling == RollingKind::kPaper) {
+      inv_inertia_sum[l] = in.inv_inertia_sum, arm_inertia[l] = in.arm_inertia;
+      alpha[l] = c.alpha;
+    }
+    if constexpr (kRolling == RollingKind::kEpsd) {
+      rolling_inertia[l] = in.rolling_inertia, rolling_friction[l] = c.rolling_friction;
+      rolling_spring.Set(l, rolling_spring_in);
+    }
     return l;
   }
 

@@ -158,9 +158,9 @@ class ContactBatcher {
     const Vec3& rolling_in = kRolling == RollingKind::kEpsd ? *rolling_spring : zero;
     int l;
     if constexpr (std::is_same_v<Input, PairInput>) {
-      l = batch_.AddPair(in, c, spring_in, rolling_in);
+      l = batch_.AddPair<kFriction, kRolling>(in, c, spring_in, rolling_in);
     } else {
-      l = batch_.Add(in, c, spring_in, rolling_in);
+      l = batch_.Add<kFriction, kRolling>(in, c, spring_in, rolling_in);
     }
     record_[l] = rec, spring_[l] = spring, rolling_spring_[l] = rolling_spring;
     if (batch_.count == kContactLanes) Flush();
@@ -195,7 +195,7 @@ class ContactBatcher {
   const StepConstants constants_;
   Dissipation* const lost_;
   double* const max_ratio_;
-  ContactBatch batch_;
+  ContactBatch batch_{};
   Record* record_[kContactLanes];
   Vec3* spring_[kContactLanes];
   Vec3* rolling_spring_[kContactLanes];

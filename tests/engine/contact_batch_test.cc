@@ -43,8 +43,8 @@ ContactInput Touching(double overlap) {
 
 template <bool kFriction, RollingKind kRolling>
 ContactOutput EvaluateOne(const ContactInput& in, const PairCoefficients& c, Vec3* spring) {
-  ContactBatch b;
-  b.Add(in, c, *spring, Vec3::Zero());
+  ContactBatch b{};
+  b.Add<kFriction, kRolling>(in, c, *spring, Vec3::Zero());
   EvaluateContacts<kFriction, kRolling>(kStep, b);
   *spring = b.spring.Get(0);
   return b.Output(0);
@@ -100,16 +100,17 @@ TEST(ContactBatch, ALanesResultDoesNotDependOnItsLaneOrNeighbours) {
   const PairCoefficients c = Glass();
   const ContactInput probe = Touching(2e-6);
   const Vec3 spring_in(1e-7, 2e-7, -1.5e-7);
-  ContactBatch alone;
-  alone.Add(probe, c, spring_in, Vec3::Zero());
+  ContactBatch alone{};
+  alone.Add<true, RollingKind::kEpsd>(probe, c, spring_in, Vec3::Zero());
   EvaluateContacts<true, RollingKind::kEpsd>(kStep, alone);
 
-  ContactBatch full;
+  ContactBatch full{};
   for (int l = 0; l < kContactLanes; ++l) {
     const bool is_probe = l == 5;
     ContactInput other = Touching(1e-7 * (l + 1));
     other.w_rel *= -3.0 * l;
-    full.Add(is_probe ? probe : other, c, is_probe ? spring_in : Vec3(1e-6, 0, 0), Vec3::Zero());
+    full.Add<true, RollingKind::kEpsd>(is_probe ? probe : other, c,
+                                       is_probe ? spring_in : Vec3(1e-6, 0, 0), Vec3::Zero());
   }
   EvaluateContacts<true, RollingKind::kEpsd>(kStep, full);
   const ContactOutput a = alone.Output(0), b = full.Output(5);
@@ -148,9 +149,9 @@ TEST(ContactBatch, APairLaneDerivesTheInputsOfItsGeometry) {
   given.r_roll = 2.0 * given.r_star;
   given.limit_share = 0.25;
   given.inv_inertia_sum = raw.inv_inertia_sum, given.arm_inertia = raw.arm_inertia;
-  ContactBatch b;
-  b.Add(given, Glass(), Vec3::Zero(), Vec3::Zero());
-  b.AddPair(raw, Glass(), Vec3::Zero(), Vec3::Zero());
+  ContactBatch b{};
+  b.Add<true, RollingKind::kPaper>(given, Glass(), Vec3::Zero(), Vec3::Zero());
+  b.AddPair<true, RollingKind::kPaper>(raw, Glass(), Vec3::Zero(), Vec3::Zero());
   EvaluateContacts<true, RollingKind::kPaper>(kStep, b);
   // the lane handed its inputs keeps them
   EXPECT_EQ(b.normal.Get(0), given.normal);
