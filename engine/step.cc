@@ -141,8 +141,8 @@ class ContactBatcher {
  public:
   using Record = PairRecord<kFriction, kRolling>;
 
-  // lost gets what the springs stored; max_ratio the largest pair overlap
-  // over the smaller diameter
+  // lost gets what the springs stored; max_ratio the largest overlap over
+  // the smaller diameter
   ContactBatcher(const StepConstants& constants, Dissipation* lost, double* max_ratio)
       : constants_(constants), lost_(lost), max_ratio_(max_ratio) {}
   ~ContactBatcher() { Flush(); }
@@ -170,10 +170,11 @@ class ContactBatcher {
     if (batch_.count == 0) return;
     EvaluateContacts<kFriction, kRolling>(constants_, batch_);
     for (int l = 0; l < batch_.count; ++l) {
-      if (batch_.is_pair[l] != 0.0) {
-        const double d_min = 2.0 * std::min(batch_.radius_i[l], batch_.radius_j[l]);
-        if (batch_.overlap[l] > *max_ratio_ * d_min) *max_ratio_ = batch_.overlap[l] / d_min;
-      }
+      // the smaller diameter: a wall's particle has R* = r
+      const double d_min = batch_.is_pair[l] != 0.0
+                               ? 2.0 * std::min(batch_.radius_i[l], batch_.radius_j[l])
+                               : 2.0 * batch_.r_star[l];
+      if (batch_.overlap[l] > *max_ratio_ * d_min) *max_ratio_ = batch_.overlap[l] / d_min;
       const ContactOutput out = batch_.Output(l);
       BookStored<kFriction, kRolling>(out, lost_);
       Record& rec = *record_[l];
@@ -297,7 +298,6 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           }
           in.r_star = s.radius[i];
           in.m_star = s.mass[i];
-          max_ratio = std::max(max_ratio, overlap / (2.0 * s.radius[i]));
           batcher.Add(in, model.Pair(s.material[i], wall.material), &wall_records[k], spring,
                       rolling_spring);
         }
