@@ -45,7 +45,9 @@ struct SavedHistory {
 void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new,
                  SavedHistory* saved);
 
-// Puts saved history into the contacts of list that still exist.
+// Puts saved history into the contacts of list that still exist. A history
+// vector is seen from its row's particle, so a pair the new list lists under
+// its other particle gets the negated vector.
 void RestoreHistory(const SavedHistory& saved, ContactList* list);
 
 // Copies the tangential and rolling history of every pair and wall contact
