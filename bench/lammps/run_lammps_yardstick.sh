@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# The engine yardstick against LAMMPS GRANULAR on the same machine, in one
+# run: issue 6 sets the one-thread bar at twice what LAMMPS does on this bed,
+# and machines here differ and drift, so only the ratio measured side by side
+# means anything (bench/RESULTS.md, "Against LAMMPS").
+#   bench/lammps/run_lammps_yardstick.sh [BUILD=build] [STEPS=2000] [REPS=2]
+# Installs Debian's lammps (GRANULAR package, OpenMPI) when lmp is missing.
+# Each repetition alternates the engines; one line per run:
+#   engine VARIANT threads T particle_steps_per_s X
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+BUILD=${BUILD:-build}
+STEPS=${STEPS:-2000}
+REPS=${REPS:-2}
+root=$PWD
+bench=$root/$BUILD/bench/bench_settled_bed
+[[ -x $bench ]] || { echo "no $bench: run scripts/build.sh first" >&2; exit 1; }
+if ! command -v lmp >/dev/null; then
+  sudo_cmd=""
+  [[ $(id -u) -eq 0 ]] || sudo_cmd=sudo
+  $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get install -y -q lammps >/dev/null
+fi
+
+data_dir=$root/$BUILD/bench-data
+mkdir -p "$data_dir"
+bed=$data_dir/settled_bed_20000.csv
+# the cached bed the yardstick runs on (poured and settled once, minutes)
+[[ -f $bed ]] || (cd "$data_dir" && "$bench" --particles 20000 --threads 2 --steps 1 >/dev/null)
+lammps_data=$data_dir/settled_bed_20000.lammps.data
+python3 bench/lammps/bed_to_lammps_data.py "$bed" 2650 "$lammps_data"
+
+ours() {  # VARIANT THREADS [bench flags]
+  local variant=$1 threads=$2
+  shift 2
+  local rate
+  rate=$(cd "$data_dir" && "$bench" --particles 20000 --threads "$threads" --steps "$STEPS" \
+    --bed "$bed" "$@" | grep -o 'particle_steps_per_s [0-9.e+]*' | cut -d' ' -f2)
+  echo "segfill $variant threads $threads particle_steps_per_s $rate"
+}
+lammps() {  # MODEL PROCS
+  local model=$1 procs=$2 log
+  log=$(mktemp)
+  local launch=(lmp)
+  if ((procs > 1)); then
+    launch=(env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+      mpirun -np "$procs" --bind-to none lmp)
+  fi
+  (cd bench/lammps && "${launch[@]}" -in bed.in -var data "$lammps_data" -var steps "$STEPS" \
+    -var model "$model" -log "$log" -screen none)
+  # "Loop time of T on P procs for S steps with N atoms"
+  awk -v model="$model" -v procs="$procs" '/^Loop time of/ {
+        printf "lammps %s threads %d particle_steps_per_s %.4g\n", model, procs, $9 * $12 / $4 }' "$log"
+  rm -f "$log"
+}
+
+for ((rep = 1; rep <= REPS; ++rep)); do
+  ours paper-rolling 1
+  lammps granular_sds 1
+  ours epsd-rolling 1 --rolling epsd
+  ours no-rolling 1 --rolling none
+  lammps granular_none 1
+  lammps hertz_history 1
+  ours paper-rolling 2
+  lammps granular_sds 2
+done
