@@ -2,10 +2,11 @@
 """Writes a segfill bed CSV (id,x,y,z,vx,vy,vz,wx,wy,wz,d,material) as a
 LAMMPS data file for atom_style sphere, one atom type, in SI units.
 
-    bed_to_lammps_data.py BED.csv DENSITY OUT.data [WIDTH_X WIDTH_Y]
+    bed_to_lammps_data.py BED.csv DENSITY OUT.data
 
-The box is [0, WIDTH_X] x [0, WIDTH_Y] (default 0.1 m, the yardstick's
-column) x [0, top of the bed + 0.1 m]; the walls are LAMMPS fixes (bed.in).
+The box is the yardstick's column, [0, 0.1 m] x [0, 0.1 m], up to 0.1 m
+above the top of the bed; its walls are LAMMPS fixes at the same planes
+(contact_*.in).
 """
 import csv
 import sys
@@ -13,8 +14,7 @@ import sys
 
 def main():
     bed, density, out = sys.argv[1], float(sys.argv[2]), sys.argv[3]
-    width_x = float(sys.argv[4]) if len(sys.argv) > 4 else 0.1
-    width_y = float(sys.argv[5]) if len(sys.argv) > 5 else 0.1
+    width = 0.1  # m
     with open(bed, newline="") as f:
         rows = list(csv.DictReader(f))
     if not rows:
@@ -22,7 +22,7 @@ def main():
     top = max(float(r["z"]) + float(r["d"]) for r in rows) + 0.1
     with open(out, "w") as f:
         f.write(f"segfill bed {bed}\n\n{len(rows)} atoms\n1 atom types\n\n")
-        f.write(f"0 {width_x!r} xlo xhi\n0 {width_y!r} ylo yhi\n0 {top!r} zlo zhi\n\n")
+        f.write(f"0 {width!r} xlo xhi\n0 {width!r} ylo yhi\n0 {top!r} zlo zhi\n\n")
         f.write("Atoms # sphere\n\n")
         for k, r in enumerate(rows, 1):
             f.write(f"{k} 1 {r['d']} {density!r} {r['x']} {r['y']} {r['z']}\n")
