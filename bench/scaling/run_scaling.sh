@@ -13,8 +13,9 @@
 #    [4 mm, d_max], each bed poured and settled once (cached) in a column
 #    whose width gives a bed about 0.2 m high.
 # Every case runs on one thread under nice -n -20, REPS passes over all cases
-# back to back; bench/scaling/scaling.csv gets one row per run (the plot and
-# the tables keep the faster of each case). Steal (1/100 s, /proc/stat) and
+# back to back; OUT (default bench/scaling/scaling.csv) gets one row per run,
+# and the figure goes beside it as OUT with .svg (the plot and the tables
+# keep the faster of each case). Steal (1/100 s, /proc/stat) and
 # the load average are recorded per run.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -80,4 +81,4 @@ for rep in $(seq 1 "$REPS"); do
     echo "$group,$label,$rep,$(get particles),$dmm,$box,$STEPS,$(get wall),$(get ns_per_particle_step),$(get ns_per_contact_step),$(get candidate_pairs_per_particle),$(get contacts_per_particle),$(get wall_contacts_per_particle),$(get rebuilds),$(get mean_ke),$((s1 - s0)),$load0,$load1,$commit" >>"$OUT"
   done
 done
-python3 "$root/bench/scaling/plot_scaling.py" "$OUT" "$root/bench/scaling/scaling.svg"
+python3 "$root/bench/scaling/plot_scaling.py" "$OUT" "${OUT%.csv}.svg"
