@@ -6,7 +6,7 @@ LAMMPS data file for atom_style sphere, one atom type, in SI units.
 
 The box is the yardstick's column, [0, 0.1 m] x [0, 0.1 m], up to 0.1 m
 above the top of the bed; its walls are LAMMPS fixes at the same planes
-(contact_*.in).
+(walls.in).
 """
 import csv
 import sys
