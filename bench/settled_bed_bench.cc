@@ -111,8 +111,7 @@ double Bytes(const std::vector<T>& v) {
 }
 
 // Bytes per particle held by the engine after the run, by owner.
-void PrintMemoryBreakdown(const segfill::Model& model, segfill::State& state,
-                          const segfill::Workspace& ws) {
+void PrintMemoryBreakdown(const segfill::Model& model, segfill::State& state) {
   const double n = static_cast<double>(state.size());
   double particles = 0;
   state.ForEachParticleArray([&](const auto& array) { particles += Bytes(array); });
@@ -121,13 +120,13 @@ void PrintMemoryBreakdown(const segfill::Model& model, segfill::State& state,
                           Bytes(c.partner_row) + Bytes(c.partner_pair) + Bytes(c.wall_row) +
                           Bytes(c.wall) + Bytes(c.wall_tangential) + Bytes(c.wall_rolling) +
                           Bytes(c.degree);
-  const double workspace = Bytes(ws.pair_records) + Bytes(ws.wall_records);
+  const double records = Bytes(c.pair_records) + Bytes(c.wall_records);
   const double scene = Bytes(model.particles) + Bytes(model.feeder.column);
   std::printf(
       "memory_bytes_per_particle particles %.0f contact_list %.0f pair_results %.0f "
       "initial_particles %.0f total %.0f\n",
-      particles / n, contacts / n, workspace / n, scene / n,
-      (particles + contacts + workspace + scene) / n);
+      particles / n, contacts / n, records / n, scene / n,
+      (particles + contacts + records + scene) / n);
 }
 
 bool Compile(const segfill::v1::Scene& scene, segfill::Model* model) {
@@ -366,6 +365,6 @@ int main(int argc, char** argv) {
       d_hi * 1e3, model.numerics.neighbor_skin, rebuild_ms, label.c_str());
   if (!write_bed.empty())
     std::ofstream(write_bed) << segfill::BedCsv(segfill::BedRecords(model, state));
-  PrintMemoryBreakdown(model, state, ws);
+  PrintMemoryBreakdown(model, state);
   return 0;
 }

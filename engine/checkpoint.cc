@@ -14,7 +14,8 @@ namespace segfill {
 
 namespace {
 
-constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '2'};  // 02: wall_time
+// 02: wall_time; 03: the force stage's records, whose dissipation is half booked
+constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '3'};
 
 class Writer {
  public:
@@ -90,6 +91,7 @@ void VisitState(State& s, Visitor&& v) {
   auto& c = s.contacts;
   v(c.row), v(c.partner), v(c.tangential), v(c.rolling), v(c.partner_row), v(c.partner_pair);
   v(c.wall_row), v(c.wall), v(c.wall_tangential), v(c.wall_rolling), v(c.degree);
+  v(c.pair_records), v(c.wall_records);
 }
 
 }  // namespace
@@ -108,7 +110,8 @@ bool WriteCheckpoint(const std::filesystem::path& path, const Model& model, cons
   w.Put(s.step), w.Put(s.time), w.Put(s.next_feed), w.Put(s.feed_clock), w.Put(s.feed_blocked_time),
       w.Put(s.rest_since), w.Put(s.max_overlap_ratio);
   w.Put(s.neighbor_rebuilds), w.Put(s.particle_steps), w.Put(s.next_snapshot_time),
-      w.Put(s.snapshot_index), w.Put(s.energy), w.Put(s.wall_time);
+      w.Put(s.snapshot_index), w.Put(s.energy), w.Put(s.wall_time),
+      w.Put(s.contacts.pending_booking_dt);
 
   const std::filesystem::path tmp = path.string() + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -165,7 +168,8 @@ bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State
   ok = ok && r.Get(&s.step) && r.Get(&s.time) && r.Get(&s.next_feed) && r.Get(&s.feed_clock) &&
        r.Get(&s.feed_blocked_time) && r.Get(&s.rest_since) && r.Get(&s.max_overlap_ratio) &&
        r.Get(&s.neighbor_rebuilds) && r.Get(&s.particle_steps) && r.Get(&s.next_snapshot_time) &&
-       r.Get(&s.snapshot_index) && r.Get(&s.energy) && r.Get(&s.wall_time) && r.AtEnd();
+       r.Get(&s.snapshot_index) && r.Get(&s.energy) && r.Get(&s.wall_time) &&
+       r.Get(&s.contacts.pending_booking_dt) && r.AtEnd();
   if (!ok) {
     *error = path.string() + ": checkpoint is truncated or corrupt";
     return false;

@@ -74,6 +74,12 @@ struct ContactOutput {
   double tangential_stored = 0.0;  // J, change of the Mindlin spring energy this step
   double rolling_stored = 0.0;     // J, change of the EPSD spring energy this step
   bool sliding = false;            // F_t sat on the Coulomb limit
+  // power of the contact's dissipative forces and moments on both bodies at
+  // the lane's velocities, W (<= 0 while they take energy out): the dashpots
+  // and a sticking F_t; a sliding F_t; the rolling moment
+  double damping_power = 0.0;
+  double friction_power = 0.0;
+  double rolling_power = 0.0;
 };
 
 // One vector quantity over the lanes of a batch.
@@ -105,7 +111,8 @@ struct ContactBatch {
   alignas(64) LaneScalars is_pair, distance2, radius_i, radius_j, inv_mass_sum, busiest;
   // results (ContactOutput, lane by lane; sliding 1 or 0)
   LaneVectors tangential, rolling;
-  alignas(64) LaneScalars normal_force, damping, tangential_stored, rolling_stored, sliding;
+  alignas(64) LaneScalars normal_force, damping, tangential_stored, rolling_stored, sliding,
+      damping_power, friction_power, rolling_power;
 
   // Puts a contact into the next lane with its inputs; returns the lane.
   // Only the fields of the effects on are written (as the kernel reads).
@@ -185,6 +192,9 @@ struct ContactBatch {
     out.tangential_stored = tangential_stored[l];
     out.rolling_stored = rolling_stored[l];
     out.sliding = sliding[l] != 0.0;
+    out.damping_power = damping_power[l];
+    out.friction_power = friction_power[l];
+    out.rolling_power = rolling_power[l];
     return out;
   }
 };
@@ -342,6 +352,17 @@ void EvaluateContacts(const StepConstants& k, ContactBatch& b) {
     }
     lane::Store(b.tangential, l, f_t);
     lane::Store(b.rolling, l, moment);
+    // the dissipative forces' power on both bodies: the dashpot -damping n
+    // against v_i - v_j, F_t against the contact point's velocity
+    // v_rel + (r_i w_i + r_j w_j) x n, the moment against w_i - w_j
+    b.damping_power[l] = -b.damping[l] * v_n;
+    if constexpr (kFriction) {
+      const double tangential_power = lane::Dot(f_t, v_rel + lane::Load(b.v_spin, l));
+      b.damping_power[l] += (1.0 - sliding) * tangential_power;
+      b.friction_power[l] = sliding * tangential_power;
+    }
+    if constexpr (kRolling != RollingKind::kNone)
+      b.rolling_power[l] = lane::Dot(moment, lane::Load(b.w_rel, l));
     b.sliding[l] = sliding;
     b.tangential_stored[l] = tangential_stored;
     b.rolling_stored[l] = rolling_stored;

@@ -214,14 +214,15 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   balance->set_kinetic(e.kinetic);
   balance->set_potential(e.potential);
   balance->set_elastic(e.elastic);
-  balance->set_dissipated_damping(state.energy.dissipated_damping);
-  balance->set_dissipated_friction(state.energy.dissipated_friction);
-  balance->set_dissipated_rolling(state.energy.dissipated_rolling);
-  balance->set_injected(state.energy.injected);
-  balance->set_initial(state.energy.initial);
-  const double input = state.energy.initial + state.energy.injected;
-  const double now_total = e.kinetic + e.potential + e.elastic + state.energy.dissipated_damping +
-                           state.energy.dissipated_friction + state.energy.dissipated_rolling;
+  const EnergyAccounts accounts = ClosedEnergyAccounts(model, state, ws);
+  balance->set_dissipated_damping(accounts.dissipated_damping);
+  balance->set_dissipated_friction(accounts.dissipated_friction);
+  balance->set_dissipated_rolling(accounts.dissipated_rolling);
+  balance->set_injected(accounts.injected);
+  balance->set_initial(accounts.initial);
+  const double input = accounts.initial + accounts.injected;
+  const double now_total = e.kinetic + e.potential + e.elastic + accounts.dissipated_damping +
+                           accounts.dissipated_friction + accounts.dissipated_rolling;
   // relative to the energy that could be dissipated: input minus the final potential minimum
   const double scale = std::max(std::abs(input - e.potential), std::abs(input) * 1e-12);
   balance->set_relative_error(scale > 0.0 ? std::abs(now_total - input) / scale : 0.0);

@@ -3,6 +3,7 @@
 // accounts. It is the only thing a checkpoint saves.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -31,6 +32,15 @@ struct ContactList {
   // candidates per particle (pairs as either side, and walls): the rolling
   // limiter shares one step's stopping moment among them
   std::vector<int32_t> degree;
+  // The force stage's result per pair and per wall candidate (engine/step.cc,
+  // PairRecord, laid out for the effects of the stage that wrote it; empty
+  // after a rebuild). The second particle of a pair reads its share from it
+  // when the first lies in another block, and the next step books from it
+  // the second half of the contact's dissipation (at the velocities of the
+  // next half step), so it is state: a checkpoint keeps it.
+  std::vector<std::byte> pair_records;
+  std::vector<std::byte> wall_records;
+  double pending_booking_dt = 0.0;  // s, the weight of the half still to book
 };
 
 // Energy accounts, J, integrated over the run.

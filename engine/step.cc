@@ -21,6 +21,15 @@ constexpr size_t kBlock = 256;
 
 size_t BlockCount(size_t n) { return (n + kBlock - 1) / kBlock; }
 
+// Particles per block of the force stage, for n particles: a sixteenth of
+// them, in whole reduction blocks. A pair whose second particle lies beyond
+// its block leaves that particle's share in its record, to be read back;
+// larger blocks leave fewer (on the 20k yardstick bed a quarter of the
+// candidate pairs at 256 particles per block, an eighth at its 1,280), and
+// sixteen of them still spread over the threads. The size depends on n only, so the sums do not
+// depend on the thread count.
+size_t ForceBlockSize(size_t n) { return std::max(kBlock, BlockCount(n / 16) * kBlock); }
+
 // True when every component of a and b is finite (x - x is 0 unless x is
 // infinite or NaN), inline: Eigen's allFinite is a call in the large loops.
 inline bool BothFinite(const Vec3& a, const Vec3& b) {
@@ -49,55 +58,19 @@ struct Dissipation {
 };
 
 // The stored-energy part of one contact's dissipation, J (the rest is the
-// work of its dissipative forces, taken when the velocities are known).
+// work of its dissipative forces, booked from their power).
 template <bool kFriction, RollingKind kRolling>
 inline void BookStored(const ContactOutput& out, Dissipation* lost) {
   if constexpr (kFriction) (out.sliding ? lost->friction : lost->damping) -= out.tangential_stored;
   if constexpr (kRolling != RollingKind::kNone) lost->rolling -= out.rolling_stored;
 }
 
-// The dissipative forces and moments acting on one particle, by mechanism,
-// summed over its contacts: their power at the particle's full-step velocity
-// is what they took out of its motion.
-template <bool kFriction, RollingKind kRolling>
-struct DissipativeLoads {
-  Vec3 force = Vec3::Zero();           // N, normal dashpots and sticking tangential forces
-  Vec3 torque = Vec3::Zero();          // N m, sticking tangential forces
-  Vec3 sliding_force = Vec3::Zero();   // N, tangential forces on the Coulomb limit
-  Vec3 sliding_torque = Vec3::Zero();  // N m
-  Vec3 rolling = Vec3::Zero();         // N m, rolling moments
-
-  // A contact acting on the particle (radius r, m): normal n out of the
-  // particle, dashpot share of f_n, tangential force, rolling moment.
-  void Add(const Vec3& n, double damping, const Vec3& tangential, const Vec3& arm_torque,
-           bool sliding, const Vec3& rolling_moment) {
-    force -= damping * n;
-    if constexpr (kFriction) {
-      // both sums take the force, one of them times zero: in a dense bed
-      // sliding is too irregular for a branch to be predicted
-      const double slide = sliding ? 1.0 : 0.0, stick = 1.0 - slide;
-      sliding_force += slide * tangential;
-      sliding_torque += slide * arm_torque;
-      force += stick * tangential;
-      torque += stick * arm_torque;
-    }
-    if constexpr (kRolling != RollingKind::kNone) rolling += rolling_moment;
-  }
-
-  // Energy taken out over dt_weighted (s) at velocity v, spin w.
-  void Book(const Vec3& v, const Vec3& w, double dt_weighted, Dissipation* lost) const {
-    lost->damping -= (force.dot(v) + torque.dot(w)) * dt_weighted;
-    if constexpr (kFriction)
-      lost->friction -= (sliding_force.dot(v) + sliding_torque.dot(w)) * dt_weighted;
-    if constexpr (kRolling != RollingKind::kNone) lost->rolling -= rolling.dot(w) * dt_weighted;
-  }
-};
-
 struct Absent {};
 
-// What the force stage keeps of one pair for the gather, from the first
-// particle's side, with only the fields the effects need. The Coulomb
-// sliding flag rides on the sign of the normal force (f_n >= 0).
+// What the force stage keeps of one contact, from the first particle's side
+// (a wall's particle), with only the fields the effects need. The Coulomb
+// sliding flag rides on the sign of the normal force (f_n >= 0). A candidate
+// out of contact holds zeros.
 template <bool kFriction, RollingKind kRolling>
 struct PairRecord {
   Vec3 normal;           // unit, first particle towards the second
@@ -109,14 +82,40 @@ struct PairRecord {
 
   double normal_force() const { return std::abs(signed_normal); }
   bool sliding() const { return std::signbit(signed_normal); }
+  bool acting() const { return normal.x() != 0.0 || normal.y() != 0.0 || normal.z() != 0.0; }
 };
 
-// Records in a workspace buffer, count of them (every record is rewritten
-// each step).
+// The records of a buffer of the contact list, count of them: as they are
+// when it holds count (the last step's, with their second halves of
+// dissipation pending), else zeros (nothing pending: a fresh list).
 template <typename Record>
 Record* RecordsIn(std::vector<std::byte>* buffer, size_t count) {
-  ResizeForRefill(buffer, count * sizeof(Record));
+  const size_t bytes = count * sizeof(Record);
+  if (buffer->size() != bytes) AssignForRefill(buffer, bytes, std::byte{0});
   return reinterpret_cast<Record*>(buffer->data());
+}
+
+// Velocity Verlet changes the kinetic energy over a step by dt F(t).v(t),
+// and v(t) is the mean of the half-step velocities v(t - dt/2) and
+// v(t + dt/2). So a contact's dissipative forces are booked in two halves:
+// at the velocities the contact stage sees when it computes them, and at the
+// next half step's, when the next step's contact stage (or a rebuild) comes
+// to the record. This books the second: weight (s) times the power of rec's
+// dissipative forces at v_rel = v_i - v_j, spin_arms = r_i w_i + r_j w_j and
+// w_rel = w_i - w_j (a wall's side zero).
+template <bool kFriction, RollingKind kRolling>
+inline void BookPending(const PairRecord<kFriction, kRolling>& rec, const Vec3& v_rel,
+                        const Vec3& spin_arms, const Vec3& w_rel, double weight,
+                        Dissipation* lost) {
+  lost->damping += weight * rec.damping * rec.normal.dot(v_rel);
+  if constexpr (kFriction) {
+    const double power = rec.tangential.dot(v_rel + spin_arms.cross(rec.normal));
+    // a select, not a branch: sliding is irregular in a dense bed
+    const double slide = rec.sliding() ? 1.0 : 0.0;
+    lost->friction -= slide * weight * power;
+    lost->damping -= (1.0 - slide) * weight * power;
+  }
+  if constexpr (kRolling != RollingKind::kNone) lost->rolling -= weight * rec.rolling.dot(w_rel);
 }
 
 // A candidate out of contact: nothing acts, the history springs relax.
@@ -133,26 +132,34 @@ void ClearContact(PairRecord<kFriction, kRolling>& rec, Vec3* spring, Vec3* roll
   if constexpr (kRolling == RollingKind::kEpsd) rolling_spring->setZero();
 }
 
-// The touching contacts of one block, batched for the contact law: each lane
-// remembers where its record and history springs live, and a full batch is
-// evaluated and written back at once.
+// The touching contacts of one block of particles, batched for the contact
+// law: each lane remembers its bodies and where its record and history
+// springs live; a full batch is evaluated, its forces and torques added to
+// the bodies (both, by Newton's third law, when the second particle is in
+// the block; else its share stays in the record) and its records written.
 template <bool kFriction, RollingKind kRolling>
 class ContactBatcher {
  public:
   using Record = PairRecord<kFriction, kRolling>;
+  static constexpr bool kRotation = kFriction || kRolling != RollingKind::kNone;
 
-  // lost gets what the springs stored; max_ratio the largest overlap over
-  // the smaller diameter
-  ContactBatcher(const StepConstants& constants, Dissipation* lost, double* max_ratio)
-      : constants_(constants), lost_(lost), max_ratio_(max_ratio) {}
+  // s: the particles, whose force and torque arrays take the sums; booked:
+  // the weight (s) of the first half of the dissipation; lost gets it and
+  // what the springs stored; max_ratio the largest overlap over the smaller
+  // diameter
+  ContactBatcher(const StepConstants& constants, State* s, double booked, Dissipation* lost,
+                 double* max_ratio)
+      : constants_(constants), s_(*s), booked_(booked), lost_(lost), max_ratio_(max_ratio) {}
   ~ContactBatcher() { Flush(); }
 
-  // Queues a touching contact (a wall's with its inputs, ContactInput; a
-  // pair's with its geometry, PairInput) whose results go to rec and whose
-  // history springs are spring (friction) and rolling_spring (EPSD).
+  // Queues a touching contact of particle i (a wall's with its inputs,
+  // ContactInput; a pair's with its geometry, PairInput) whose second body
+  // takes its share now (second >= 0, a particle of the block) or later from
+  // the record (-1, and for walls), whose results go to rec and whose history
+  // springs are spring (friction) and rolling_spring (EPSD).
   template <typename Input>
-  void Add(const Input& in, const PairCoefficients& c, Record* rec, Vec3* spring,
-           Vec3* rolling_spring) {
+  void Add(const Input& in, const PairCoefficients& c, size_t i, int64_t second, Record* rec,
+           Vec3* spring, Vec3* rolling_spring) {
     const Vec3 zero = Vec3::Zero();
     const Vec3& spring_in = kFriction ? *spring : zero;
     const Vec3& rolling_in = kRolling == RollingKind::kEpsd ? *rolling_spring : zero;
@@ -162,6 +169,7 @@ class ContactBatcher {
     } else {
       l = batch_.Add<kFriction, kRolling>(in, c, spring_in, rolling_in);
     }
+    first_[l] = i, second_[l] = second;
     record_[l] = rec, spring_[l] = spring, rolling_spring_[l] = rolling_spring;
     if (batch_.count == kContactLanes) Flush();
   }
@@ -177,40 +185,67 @@ class ContactBatcher {
       if (batch_.overlap[l] > *max_ratio_ * d_min) *max_ratio_ = batch_.overlap[l] / d_min;
       const ContactOutput out = batch_.Output(l);
       BookStored<kFriction, kRolling>(out, lost_);
+      lost_->damping -= booked_ * out.damping_power;
+      if constexpr (kFriction) lost_->friction -= booked_ * out.friction_power;
+      if constexpr (kRolling != RollingKind::kNone) lost_->rolling -= booked_ * out.rolling_power;
+      const Vec3 n = batch_.normal.Get(l);
       Record& rec = *record_[l];
-      rec.normal = batch_.normal.Get(l);
+      rec.normal = n;
       rec.signed_normal = out.sliding ? -out.normal_force : out.normal_force;
       rec.damping = out.damping;
+      // on the first body -f_n n + F_t and the torque r_i n x F_t + M; on the
+      // second the opposite force and r_j n x F_t - M
+      Vec3 force = -out.normal_force * n;
+      Vec3 arm = Vec3::Zero();
       if constexpr (kFriction) {
         rec.tangential = out.tangential;
         *spring_[l] = batch_.spring.Get(l);
+        force += out.tangential;
+        arm = n.cross(out.tangential);
       }
       if constexpr (kRolling != RollingKind::kNone) rec.rolling = out.rolling;
       if constexpr (kRolling == RollingKind::kEpsd)
         *rolling_spring_[l] = batch_.rolling_spring.Get(l);
+      const size_t i = first_[l];
+      AddScaled(1.0, force, &s_.force[i]);
+      if constexpr (kRotation) AddScaled(s_.radius[i], arm, &s_.torque[i]);
+      if constexpr (kRolling != RollingKind::kNone) AddScaled(1.0, out.rolling, &s_.torque[i]);
+      if (second_[l] >= 0) {
+        const auto j = static_cast<size_t>(second_[l]);
+        AddScaled(-1.0, force, &s_.force[j]);
+        if constexpr (kRotation) AddScaled(s_.radius[j], arm, &s_.torque[j]);
+        if constexpr (kRolling != RollingKind::kNone) AddScaled(-1.0, out.rolling, &s_.torque[j]);
+      }
     }
     batch_.count = 0;
   }
 
  private:
   const StepConstants constants_;
+  State& s_;
+  const double booked_;
   Dissipation* const lost_;
   double* const max_ratio_;
   ContactBatch batch_{};
+  size_t first_[kContactLanes];
+  int64_t second_[kContactLanes];
   Record* record_[kContactLanes];
   Vec3* spring_[kContactLanes];
   Vec3* rolling_spring_[kContactLanes];
 };
 
-// The force stage: pair and wall contacts evaluated once each, in batches of
-// the contact law, then gathered per particle in a fixed order, then - with
-// closing_kick - the second half kick of velocity Verlet. The dissipation is
-// booked from the gathered dissipative loads at the full-step velocities
-// (velocity Verlet changes the kinetic energy between half steps by exactly
-// dt F(t).v(t)), less what the tangential and EPSD springs stored; the Hertz
-// spring is a potential and left to the measured energy. Without the kick
-// (the initial forces) the loads act for half a step at the current
-// velocities. Returns the first particle whose velocity is not finite, or -1.
+// The force stage, in blocks of ForceBlockSize particles: each block's pair and wall
+// contacts are evaluated once each in batches of the contact law and their
+// forces added to both particles of a pair within the block (Newton's third
+// law). Then each particle adds the shares of its pairs listed in earlier
+// blocks' rows from their records and - with closing_kick - takes the second
+// half kick of velocity Verlet. A particle's sums thus run in a fixed order
+// whatever the thread count. The dissipation is booked from the dissipative
+// forces' power in two halves (BookPending), less what the tangential and
+// EPSD springs stored; the Hertz spring is a potential and left to the
+// measured energy. Without the kick (the initial forces act over half a
+// step) each half weighs dt/4. Returns the first particle whose velocity is
+// not finite, or -1.
 template <bool kFriction, RollingKind kRolling>
 int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
   constexpr bool kRotation = kFriction || kRolling != RollingKind::kNone;
@@ -219,25 +254,31 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   ContactList& cl = s.contacts;
   const size_t n = s.size();
   const double dt = model.numerics.time_step;
-  const double dt_booked = closing_kick ? dt : 0.5 * dt;
+  const double booked = closing_kick ? 0.5 * dt : 0.25 * dt;  // s, each half
+  const double pending = cl.pending_booking_dt;
   const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
   using Record = PairRecord<kFriction, kRolling>;
-  Record* const records = RecordsIn<Record>(&ws.pair_records, cl.partner.size());
-  Record* const wall_records = RecordsIn<Record>(&ws.wall_records, cl.wall.size());
-  const size_t blocks = BlockCount(n);
-  std::vector<Dissipation> stored_by_block(blocks), worked_by_block(blocks);
+  Record* const records = RecordsIn<Record>(&cl.pair_records, cl.partner.size());
+  Record* const wall_records = RecordsIn<Record>(&cl.wall_records, cl.wall.size());
+  const size_t block = ForceBlockSize(n);
+  const size_t blocks = (n + block - 1) / block;
+  std::vector<Dissipation> lost_by_block(blocks);
   double max_ratio = 0.0;
   int64_t bad = std::numeric_limits<int64_t>::max();
 
 #pragma omp parallel num_threads(ws.threads)
   {
-    // contacts: one result per pair or wall contact, no shared writes
+    // contacts: a block writes only its own particles and records
 #pragma omp for schedule(static) reduction(max : max_ratio)
     for (size_t b = 0; b < blocks; ++b) {
       Dissipation lost;
-      ContactBatcher<kFriction, kRolling> batcher(constants, &lost, &max_ratio);
-      const size_t end = std::min(n, (b + 1) * kBlock);
-      for (size_t i = b * kBlock; i < end; ++i) {
+      const size_t begin = b * block, end = std::min(n, (b + 1) * block);
+      for (size_t i = begin; i < end; ++i) {
+        s.force[i] = s.mass[i] * model.gravity;
+        if constexpr (kRotation) s.torque[i].setZero();
+      }
+      ContactBatcher<kFriction, kRolling> batcher(constants, &s, booked, &lost, &max_ratio);
+      for (size_t i = begin; i < end; ++i) {
         for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
           const auto k = static_cast<size_t>(kk);
           const auto j = static_cast<size_t>(cl.partner[k]);
@@ -246,7 +287,14 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           const Vec3 d = s.x[j] - s.x[i];
           const double dist2 = d.squaredNorm();
           const double reach = s.radius[i] + s.radius[j];
-          if (dist2 >= reach * reach) {
+          const bool touching = dist2 < reach * reach;
+          // the last step's second half, at this half step's velocities (a
+          // record of a pair apart in both steps is zeros and is skipped)
+          if (touching || records[k].acting()) {
+            const Vec3 spin_arms = s.radius[i] * s.w[i] + s.radius[j] * s.w[j];
+            BookPending(records[k], s.v[i] - s.v[j], spin_arms, s.w[i] - s.w[j], pending, &lost);
+          }
+          if (!touching) {
             ClearContact(records[k], spring, rolling_spring);
             continue;
           }
@@ -268,7 +316,8 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
             const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
             in.rolling_inertia = ri * rj / (ri + rj);
           }
-          batcher.Add(in, model.Pair(s.material[i], s.material[j]), &records[k], spring,
+          const int64_t second = j < end ? static_cast<int64_t>(j) : -1;
+          batcher.Add(in, model.Pair(s.material[i], s.material[j]), i, second, &records[k], spring,
                       rolling_spring);
         }
         for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
@@ -277,6 +326,9 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
           Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
           const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
+          if (overlap > 0.0 || wall_records[k].acting()) {
+            BookPending(wall_records[k], s.v[i], s.radius[i] * s.w[i], s.w[i], pending, &lost);
+          }
           if (overlap <= 0.0) {
             ClearContact(wall_records[k], spring, rolling_spring);
             continue;
@@ -298,86 +350,102 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           }
           in.r_star = s.radius[i];
           in.m_star = s.mass[i];
-          batcher.Add(in, model.Pair(s.material[i], wall.material), &wall_records[k], spring,
+          batcher.Add(in, model.Pair(s.material[i], wall.material), i, -1, &wall_records[k], spring,
                       rolling_spring);
         }
       }
       batcher.Flush();
-      stored_by_block[b] = lost;
+      lost_by_block[b] = lost;
     }
 
-    // gather per particle in a fixed order
+    // the second particle's share of pairs listed in earlier blocks, then
+    // the closing kick
 #pragma omp for schedule(static) reduction(min : bad)
     for (size_t b = 0; b < blocks; ++b) {
-      Dissipation lost;
-      const size_t end = std::min(n, (b + 1) * kBlock);
-      for (size_t i = b * kBlock; i < end; ++i) {
-        Vec3 f = s.mass[i] * model.gravity;
-        Vec3 t = Vec3::Zero();
-        DissipativeLoads<kFriction, kRolling> loads;
-        // one contact on particle i, side +1 when i is the record's first
-        // body (or the wall's particle), -1 when it is the second
-        auto act = [&](const Record& rec, double side) {
-          const Vec3 normal = side * rec.normal;  // out of particle i
-          f -= rec.normal_force() * normal;
-          Vec3 f_t = Vec3::Zero(), arm_torque = Vec3::Zero(), moment = Vec3::Zero();
+      const size_t begin = b * block, end = std::min(n, (b + 1) * block);
+      // pairs from this block's first row on were added by the contact stage
+      const int32_t own_pairs = cl.row[begin];
+      for (size_t j = begin; j < end; ++j) {
+        Vec3 f = s.force[j];
+        Vec3 t = kRotation ? s.torque[j] : Vec3::Zero();
+        // partner_pair is ascending: the pairs of earlier rows come first
+        for (int32_t q = cl.partner_row[j]; q < cl.partner_row[j + 1]; ++q) {
+          const int32_t k = cl.partner_pair[static_cast<size_t>(q)];
+          if (k >= own_pairs) break;
+          const Record& rec = records[static_cast<size_t>(k)];
+          AddScaled(rec.normal_force(), rec.normal, &f);
           if constexpr (kFriction) {
-            f_t = side * rec.tangential;
-            f += f_t;
-            arm_torque = s.radius[i] * normal.cross(f_t);
-            t += arm_torque;
+            AddScaled(-1.0, rec.tangential, &f);
+            AddScaled(s.radius[j], rec.normal.cross(rec.tangential), &t);
           }
-          if constexpr (kRollingOn) {
-            moment = side * rec.rolling;
-            t += moment;
-          }
-          loads.Add(normal, rec.damping, f_t, arm_torque, rec.sliding(), moment);
-        };
-        for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk)
-          act(records[static_cast<size_t>(kk)], 1.0);
-        for (int32_t q = cl.partner_row[i]; q < cl.partner_row[i + 1]; ++q)
-          act(records[static_cast<size_t>(cl.partner_pair[static_cast<size_t>(q)])], -1.0);
-        for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk)
-          act(wall_records[static_cast<size_t>(kk)], 1.0);
-        s.force[i] = f;
-        if constexpr (kRotation) s.torque[i] = t;
-        if (closing_kick) {
-          AddScaled(0.5 * dt * s.inv_mass[i], f, &s.v[i]);
-          if constexpr (kRotation) AddScaled(0.5 * dt * s.inv_inertia[i], t, &s.w[i]);
-          if (!BothFinite(s.v[i], s.w[i])) bad = std::min(bad, static_cast<int64_t>(i));
+          if constexpr (kRollingOn) AddScaled(-1.0, rec.rolling, &t);
         }
-        loads.Book(s.v[i], s.w[i], dt_booked, &lost);
+        s.force[j] = f;
+        if constexpr (kRotation) s.torque[j] = t;
+        if (closing_kick) {
+          AddScaled(0.5 * dt * s.inv_mass[j], f, &s.v[j]);
+          if constexpr (kRotation) AddScaled(0.5 * dt * s.inv_inertia[j], t, &s.w[j]);
+          if (!BothFinite(s.v[j], s.w[j])) bad = std::min(bad, static_cast<int64_t>(j));
+        }
       }
-      worked_by_block[b] = lost;
     }
   }
   s.max_overlap_ratio = std::max(s.max_overlap_ratio, max_ratio);
   Dissipation total;
-  for (size_t b = 0; b < blocks; ++b) {
-    total += stored_by_block[b];
-    total += worked_by_block[b];
-  }
+  for (const Dissipation& lost : lost_by_block) total += lost;
   s.energy.dissipated_damping += total.damping;
   s.energy.dissipated_friction += total.friction;
   s.energy.dissipated_rolling += total.rolling;
+  cl.pending_booking_dt = booked;
   return bad == std::numeric_limits<int64_t>::max() ? -1 : bad;
 }
 
-using ForceStage = int64_t (*)(const Model&, State&, Workspace&, bool);
+// The dissipation still pending in the records of the contact list, booked
+// at the current velocities (zero for a fresh list).
+template <bool kFriction, RollingKind kRolling>
+Dissipation PendingDissipation(const State& s) {
+  using Record = PairRecord<kFriction, kRolling>;
+  const ContactList& cl = s.contacts;
+  Dissipation lost;
+  if (cl.pair_records.size() != cl.partner.size() * sizeof(Record) ||
+      cl.wall_records.size() != cl.wall.size() * sizeof(Record))
+    return lost;
+  const auto* records = reinterpret_cast<const Record*>(cl.pair_records.data());
+  const auto* wall_records = reinterpret_cast<const Record*>(cl.wall_records.data());
+  const double weight = cl.pending_booking_dt;
+  // the list's particles (one released since it was built has no candidates)
+  const size_t listed = cl.row.empty() ? 0 : cl.row.size() - 1;
+  for (size_t i = 0; i < listed; ++i) {
+    for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
+      const auto k = static_cast<size_t>(kk);
+      const auto j = static_cast<size_t>(cl.partner[k]);
+      const Vec3 spin_arms = s.radius[i] * s.w[i] + s.radius[j] * s.w[j];
+      BookPending(records[k], s.v[i] - s.v[j], spin_arms, s.w[i] - s.w[j], weight, &lost);
+    }
+    for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
+      BookPending(wall_records[static_cast<size_t>(kk)], s.v[i], s.radius[i] * s.w[i], s.w[i],
+                  weight, &lost);
+    }
+  }
+  return lost;
+}
 
-ForceStage SelectForceStage(const Effects& e) {
+// Calls visit.template operator()<kFriction, kRolling>() for the effects e:
+// the one place that maps run-time effects to the compiled stages.
+template <typename Visit>
+auto WithEffects(const Effects& e, Visit&& visit) {
   switch (e.rolling) {
     case RollingKind::kNone:
-      return e.friction ? &ComputeForces<true, RollingKind::kNone>
-                        : &ComputeForces<false, RollingKind::kNone>;
+      return e.friction ? visit.template operator()<true, RollingKind::kNone>()
+                        : visit.template operator()<false, RollingKind::kNone>();
     case RollingKind::kPaper:
-      return e.friction ? &ComputeForces<true, RollingKind::kPaper>
-                        : &ComputeForces<false, RollingKind::kPaper>;
+      return e.friction ? visit.template operator()<true, RollingKind::kPaper>()
+                        : visit.template operator()<false, RollingKind::kPaper>();
     case RollingKind::kEpsd:
-      return e.friction ? &ComputeForces<true, RollingKind::kEpsd>
-                        : &ComputeForces<false, RollingKind::kEpsd>;
+      break;
   }
-  return nullptr;
+  return e.friction ? visit.template operator()<true, RollingKind::kEpsd>()
+                    : visit.template operator()<false, RollingKind::kEpsd>();
 }
 
 Effects EffectiveEffects(const Model& model, const Workspace& ws) {
@@ -390,7 +458,15 @@ Effects EffectiveEffects(const Model& model, const Workspace& ws) {
 }
 
 int64_t ComputeAllForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
-  return SelectForceStage(EffectiveEffects(model, ws))(model, s, ws, closing_kick);
+  return WithEffects(EffectiveEffects(model, ws), [&]<bool kFriction, RollingKind kRolling>() {
+    return ComputeForces<kFriction, kRolling>(model, s, ws, closing_kick);
+  });
+}
+
+Dissipation PendingDissipation(const Model& model, const State& s, const Workspace& ws) {
+  return WithEffects(EffectiveEffects(model, ws), [&]<bool kFriction, RollingKind kRolling>() {
+    return PendingDissipation<kFriction, kRolling>(s);
+  });
 }
 
 void AppendParticle(const InitialParticle& p, const Model& model, int64_t id, State* s) {
@@ -497,6 +573,15 @@ void ReorderSpatially(State* s, Workspace* ws) {
 }  // namespace
 
 void RebuildContacts(const Model& model, State* s, Workspace& ws) {
+  // the old list's pending dissipation, at the velocities of this half step
+  // (as the next contact stage would have booked it); the new list's records
+  // start at zero
+  const Dissipation pending = PendingDissipation(model, *s, ws);
+  s->energy.dissipated_damping += pending.damping;
+  s->energy.dissipated_friction += pending.friction;
+  s->energy.dissipated_rolling += pending.rolling;
+  s->contacts.pair_records.clear();
+  s->contacts.wall_records.clear();
   if (s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles)) {
     ReorderSpatially(s, &ws);
   } else {
@@ -643,6 +728,15 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
     }
   }
   return std::nullopt;
+}
+
+EnergyAccounts ClosedEnergyAccounts(const Model& model, const State& s, const Workspace& ws) {
+  const Dissipation pending = PendingDissipation(model, s, ws);
+  EnergyAccounts closed = s.energy;
+  closed.dissipated_damping += pending.damping;
+  closed.dissipated_friction += pending.friction;
+  closed.dissipated_rolling += pending.rolling;
+  return closed;
 }
 
 EnergySnapshot MeasureEnergy(const Model& model, const State& s) {

@@ -35,14 +35,10 @@ struct HealthError {
 // than the reordering.
 constexpr size_t kSpatialSortMinParticles = 4096;
 
-// What the stages need besides the State: the per-pair results of the force
-// stage, read back when the forces are gathered per particle (one record per
-// candidate pair, laid out for the scene's effects: engine/step.cc,
-// PairRecord), and the rebuild's scratch. All of it keeps its storage from
-// one rebuild to the next, as the contact list does (engine/refill.h).
+// What the stages need besides the State: the rebuild's scratch, which keeps
+// its storage from one rebuild to the next, as the contact list does
+// (engine/refill.h), and how to run.
 struct Workspace {
-  std::vector<std::byte> pair_records;
-  std::vector<std::byte> wall_records;  // likewise, one per wall candidate
   SavedHistory saved_history;
   std::vector<std::pair<uint64_t, int32_t>> morton_keys;  // (key, old index)
   std::vector<int32_t> old_to_new;                        // empty: order unchanged
@@ -70,6 +66,11 @@ inline constexpr double kOverlapAbortRatio = 0.25;
 // Advances the state by one time step. Returns an error (and leaves the state
 // as it was after the failed step) when the numbers went bad.
 std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws);
+
+// The energy accounts with the half of the last step's dissipation that the
+// next step books (at its half-step velocities) taken now, at the current
+// velocities: what a report of the run reads.
+EnergyAccounts ClosedEnergyAccounts(const Model& model, const State& state, const Workspace& ws);
 
 // Energy of the current state, J.
 struct EnergySnapshot {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "step.h"
 #include "test_scenes.h"
 
 namespace segfill {
@@ -36,14 +37,19 @@ TEST_P(CheckpointRoundTrip, RoundTripContinuesBitwiseIdentically) {
   const auto path =
       std::filesystem::temp_directory_path() / ("segfill_state_" + std::to_string(::getpid()));
   Simulation a(CompileOrDie(Bouncing()), 1, false, GetParam());
-  a.Run(3000);
+  a.Run(4500);
+  // the spheres have come to rest on the floor: their contacts' dissipation
+  // is half booked, the other half pending in the force stage's records,
+  // which the checkpoint keeps
+  ASSERT_NE(ClosedEnergyAccounts(a.model, a.state, a.ws).dissipated_damping,
+            a.state.energy.dissipated_damping);
   std::string error;
   ASSERT_TRUE(WriteCheckpoint(path, a.model, a.state, &error)) << error;
   a.Run(3000);
 
   Simulation b(CompileOrDie(Bouncing()), 1, false, GetParam());
   ASSERT_TRUE(ReadCheckpoint(path, b.model, &b.state, &error)) << error;
-  EXPECT_EQ(b.state.step, 3000);
+  EXPECT_EQ(b.state.step, 4500);
   b.Run(3000);
   ASSERT_EQ(a.state.size(), b.state.size());
   for (size_t i = 0; i < a.state.size(); ++i) {
@@ -51,6 +57,8 @@ TEST_P(CheckpointRoundTrip, RoundTripContinuesBitwiseIdentically) {
     EXPECT_EQ(a.state.w[i], b.state.w[i]);
   }
   EXPECT_EQ(a.state.energy.dissipated_friction, b.state.energy.dissipated_friction);
+  EXPECT_EQ(a.state.energy.dissipated_damping, b.state.energy.dissipated_damping);
+  EXPECT_EQ(a.state.energy.dissipated_rolling, b.state.energy.dissipated_rolling);
   std::filesystem::remove(path);
 }
 

@@ -96,6 +96,41 @@ TEST(ContactBatch, ThePapersRollingMomentIsAlphaOmegaSquaredRFn) {
   EXPECT_NEAR(out.rolling.normalized().dot(w_r.normalized()), -1.0, 1e-12);
 }
 
+// The power of the dissipative forces, which the force stage books: the
+// dashpot -eta v_n^2 (eta = c0 sqrt(S_n m*)), a sliding contact's friction
+// -mu f_n |v_t|, the paper's rolling moment -alpha |w_r|^3 R f_n.
+TEST(ContactBatch, TheDissipativePowerIsTheRateOfWorkOfTheDissipativeForces) {
+  const PairCoefficients c = Glass();
+  ContactInput in = Touching(1e-6);
+  in.v_rel = 0.01 * in.normal + Vec3(0.0, 0.5, 0.0);  // approaching at 1 cm/s, sliding at 0.5 m/s
+  in.v_spin.setZero();
+  in.w_rel = Vec3(0.0, 0.3, 0.0);  // normal to n
+  in.limit_share = 1e6;            // the rolling cap far away
+  Vec3 spring = Vec3::Zero();
+  const ContactOutput out = EvaluateOne<true, RollingKind::kPaper>(in, c, &spring);
+  const double v_n = 0.01;
+  const double stiffness = contact::HertzNormalStiffness(c.youngs_star, in.r_star, in.overlap);
+  const double eta = c.damping_prefactor * std::sqrt(stiffness * in.m_star);
+  ASSERT_TRUE(out.sliding);
+  EXPECT_NEAR(out.damping_power, -eta * v_n * v_n, 1e-9 * eta * v_n * v_n);
+  const Vec3 v_t = in.v_rel - v_n * in.normal;
+  const double sliding = c.friction * out.normal_force * v_t.norm();
+  EXPECT_NEAR(out.friction_power, -sliding, 1e-9 * sliding);
+  const double rolling = c.alpha * std::pow(0.3, 3) * in.r_roll * out.normal_force;
+  EXPECT_NEAR(out.rolling_power, -rolling, 1e-9 * rolling);
+
+  // sticking, the tangential force's power is the damping's
+  in.v_rel = 0.01 * in.normal + Vec3(0.0, 1e-6, 0.0);
+  spring.setZero();
+  const ContactOutput stick = EvaluateOne<true, RollingKind::kNone>(in, c, &spring);
+  ASSERT_FALSE(stick.sliding);
+  EXPECT_EQ(stick.friction_power, 0.0);
+  EXPECT_EQ(stick.rolling_power, 0.0);
+  const double tangential = stick.tangential.dot(in.v_rel);
+  EXPECT_NEAR(stick.damping_power, -eta * v_n * v_n + tangential, 1e-9 * eta * v_n * v_n);
+  EXPECT_LT(tangential, 0.0);
+}
+
 TEST(ContactBatch, ALanesResultDoesNotDependOnItsLaneOrNeighbours) {
   const PairCoefficients c = Glass();
   const ContactInput probe = Touching(2e-6);

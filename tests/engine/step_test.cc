@@ -206,6 +206,33 @@ TEST(Step, ReorderingTheParticlesDoesNotChangeTheMotion) {
               1e-6 * plain.state.energy.dissipated_friction);
 }
 
+// Each step books its contacts' dissipation in two halves, the second at the
+// next half step's velocities: from the records at the next step, or at a
+// neighbour-list rebuild before the records are dropped. A pile whose list is
+// rebuilt at almost every step (a 1 nm skin) moves exactly as one rebuilt
+// every few hundred steps - the same contacts act in the same order - and
+// its accounts differ only by rounding; had a rebuild dropped the pending
+// halves, they would be short by up to half.
+TEST(Step, TheDissipationBookedDoesNotDependOnHowOftenTheListIsRebuilt) {
+  v1::Scene scene = Pile(400, 0.4, 4e-5, v1::ROLLING_PAPER);
+  Simulation rare(CompileOrDie(scene));
+  scene.mutable_numerics()->set_neighbor_skin(1e-9);
+  Simulation every(CompileOrDie(scene));
+  rare.Run(2000);
+  every.Run(2000);
+  EXPECT_LT(rare.state.neighbor_rebuilds, 20);
+  EXPECT_GT(every.state.neighbor_rebuilds, 1900);
+  ExpectSameState(rare.state, every.state);
+  const EnergyAccounts a = ClosedEnergyAccounts(rare.model, rare.state, rare.ws);
+  const EnergyAccounts b = ClosedEnergyAccounts(every.model, every.state, every.ws);
+  ASSERT_GT(a.dissipated_damping, 0.0);
+  ASSERT_GT(a.dissipated_friction, 0.0);
+  ASSERT_GT(a.dissipated_rolling, 0.0);
+  EXPECT_NEAR(b.dissipated_damping, a.dissipated_damping, 1e-10 * a.dissipated_damping);
+  EXPECT_NEAR(b.dissipated_friction, a.dissipated_friction, 1e-10 * a.dissipated_friction);
+  EXPECT_NEAR(b.dissipated_rolling, a.dissipated_rolling, 1e-10 * a.dissipated_rolling);
+}
+
 INSTANTIATE_TEST_SUITE_P(Rolling, Determinism,
                          ::testing::Values(v1::ROLLING_NONE, v1::ROLLING_PAPER, v1::ROLLING_EPSD));
 
@@ -227,7 +254,7 @@ TEST(Step, ARebuildRefillsTheStorageItAlreadyHas) {
                                     list.tangential.data(),
                                     list.partner_pair.data(),
                                     list.wall.data(),
-                                    sim.ws.pair_records.data(),
+                                    list.pair_records.data(),
                                     sim.ws.saved_history.tangential.data(),
                                     sim.state.x.data(),
                                     sim.state.v.data()};

@@ -36,7 +36,7 @@ struct Balance {
 
 inline Balance MeasureBalance(const Simulation& sim) {
   const EnergySnapshot e = MeasureEnergy(sim.model, sim.state);
-  const EnergyAccounts& a = sim.state.energy;
+  const EnergyAccounts a = ClosedEnergyAccounts(sim.model, sim.state, sim.ws);
   Balance b;
   b.input = a.initial + a.injected;
   b.mechanical = e.kinetic + e.potential + e.elastic;
