@@ -141,7 +141,6 @@ template <bool kFriction, RollingKind kRolling>
 class ContactBatcher {
  public:
   using Record = PairRecord<kFriction, kRolling>;
-  static constexpr bool kRotation = kFriction || kRolling != RollingKind::kNone;
 
   // s: the particles, whose force and torque arrays take the sums; booked:
   // the weight (s) of the first half of the dissipation; lost gets it and
@@ -208,12 +207,12 @@ class ContactBatcher {
         *rolling_spring_[l] = batch_.rolling_spring.Get(l);
       const size_t i = first_[l];
       AddScaled(1.0, force, &s_.force[i]);
-      if constexpr (kRotation) AddScaled(s_.radius[i], arm, &s_.torque[i]);
+      if constexpr (kFriction) AddScaled(s_.radius[i], arm, &s_.torque[i]);
       if constexpr (kRolling != RollingKind::kNone) AddScaled(1.0, out.rolling, &s_.torque[i]);
       if (second_[l] >= 0) {
         const auto j = static_cast<size_t>(second_[l]);
         AddScaled(-1.0, force, &s_.force[j]);
-        if constexpr (kRotation) AddScaled(s_.radius[j], arm, &s_.torque[j]);
+        if constexpr (kFriction) AddScaled(s_.radius[j], arm, &s_.torque[j]);
         if constexpr (kRolling != RollingKind::kNone) AddScaled(-1.0, out.rolling, &s_.torque[j]);
       }
     }
@@ -271,7 +270,9 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
     // contacts: a block writes only its own particles and records
 #pragma omp for schedule(static) reduction(max : max_ratio)
     for (size_t b = 0; b < blocks; ++b) {
-      Dissipation lost;
+      // the batcher's bookings, and the pending halves' (a sum of its own,
+      // which the batcher cannot touch, so it stays in registers)
+      Dissipation lost, pending_lost;
       const size_t begin = b * block, end = std::min(n, (b + 1) * block);
       for (size_t i = begin; i < end; ++i) {
         s.force[i] = s.mass[i] * model.gravity;
@@ -292,7 +293,8 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           // record of a pair apart in both steps is zeros and is skipped)
           if (touching || records[k].acting()) {
             const Vec3 spin_arms = s.radius[i] * s.w[i] + s.radius[j] * s.w[j];
-            BookPending(records[k], s.v[i] - s.v[j], spin_arms, s.w[i] - s.w[j], pending, &lost);
+            BookPending(records[k], s.v[i] - s.v[j], spin_arms, s.w[i] - s.w[j], pending,
+                        &pending_lost);
           }
           if (!touching) {
             ClearContact(records[k], spring, rolling_spring);
@@ -327,7 +329,8 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
           const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
           if (overlap > 0.0 || wall_records[k].acting()) {
-            BookPending(wall_records[k], s.v[i], s.radius[i] * s.w[i], s.w[i], pending, &lost);
+            BookPending(wall_records[k], s.v[i], s.radius[i] * s.w[i], s.w[i], pending,
+                        &pending_lost);
           }
           if (overlap <= 0.0) {
             ClearContact(wall_records[k], spring, rolling_spring);
@@ -355,6 +358,7 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
         }
       }
       batcher.Flush();
+      lost += pending_lost;
       lost_by_block[b] = lost;
     }
 
