@@ -80,6 +80,8 @@ struct ContactOutput {
   double damping_power = 0.0;
   double friction_power = 0.0;
   double rolling_power = 0.0;
+  Vec3 force = Vec3::Zero();  // on body i, -f_n n + F_t, N
+  Vec3 arm = Vec3::Zero();    // n x F_t, N: body i's torque is r_i arm + M, body j's r_j arm - M
 };
 
 // One vector quantity over the lanes of a batch.
@@ -110,7 +112,7 @@ struct ContactBatch {
   LaneVectors separation, spin_arms;
   alignas(64) LaneScalars is_pair, distance2, radius_i, radius_j, inv_mass_sum, busiest;
   // results (ContactOutput, lane by lane; sliding 1 or 0)
-  LaneVectors tangential, rolling;
+  LaneVectors tangential, rolling, force, arm;
   alignas(64) LaneScalars normal_force, damping, tangential_stored, rolling_stored, sliding,
       damping_power, friction_power, rolling_power;
 
@@ -195,6 +197,8 @@ struct ContactBatch {
     out.damping_power = damping_power[l];
     out.friction_power = friction_power[l];
     out.rolling_power = rolling_power[l];
+    out.force = force.Get(l);
+    out.arm = arm.Get(l);
     return out;
   }
 };
@@ -352,6 +356,8 @@ void EvaluateContacts(const StepConstants& k, ContactBatch& b) {
     }
     lane::Store(b.tangential, l, f_t);
     lane::Store(b.rolling, l, moment);
+    lane::Store(b.force, l, (-f_n) * n + f_t);
+    if constexpr (kFriction) lane::Store(b.arm, l, lane::Cross(n, f_t));
     // the dissipative forces' power on both bodies: the dashpot -damping n
     // against v_i - v_j, F_t against the contact point's velocity
     // v_rel + (r_i w_i + r_j w_j) x n, the moment against w_i - w_j

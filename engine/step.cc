@@ -176,46 +176,47 @@ class ContactBatcher {
   void Flush() {
     if (batch_.count == 0) return;
     EvaluateContacts<kFriction, kRolling>(constants_, batch_);
+    // the sums in locals over the lanes (registers; the members are pointers)
+    Dissipation lost = *lost_;
+    double max_ratio = *max_ratio_;
     for (int l = 0; l < batch_.count; ++l) {
       // the smaller diameter: a wall's particle has R* = r
       const double d_min = batch_.is_pair[l] != 0.0
                                ? 2.0 * std::min(batch_.radius_i[l], batch_.radius_j[l])
                                : 2.0 * batch_.r_star[l];
-      if (batch_.overlap[l] > *max_ratio_ * d_min) *max_ratio_ = batch_.overlap[l] / d_min;
+      if (batch_.overlap[l] > max_ratio * d_min) max_ratio = batch_.overlap[l] / d_min;
       const ContactOutput out = batch_.Output(l);
-      BookStored<kFriction, kRolling>(out, lost_);
-      lost_->damping -= booked_ * out.damping_power;
-      if constexpr (kFriction) lost_->friction -= booked_ * out.friction_power;
-      if constexpr (kRolling != RollingKind::kNone) lost_->rolling -= booked_ * out.rolling_power;
+      BookStored<kFriction, kRolling>(out, &lost);
+      lost.damping -= booked_ * out.damping_power;
+      if constexpr (kFriction) lost.friction -= booked_ * out.friction_power;
+      if constexpr (kRolling != RollingKind::kNone) lost.rolling -= booked_ * out.rolling_power;
       const Vec3 n = batch_.normal.Get(l);
       Record& rec = *record_[l];
       rec.normal = n;
       rec.signed_normal = out.sliding ? -out.normal_force : out.normal_force;
       rec.damping = out.damping;
-      // on the first body -f_n n + F_t and the torque r_i n x F_t + M; on the
-      // second the opposite force and r_j n x F_t - M
-      Vec3 force = -out.normal_force * n;
-      Vec3 arm = Vec3::Zero();
       if constexpr (kFriction) {
         rec.tangential = out.tangential;
         *spring_[l] = batch_.spring.Get(l);
-        force += out.tangential;
-        arm = n.cross(out.tangential);
       }
       if constexpr (kRolling != RollingKind::kNone) rec.rolling = out.rolling;
       if constexpr (kRolling == RollingKind::kEpsd)
         *rolling_spring_[l] = batch_.rolling_spring.Get(l);
+      // on the first body the force and the torque r_i arm + M; on the
+      // second the opposite force and r_j arm - M
       const size_t i = first_[l];
-      AddScaled(1.0, force, &s_.force[i]);
-      if constexpr (kFriction) AddScaled(s_.radius[i], arm, &s_.torque[i]);
+      AddScaled(1.0, out.force, &s_.force[i]);
+      if constexpr (kFriction) AddScaled(s_.radius[i], out.arm, &s_.torque[i]);
       if constexpr (kRolling != RollingKind::kNone) AddScaled(1.0, out.rolling, &s_.torque[i]);
       if (second_[l] >= 0) {
         const auto j = static_cast<size_t>(second_[l]);
-        AddScaled(-1.0, force, &s_.force[j]);
-        if constexpr (kFriction) AddScaled(s_.radius[j], arm, &s_.torque[j]);
+        AddScaled(-1.0, out.force, &s_.force[j]);
+        if constexpr (kFriction) AddScaled(s_.radius[j], out.arm, &s_.torque[j]);
         if constexpr (kRolling != RollingKind::kNone) AddScaled(-1.0, out.rolling, &s_.torque[j]);
       }
     }
+    *lost_ = lost;
+    *max_ratio_ = max_ratio;
     batch_.count = 0;
   }
 
