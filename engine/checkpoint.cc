@@ -154,7 +154,17 @@ bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State
   Reader r(std::move(data));
   char magic[8];
   std::string fingerprint;
-  if (!r.Get(&magic) || std::memcmp(magic, kMagic, 8) != 0 || !r.GetString(&fingerprint)) {
+  // the magic's last two characters are the format's version
+  if (!r.Get(&magic) || std::memcmp(magic, kMagic, 6) != 0) {
+    *error = path.string() + ": not a segfill checkpoint";
+    return false;
+  }
+  if (std::memcmp(magic, kMagic, 8) != 0) {
+    *error = path.string() + ": checkpoint format " + std::string(magic + 6, 2) +
+             ", this engine reads format " + std::string(kMagic + 6, 2);
+    return false;
+  }
+  if (!r.GetString(&fingerprint)) {
     *error = path.string() + ": not a segfill checkpoint";
     return false;
   }

@@ -26,8 +26,8 @@ size_t BlockCount(size_t n) { return (n + kBlock - 1) / kBlock; }
 // its block leaves that particle's share in its record, to be read back;
 // larger blocks leave fewer (on the 20k yardstick bed a quarter of the
 // candidate pairs at 256 particles per block, an eighth at its 1,280), and
-// sixteen of them still spread over the threads. The size depends on n only, so the sums do not
-// depend on the thread count.
+// sixteen of them still spread over the threads. The size depends on n
+// only, so the sums do not depend on the thread count.
 size_t ForceBlockSize(size_t n) { return std::max(kBlock, BlockCount(n / 16) * kBlock); }
 
 // True when every component of a and b is finite (x - x is 0 unless x is

@@ -81,5 +81,25 @@ TEST(Checkpoint, TruncatedFileIsRefused) {
   std::filesystem::remove(path);
 }
 
+// A checkpoint of an older format (02 kept no force-stage records) is refused
+// by its format, not as garbage.
+TEST(Checkpoint, AnOlderFormatIsRefusedByName) {
+  const auto path =
+      std::filesystem::temp_directory_path() / ("segfill_old_" + std::to_string(::getpid()));
+  Simulation a(CompileOrDie(Bouncing()));
+  std::string error;
+  ASSERT_TRUE(WriteCheckpoint(path, a.model, a.state, &error));
+  {
+    std::fstream file(path, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(6);
+    file.write("02", 2);
+  }
+  State s;
+  EXPECT_FALSE(ReadCheckpoint(path, a.model, &s, &error));
+  EXPECT_NE(error.find("checkpoint format 02, this engine reads format 03"), std::string::npos)
+      << error;
+  std::filesystem::remove(path);
+}
+
 }  // namespace
 }  // namespace segfill
