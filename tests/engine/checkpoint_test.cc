@@ -65,18 +65,26 @@ TEST_P(CheckpointRoundTrip, RoundTripContinuesBitwiseIdentically) {
 INSTANTIATE_TEST_SUITE_P(Reordering, CheckpointRoundTrip,
                          ::testing::Values(kSpatialSortMinParticles, size_t{0}));
 
-TEST(Checkpoint, TruncatedFileIsRefused) {
+// A checkpoint of Bouncing at t = 0, written to a temporary file named after tag.
+std::filesystem::path FreshCheckpoint(const std::string& tag, const Model& model) {
   const auto path =
-      std::filesystem::temp_directory_path() / ("segfill_trunc_" + std::to_string(::getpid()));
-  Simulation a(CompileOrDie(Bouncing()));
+      std::filesystem::temp_directory_path() / ("segfill_" + tag + std::to_string(::getpid()));
+  Simulation a(model);
   std::string error;
-  ASSERT_TRUE(WriteCheckpoint(path, a.model, a.state, &error));
+  EXPECT_TRUE(WriteCheckpoint(path, a.model, a.state, &error)) << error;
+  return path;
+}
+
+TEST(Checkpoint, TruncatedFileIsRefused) {
+  const Model model = CompileOrDie(Bouncing());
+  const auto path = FreshCheckpoint("trunc_", model);
+  std::string error;
   std::filesystem::resize_file(path, std::filesystem::file_size(path) / 2);
   State s;
-  EXPECT_FALSE(ReadCheckpoint(path, a.model, &s, &error));
+  EXPECT_FALSE(ReadCheckpoint(path, model, &s, &error));
   EXPECT_NE(error.find("truncated"), std::string::npos) << error;
   std::ofstream(path) << "garbage";
-  EXPECT_FALSE(ReadCheckpoint(path, a.model, &s, &error));
+  EXPECT_FALSE(ReadCheckpoint(path, model, &s, &error));
   EXPECT_NE(error.find("not a segfill checkpoint"), std::string::npos) << error;
   std::filesystem::remove(path);
 }
@@ -84,18 +92,16 @@ TEST(Checkpoint, TruncatedFileIsRefused) {
 // A checkpoint of an older format (02 kept no force-stage records) is refused
 // by its format, not as garbage.
 TEST(Checkpoint, AnOlderFormatIsRefusedByName) {
-  const auto path =
-      std::filesystem::temp_directory_path() / ("segfill_old_" + std::to_string(::getpid()));
-  Simulation a(CompileOrDie(Bouncing()));
-  std::string error;
-  ASSERT_TRUE(WriteCheckpoint(path, a.model, a.state, &error));
+  const Model model = CompileOrDie(Bouncing());
+  const auto path = FreshCheckpoint("old_", model);
   {
     std::fstream file(path, std::ios::in | std::ios::out | std::ios::binary);
     file.seekp(6);
     file.write("02", 2);
   }
   State s;
-  EXPECT_FALSE(ReadCheckpoint(path, a.model, &s, &error));
+  std::string error;
+  EXPECT_FALSE(ReadCheckpoint(path, model, &s, &error));
   EXPECT_NE(error.find("checkpoint format 02, this engine reads format 03"), std::string::npos)
       << error;
   std::filesystem::remove(path);
