@@ -95,27 +95,55 @@ Record* RecordsIn(std::vector<std::byte>* buffer, size_t count) {
   return reinterpret_cast<Record*>(buffer->data());
 }
 
+// How the bodies of a contact move against each other: v_rel = v_i - v_j,
+// spin_arms = r_i w_i + r_j w_j (the contact point's velocity from spin is
+// spin_arms x n; friction), w_rel = w_i - w_j (a wall's side zero). The
+// fields an effect does not use stay zero. PairMotion and WallMotion are
+// always inlined: the force stage's loop is past GCC's inlining budget, and
+// as calls they cost 17 % more instructions per step (callgrind).
+struct RelativeMotion {
+  Vec3 v_rel = Vec3::Zero();      // m/s
+  Vec3 spin_arms = Vec3::Zero();  // m/s
+  Vec3 w_rel = Vec3::Zero();      // rad/s
+};
+
+template <bool kFriction, RollingKind kRolling>
+[[gnu::always_inline]] inline RelativeMotion PairMotion(const State& s, size_t i, size_t j) {
+  RelativeMotion m;
+  m.v_rel = s.v[i] - s.v[j];
+  if constexpr (kFriction) m.spin_arms = s.radius[i] * s.w[i] + s.radius[j] * s.w[j];
+  if constexpr (kRolling != RollingKind::kNone) m.w_rel = s.w[i] - s.w[j];
+  return m;
+}
+
+template <bool kFriction, RollingKind kRolling>
+[[gnu::always_inline]] inline RelativeMotion WallMotion(const State& s, size_t i) {
+  RelativeMotion m;
+  m.v_rel = s.v[i];
+  if constexpr (kFriction) m.spin_arms = s.radius[i] * s.w[i];
+  if constexpr (kRolling != RollingKind::kNone) m.w_rel = s.w[i];
+  return m;
+}
+
 // Velocity Verlet changes the kinetic energy over a step by dt F(t).v(t),
 // and v(t) is the mean of the half-step velocities v(t - dt/2) and
 // v(t + dt/2). So a contact's dissipative forces are booked in two halves:
 // at the velocities the contact stage sees when it computes them, and at the
 // next half step's, when the next step's contact stage (or a rebuild) comes
 // to the record. This books the second: weight (s) times the power of rec's
-// dissipative forces at v_rel = v_i - v_j, spin_arms = r_i w_i + r_j w_j and
-// w_rel = w_i - w_j (a wall's side zero).
+// dissipative forces at the bodies' motion now.
 template <bool kFriction, RollingKind kRolling>
-inline void BookPending(const PairRecord<kFriction, kRolling>& rec, const Vec3& v_rel,
-                        const Vec3& spin_arms, const Vec3& w_rel, double weight,
-                        Dissipation* lost) {
-  lost->damping += weight * rec.damping * rec.normal.dot(v_rel);
+inline void BookPending(const PairRecord<kFriction, kRolling>& rec, const RelativeMotion& m,
+                        double weight, Dissipation* lost) {
+  lost->damping += weight * rec.damping * rec.normal.dot(m.v_rel);
   if constexpr (kFriction) {
-    const double power = rec.tangential.dot(v_rel + spin_arms.cross(rec.normal));
+    const double power = rec.tangential.dot(m.v_rel + m.spin_arms.cross(rec.normal));
     // a select, not a branch: sliding is irregular in a dense bed
     const double slide = rec.sliding() ? 1.0 : 0.0;
     lost->friction -= slide * weight * power;
     lost->damping -= (1.0 - slide) * weight * power;
   }
-  if constexpr (kRolling != RollingKind::kNone) lost->rolling -= weight * rec.rolling.dot(w_rel);
+  if constexpr (kRolling != RollingKind::kNone) lost->rolling -= weight * rec.rolling.dot(m.w_rel);
 }
 
 // A candidate out of contact: nothing acts, the history springs relax.
@@ -292,24 +320,23 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           const bool touching = dist2 < reach * reach;
           // the last step's second half, at this half step's velocities (a
           // record of a pair apart in both steps is zeros and is skipped)
-          if (touching || records[k].acting()) {
-            const Vec3 spin_arms = s.radius[i] * s.w[i] + s.radius[j] * s.w[j];
-            BookPending(records[k], s.v[i] - s.v[j], spin_arms, s.w[i] - s.w[j], pending,
+          if (touching || records[k].acting())
+            BookPending(records[k], PairMotion<kFriction, kRolling>(s, i, j), pending,
                         &pending_lost);
-          }
           if (!touching) {
             ClearContact(records[k], spring, rolling_spring);
             continue;
           }
+          const RelativeMotion motion = PairMotion<kFriction, kRolling>(s, i, j);  // as booked
           PairInput in;
           in.separation = d;
           in.distance2 = dist2;
           in.radius_i = s.radius[i], in.radius_j = s.radius[j];
           in.inv_mass_sum = s.inv_mass[i] + s.inv_mass[j];
-          in.v_rel = s.v[i] - s.v[j];
-          if constexpr (kFriction) in.spin_arms = s.radius[i] * s.w[i] + s.radius[j] * s.w[j];
+          in.v_rel = motion.v_rel;
+          in.spin_arms = motion.spin_arms;
           if constexpr (kRollingOn) {
-            in.w_rel = s.w[i] - s.w[j];
+            in.w_rel = motion.w_rel;
             in.inv_inertia_sum = s.inv_inertia[i] + s.inv_inertia[j];
             in.busiest = std::max({cl.degree[i], cl.degree[j], 1});
             in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
@@ -329,21 +356,21 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
           Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
           const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
-          if (overlap > 0.0 || wall_records[k].acting()) {
-            BookPending(wall_records[k], s.v[i], s.radius[i] * s.w[i], s.w[i], pending,
+          if (overlap > 0.0 || wall_records[k].acting())
+            BookPending(wall_records[k], WallMotion<kFriction, kRolling>(s, i), pending,
                         &pending_lost);
-          }
           if (overlap <= 0.0) {
             ClearContact(wall_records[k], spring, rolling_spring);
             continue;
           }
+          const RelativeMotion motion = WallMotion<kFriction, kRolling>(s, i);  // as booked
           ContactInput in;
           in.normal = -wall.normal;
           in.overlap = overlap;
-          in.v_rel = s.v[i];
+          in.v_rel = motion.v_rel;
           if constexpr (kFriction) in.v_spin = s.radius[i] * s.w[i].cross(in.normal);
           if constexpr (kRollingOn) {
-            in.w_rel = s.w[i];
+            in.w_rel = motion.w_rel;
             in.inv_inertia_sum = s.inv_inertia[i];
             in.r_roll = s.radius[i];
             in.limit_share = 1.0 / std::max(cl.degree[i], 1);
@@ -424,11 +451,10 @@ Dissipation PendingDissipation(const State& s) {
     for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
       const auto k = static_cast<size_t>(kk);
       const auto j = static_cast<size_t>(cl.partner[k]);
-      const Vec3 spin_arms = s.radius[i] * s.w[i] + s.radius[j] * s.w[j];
-      BookPending(records[k], s.v[i] - s.v[j], spin_arms, s.w[i] - s.w[j], weight, &lost);
+      BookPending(records[k], PairMotion<kFriction, kRolling>(s, i, j), weight, &lost);
     }
     for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
-      BookPending(wall_records[static_cast<size_t>(kk)], s.v[i], s.radius[i] * s.w[i], s.w[i],
+      BookPending(wall_records[static_cast<size_t>(kk)], WallMotion<kFriction, kRolling>(s, i),
                   weight, &lost);
     }
   }
