@@ -55,6 +55,11 @@ struct Dissipation {
     friction += o.friction;
     rolling += o.rolling;
   }
+  void BookInto(EnergyAccounts* accounts) const {
+    accounts->dissipated_damping += damping;
+    accounts->dissipated_friction += friction;
+    accounts->dissipated_rolling += rolling;
+  }
 };
 
 // The stored-energy part of one contact's dissipation, J (the rest is the
@@ -262,10 +267,10 @@ class ContactBatcher {
   Vec3* rolling_spring_[kContactLanes];
 };
 
-// The force stage, in blocks of ForceBlockSize particles: each block's pair and wall
-// contacts are evaluated once each in batches of the contact law and their
-// forces added to both particles of a pair within the block (Newton's third
-// law). Then each particle adds the shares of its pairs listed in earlier
+// The force stage, in blocks of ForceBlockSize particles: each block's pair
+// and wall contacts are evaluated once each in batches of the contact law and
+// their forces added to both particles of a pair within the block (Newton's
+// third law). Then each particle adds the shares of its pairs listed in earlier
 // blocks' rows from their records and - with closing_kick - takes the second
 // half kick of velocity Verlet. A particle's sums thus run in a fixed order
 // whatever the thread count. The dissipation is booked from the dissipative
@@ -425,9 +430,7 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   s.max_overlap_ratio = std::max(s.max_overlap_ratio, max_ratio);
   Dissipation total;
   for (const Dissipation& lost : lost_by_block) total += lost;
-  s.energy.dissipated_damping += total.damping;
-  s.energy.dissipated_friction += total.friction;
-  s.energy.dissipated_rolling += total.rolling;
+  total.BookInto(&s.energy);
   cl.pending_booking_dt = booked;
   return bad == std::numeric_limits<int64_t>::max() ? -1 : bad;
 }
@@ -607,10 +610,7 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   // the old list's pending dissipation, at the velocities of this half step
   // (as the next contact stage would have booked it); the new list's records
   // start at zero
-  const Dissipation pending = PendingDissipation(model, *s, ws);
-  s->energy.dissipated_damping += pending.damping;
-  s->energy.dissipated_friction += pending.friction;
-  s->energy.dissipated_rolling += pending.rolling;
+  PendingDissipation(model, *s, ws).BookInto(&s->energy);
   s->contacts.pair_records.clear();
   s->contacts.wall_records.clear();
   if (s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles)) {
@@ -762,11 +762,8 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
 }
 
 EnergyAccounts ClosedEnergyAccounts(const Model& model, const State& s, const Workspace& ws) {
-  const Dissipation pending = PendingDissipation(model, s, ws);
   EnergyAccounts closed = s.energy;
-  closed.dissipated_damping += pending.damping;
-  closed.dissipated_friction += pending.friction;
-  closed.dissipated_rolling += pending.rolling;
+  PendingDissipation(model, s, ws).BookInto(&closed);
   return closed;
 }
 
