@@ -23,6 +23,9 @@
 //   --settle-steps S         settling steps of 1e-5 s (default 60,000)
 //   --write-bed FILE         write the bed as it is after the measured run
 //   --label TEXT             a tag echoed on the result line
+//   --kernel ISA             the contact kernel's variant: baseline, avx2 or
+//                            avx512 (default: the widest the CPU runs; echoed
+//                            as kernel on the result line)
 //   --skin S                 neighbour skin of the measured run, m (default
 //                            0.2 d_min = 0.8 mm); the run also times 20 rebuilds of the
 //                            loaded bed's contact list (rebuild_ms)
@@ -36,6 +39,7 @@
 #include <string>
 
 #include "chute_packing.h"
+#include "contact_batch.h"
 #include "model.h"
 #include "neighbor_search.h"
 #include "output.h"
@@ -258,7 +262,7 @@ void WriteBed(const std::vector<Row>& rows, const std::string& file) {
 
 int main(int argc, char** argv) {
   int threads = 1, steps = 20000, particles = 20000, tiles_x = 1, tiles_y = 1, settle_steps = 60000;
-  std::string bed = "", rolling = "paper", write_bed = "", label = "-";
+  std::string bed = "", rolling = "paper", write_bed = "", label = "-", kernel = "";
   double friction = 0.3, crop = 1.0, d_max = 0.008, width = kBaseWidth, skin = 0.0;
   bool derived = false;
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -280,6 +284,24 @@ int main(int argc, char** argv) {
     if (flag == "--write-bed") write_bed = argv[i + 1];
     if (flag == "--label") label = argv[i + 1];
     if (flag == "--skin") skin = std::stod(argv[i + 1]);
+    if (flag == "--kernel") kernel = argv[i + 1];
+  }
+  const std::pair<const char*, segfill::KernelIsa> kernels[] = {
+      {"baseline", segfill::KernelIsa::kBaseline},
+      {"avx2", segfill::KernelIsa::kAvx2},
+      {"avx512", segfill::KernelIsa::kAvx512}};
+  for (const auto& [name, isa] : kernels) {
+    if (kernel == name && !segfill::UseKernelIsa(isa)) {
+      std::fprintf(stderr, "--kernel %s: this CPU does not run it\n", name);
+      return 2;
+    }
+  }
+  const char* kernel_used = "";
+  for (const auto& [name, isa] : kernels)
+    if (isa == segfill::ActiveKernelIsa()) kernel_used = name;
+  if (!kernel.empty() && kernel != kernel_used) {
+    std::fprintf(stderr, "--kernel %s: not one of baseline, avx2, avx512\n", kernel.c_str());
+    return 2;
   }
   if (bed.empty()) {
     bed = "settled_bed_" + std::to_string(particles);
@@ -355,14 +377,14 @@ int main(int argc, char** argv) {
       "loading) candidate_pairs_per_particle %.2f "
       "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g wall_contacts_per_particle %.3f "
       "ns_per_particle_step %.2f ns_per_contact_step %.2f box %.4f %.4f d_mm %.2f %.2f skin_m %.4g "
-      "rebuild_ms %.3f label %s\n",
+      "rebuild_ms %.3f kernel %s label %s\n",
       rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall,
       1024.0 * static_cast<double>(rss) / n, 1024.0 * static_cast<double>(rss - rss_before) / n,
       static_cast<double>(state.contacts.partner.size()) / n, static_cast<double>(contacts) / n,
       static_cast<long long>(state.neighbor_rebuilds), segfill::MeanKineticEnergy(state),
       static_cast<double>(wall_contacts) / n, 1e9 * wall / (n * steps),
       1e9 * wall / (static_cast<double>(contacts) * steps), width_x, width_y, d_lo * 1e3,
-      d_hi * 1e3, model.numerics.neighbor_skin, rebuild_ms, label.c_str());
+      d_hi * 1e3, model.numerics.neighbor_skin, rebuild_ms, kernel_used, label.c_str());
   if (!write_bed.empty())
     std::ofstream(write_bed) << segfill::BedCsv(segfill::BedRecords(model, state));
   PrintMemoryBreakdown(model, state);

@@ -6,6 +6,7 @@ add_library(segfill_engine STATIC
     chute_packing.cc
     estimate.cc
     checkpoint.cc
+    contact_batch.cc
     model.cc
     neighbor_search.cc
     output.cc

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "contact_laws.h"
 
@@ -204,6 +205,101 @@ TEST(ContactBatch, APairLaneDerivesTheInputsOfItsGeometry) {
   EXPECT_NEAR(p.normal_force, a.normal_force, 1e-9 * a.normal_force);
   EXPECT_NEAR((p.tangential - a.tangential).norm(), 0.0, 1e-9 * a.normal_force);
   EXPECT_NEAR((p.rolling - a.rolling).norm(), 0.0, 1e-9 * a.rolling.norm());
+}
+
+// A full batch of contacts unlike each other: deep and shallow, approaching
+// and separating, sticking and sliding, spinning and not.
+template <bool kFriction, RollingKind kRolling>
+ContactBatch VariedBatch() {
+  ContactBatch b{};
+  for (int l = 0; l < kContactLanes; ++l) {
+    ContactInput in = Touching(1e-7 * (1 + 3 * l));
+    const bool sticks = l % 4 == 3;  // slow, its spring relaxed
+    in.v_rel = (sticks ? 1e-4 : (l % 3 == 0 ? -1.0 : 0.7) * (l + 1)) * in.v_rel;
+    in.v_spin = (sticks ? 1e-4 : 1.0) * in.v_spin;
+    in.w_rel = (l == 2 ? 0.0 : 1.5 * l - 4.0) * in.w_rel;
+    in.limit_share = l % 2 == 0 ? 0.25 : 1e6;
+    const Vec3 spring = (l % 4 == 1 ? 1e-3 : (sticks ? 0.0 : 1e-8 * l)) * Vec3(0.8, 0.1, -0.6);
+    const Vec3 rolling_spring = (l % 3 == 2 ? 1e-2 : 1e-9 * l) * Vec3(-0.2, 1.0, 0.3);
+    if (l % 2 == 0) {
+      b.Add<kFriction, kRolling>(in, Glass(), spring, rolling_spring);
+      continue;
+    }
+    // a pair lane, its inputs derived from the geometry by the kernel
+    const double r_i = 0.002 + 1e-4 * l, r_j = 0.003;
+    const Vec3 d = (r_i + r_j - in.overlap) * Vec3(1.0, -0.5 * l, 2.0).normalized();
+    PairInput raw;
+    raw.separation = d;
+    raw.distance2 = d.squaredNorm();
+    raw.radius_i = r_i, raw.radius_j = r_j;
+    raw.inv_mass_sum = 1.0 / 9e-5 + 1.0 / 3e-4;
+    raw.spin_arms = (sticks ? 1e-4 : 1.0) * Vec3(0.01 * l, -0.02, 0.005);
+    raw.busiest = l;
+    raw.v_rel = in.v_rel, raw.w_rel = in.w_rel;
+    raw.inv_inertia_sum = in.inv_inertia_sum, raw.arm_inertia = in.arm_inertia;
+    raw.rolling_inertia = in.rolling_inertia;
+    b.AddPair<kFriction, kRolling>(raw, Glass(), spring, rolling_spring);
+  }
+  return b;
+}
+
+// Whether two evaluated batches hold the same bits in every result and
+// updated spring.
+::testing::AssertionResult SameResults(const ContactBatch& a, const ContactBatch& b) {
+  const auto same = [](const auto& x, const auto& y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+  const std::pair<const char*, bool> fields[] = {
+      {"normal_force", same(a.normal_force, b.normal_force)},
+      {"damping", same(a.damping, b.damping)},
+      {"tangential_stored", same(a.tangential_stored, b.tangential_stored)},
+      {"rolling_stored", same(a.rolling_stored, b.rolling_stored)},
+      {"sliding", same(a.sliding, b.sliding)},
+      {"damping_power", same(a.damping_power, b.damping_power)},
+      {"friction_power", same(a.friction_power, b.friction_power)},
+      {"rolling_power", same(a.rolling_power, b.rolling_power)},
+      {"tangential", same(a.tangential, b.tangential)},
+      {"rolling", same(a.rolling, b.rolling)},
+      {"force", same(a.force, b.force)},
+      {"arm", same(a.arm, b.arm)},
+      {"spring", same(a.spring, b.spring)},
+      {"rolling_spring", same(a.rolling_spring, b.rolling_spring)},
+      {"normal", same(a.normal, b.normal)}};
+  for (const auto& [name, equal] : fields)
+    if (!equal) return ::testing::AssertionFailure() << name << " differs";
+  return ::testing::AssertionSuccess();
+}
+
+// Every variant of the kernel the CPU runs computes the same bits as the
+// baseline: the same IEEE operations in the same order (no contraction into
+// fused multiply-adds), so a run does not depend on the CPU it ran on.
+template <bool kFriction, RollingKind kRolling>
+void ExpectEveryVariantComputesTheSameBits() {
+  const KernelIsa chosen = ActiveKernelIsa();
+  ASSERT_TRUE(UseKernelIsa(KernelIsa::kBaseline));
+  ContactBatch baseline = VariedBatch<kFriction, kRolling>();
+  EvaluateContacts<kFriction, kRolling>(kStep, baseline);
+  int compared = 0;
+  for (const KernelIsa isa : {KernelIsa::kAvx2, KernelIsa::kAvx512}) {
+    if (!UseKernelIsa(isa)) continue;
+    ContactBatch b = VariedBatch<kFriction, kRolling>();
+    EvaluateContacts<kFriction, kRolling>(kStep, b);
+    EXPECT_TRUE(SameResults(b, baseline)) << "variant " << static_cast<int>(isa);
+    ++compared;
+  }
+  UseKernelIsa(chosen);
+  if (compared == 0) GTEST_SKIP() << "this CPU runs only the baseline variant";
+}
+
+TEST(ContactBatch, EveryInstructionSetTheCpuRunsComputesTheSameBits) {
+  // the batch's inputs are not all zero and sliding and the rolling limits are hit
+  ContactBatch probe = VariedBatch<true, RollingKind::kEpsd>();
+  EvaluateContacts<true, RollingKind::kEpsd>(kStep, probe);
+  int sliding = 0;
+  for (int l = 0; l < kContactLanes; ++l) sliding += probe.sliding[l] != 0.0;
+  ASSERT_GT(sliding, 0);
+  ASSERT_LT(sliding, kContactLanes);
+  ExpectEveryVariantComputesTheSameBits<true, RollingKind::kPaper>();
+  ExpectEveryVariantComputesTheSameBits<true, RollingKind::kEpsd>();
+  ExpectEveryVariantComputesTheSameBits<false, RollingKind::kNone>();
 }
 
 TEST(ContactBatch, ProjectingKeepsASpringsLengthAndAZeroSpringZero) {

@@ -1,0 +1,228 @@
+#include "contact_batch.h"
+
+#include <atomic>
+
+namespace segfill {
+
+namespace {
+
+KernelIsa WidestRun() {
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("x86-64-v4")) return KernelIsa::kAvx512;
+  if (__builtin_cpu_supports("x86-64-v3")) return KernelIsa::kAvx2;
+#endif
+  return KernelIsa::kBaseline;
+}
+
+// read once per batch by every force-stage thread; set by tests only
+std::atomic<KernelIsa>& Active() {
+  static std::atomic<KernelIsa> active{WidestRun()};
+  return active;
+}
+
+}  // namespace
+
+bool CpuRuns(KernelIsa isa) {
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  switch (isa) {
+    case KernelIsa::kAvx512:
+      return __builtin_cpu_supports("x86-64-v4");
+    case KernelIsa::kAvx2:
+      return __builtin_cpu_supports("x86-64-v3");
+    case KernelIsa::kBaseline:
+      return true;
+  }
+#endif
+  return isa == KernelIsa::kBaseline;
+}
+
+KernelIsa ActiveKernelIsa() { return Active().load(std::memory_order_relaxed); }
+
+bool UseKernelIsa(KernelIsa isa) {
+  if (!CpuRuns(isa)) return false;
+  Active().store(isa, std::memory_order_relaxed);
+  return true;
+}
+
+// The variants of the kernel, one per instruction set (KernelIsa).
+namespace kernel {
+
+// The contact law on every lane of the batch, compiled into each variant
+// below for its instruction set.
+template <bool kFriction, RollingKind kRolling>
+[[gnu::always_inline]] inline void EvaluateLanes(const StepConstants& k, ContactBatch& b) {
+  using lane::V3;
+  const double dt = k.dt;
+  const int count = b.count;
+  // plain loops: GCC 12 vectorises them (-fopt-info-vec), but gives up under
+  // `omp simd`, which makes per-lane arrays of the V3 temporaries
+  for (int l = 0; l < count; ++l) {
+    // a pair lane's inputs from its geometry (a wall lane keeps its own)
+    const bool pair = b.is_pair[l] != 0.0;
+    const double dist = std::sqrt(b.distance2[l]);
+    const double reach = b.radius_i[l] + b.radius_j[l];
+    const V3 normal = (1.0 / dist) * lane::Load(b.separation, l);
+    const double r_star = b.radius_i[l] * b.radius_j[l] / reach;
+    lane::Store(b.normal, l, lane::Select(pair, normal, lane::Load(b.normal, l)));
+    b.overlap[l] = pair ? reach - dist : b.overlap[l];
+    b.r_star[l] = pair ? r_star : b.r_star[l];
+    b.m_star[l] = pair ? 1.0 / b.inv_mass_sum[l] : b.m_star[l];
+    if constexpr (kFriction) {
+      const V3 v_spin = lane::Cross(lane::Load(b.spin_arms, l), normal);
+      lane::Store(b.v_spin, l, lane::Select(pair, v_spin, lane::Load(b.v_spin, l)));
+    }
+    if constexpr (kRolling != RollingKind::kNone) {
+      b.r_roll[l] = pair ? 2.0 * r_star : b.r_roll[l];
+      b.limit_share[l] = pair ? 1.0 / b.busiest[l] : b.limit_share[l];
+    }
+  }
+  for (int l = 0; l < count; ++l) {
+    const V3 n = lane::Load(b.normal, l);
+    const double overlap = b.overlap[l], r_star = b.r_star[l];
+    const double sqrt_rd = std::sqrt(r_star * overlap);
+    const double s_n = 2.0 * b.youngs_star[l] * sqrt_rd;  // N/m
+    const double f_elastic = 2.0 / 3.0 * s_n * overlap;   // (4/3) E* sqrt(R*) delta^1.5
+    const V3 v_rel = lane::Load(b.v_rel, l);
+    const double v_n = lane::Dot(v_rel, n);  // approach speed, m/s
+    const double eta_n = b.damping_prefactor[l] * std::sqrt(s_n * b.m_star[l]);
+    const double f_n = std::max(0.0, f_elastic + eta_n * v_n);
+    b.normal_force[l] = f_n;
+    b.damping[l] = f_n - f_elastic;
+    // the springs' energy as measured at the end of the last step, at the
+    // stiffness of the overlap then (delta - v_n dt): the tangential and EPSD
+    // springs are not potentials (their stiffness follows the overlap), so
+    // what they gain or lose by that is theirs to account, not the bodies'
+    [[maybe_unused]] const double sqrt_rd_before =
+        std::sqrt(r_star * std::max(0.0, overlap - v_n * dt));
+
+    V3 f_t{0.0, 0.0, 0.0};
+    double sliding = 0.0, tangential_stored = 0.0, rolling_stored = 0.0;
+    if constexpr (kFriction) {
+      const V3 v_t = v_rel - v_n * n + lane::Load(b.v_spin, l);
+      V3 spring = lane::ProjectToTangentPlane(n, lane::Load(b.spring, l));
+      const double s_t = 8.0 * b.shear_star[l] * sqrt_rd;
+      const double stored_before =
+          0.5 * (8.0 * b.shear_star[l] * sqrt_rd_before) * lane::Dot(spring, spring);
+      spring = spring + dt * v_t;
+      const double eta_t = eta_n * b.tangential_damping_scale[l];  // c0 sqrt(s_t m*)
+      const V3 f_trial = (-s_t) * spring - eta_t * v_t;
+      const double f_t_max = b.friction[l] * f_n;
+      const double f_t2 = lane::Dot(f_trial, f_trial);
+      // sliding: the force sits on the Coulomb limit and the spring holds it
+      const bool slides = f_t2 > f_t_max * f_t_max;
+      const V3 f_limit = (f_t_max / std::sqrt(f_t2)) * f_trial;
+      f_t = lane::Select(slides, f_limit, f_trial);
+      spring = lane::Select(slides, (-1.0 / s_t) * f_t, spring);
+      lane::Store(b.spring, l, spring);
+      sliding = slides ? 1.0 : 0.0;
+      tangential_stored = 0.5 * s_t * lane::Dot(spring, spring) - stored_before;
+    }
+
+    V3 moment{0.0, 0.0, 0.0};
+    if constexpr (kRolling != RollingKind::kNone) {
+      const V3 w_rel = lane::Load(b.w_rel, l);
+      const V3 w_r = w_rel - lane::Dot(n, w_rel) * n;  // spin about n removed
+      if constexpr (kRolling == RollingKind::kPaper) {
+        // M = alpha |w_r|^2 R |F_n|, capped so that it cannot reverse w_r in
+        // one step, even with every other contact of the body pushing the
+        // same way. Per unit |w_r| (M = m |w_r|): m = alpha |w_r| R F_n, and
+        // the cap is the rate at which |w_r| may fall, share |w_r|/dt less
+        // what friction already takes, over the inertia sum.
+        const double w2 = lane::Dot(w_r, w_r);
+        double allowed = b.limit_share[l] * k.inv_dt;  // 1/s^2 per rad/s
+        if constexpr (kFriction) {
+          const double slowing = -b.arm_inertia[l] * lane::Dot(lane::Cross(n, f_t), w_r) / w2;
+          allowed = std::max(0.0, allowed - std::max(0.0, slowing));
+        }
+        const double per_rate = std::min(b.alpha[l] * std::sqrt(w2) * b.r_roll[l] * f_n,
+                                         allowed / b.inv_inertia_sum[l]);
+        moment = lane::Select(w2 > 0.0, (-per_rate) * w_r, moment);
+      } else {
+        // EPSD (Ai et al. 2011): spring k_r = 2.25 S_n mu_r^2 R*^2, plastic
+        // at mu_r R* F_n, dashpot 2 zeta sqrt(I_r k_r) while elastic
+        V3 rolling_spring = lane::ProjectToTangentPlane(n, lane::Load(b.rolling_spring, l));
+        const double mu_r = b.rolling_friction[l];
+        const double k_r = 2.25 * s_n * mu_r * mu_r * r_star * r_star;
+        const double k_r_before = k_r * sqrt_rd_before / sqrt_rd;
+        const double stored_before_ratio =
+            0.5 * lane::Dot(rolling_spring, rolling_spring) / k_r_before;
+        const double stored_before = k_r_before > 0.0 ? stored_before_ratio : 0.0;
+        rolling_spring = rolling_spring - (k_r * dt) * w_r;
+        const double m_max = mu_r * r_star * f_n;
+        const double m2 = lane::Dot(rolling_spring, rolling_spring);
+        const bool plastic = m2 > m_max * m_max;
+        rolling_spring =
+            lane::Select(plastic, (m_max / std::sqrt(m2)) * rolling_spring, rolling_spring);
+        const double eta_r = 2.0 * k.epsd_damping * std::sqrt(b.rolling_inertia[l] * k_r);
+        moment = lane::Select(plastic, rolling_spring, rolling_spring - eta_r * w_r);
+        lane::Store(b.rolling_spring, l, rolling_spring);
+        const double stored_ratio = 0.5 * lane::Dot(rolling_spring, rolling_spring) / k_r;
+        rolling_stored = (k_r > 0.0 ? stored_ratio : 0.0) - stored_before;
+      }
+    }
+    lane::Store(b.tangential, l, f_t);
+    lane::Store(b.rolling, l, moment);
+    lane::Store(b.force, l, (-f_n) * n + f_t);
+    if constexpr (kFriction) lane::Store(b.arm, l, lane::Cross(n, f_t));
+    // the dissipative forces' power on both bodies: the dashpot -damping n
+    // against v_i - v_j, F_t against the contact point's velocity
+    // v_rel + (r_i w_i + r_j w_j) x n, the moment against w_i - w_j
+    b.damping_power[l] = -b.damping[l] * v_n;
+    if constexpr (kFriction) {
+      const double tangential_power = lane::Dot(f_t, v_rel + lane::Load(b.v_spin, l));
+      b.damping_power[l] += (1.0 - sliding) * tangential_power;
+      b.friction_power[l] = sliding * tangential_power;
+    }
+    if constexpr (kRolling != RollingKind::kNone)
+      b.rolling_power[l] = lane::Dot(moment, lane::Load(b.w_rel, l));
+    b.sliding[l] = sliding;
+    b.tangential_stored[l] = tangential_stored;
+    b.rolling_stored[l] = rolling_stored;
+  }
+}
+
+template <bool kFriction, RollingKind kRolling>
+void EvaluateBaseline(const StepConstants& k, ContactBatch& b) {
+  EvaluateLanes<kFriction, kRolling>(k, b);
+}
+
+#if defined(__x86_64__)
+template <bool kFriction, RollingKind kRolling>
+[[gnu::target("arch=x86-64-v3")]] void EvaluateAvx2(const StepConstants& k, ContactBatch& b) {
+  EvaluateLanes<kFriction, kRolling>(k, b);
+}
+
+template <bool kFriction, RollingKind kRolling>
+[[gnu::target("arch=x86-64-v4")]] void EvaluateAvx512(const StepConstants& k, ContactBatch& b) {
+  EvaluateLanes<kFriction, kRolling>(k, b);
+}
+#endif
+
+}  // namespace kernel
+
+template <bool kFriction, RollingKind kRolling>
+void EvaluateContacts(const StepConstants& k, ContactBatch& b) {
+#if defined(__x86_64__)
+  switch (ActiveKernelIsa()) {
+    case KernelIsa::kAvx512:
+      return kernel::EvaluateAvx512<kFriction, kRolling>(k, b);
+    case KernelIsa::kAvx2:
+      return kernel::EvaluateAvx2<kFriction, kRolling>(k, b);
+    case KernelIsa::kBaseline:
+      break;
+  }
+#endif
+  kernel::EvaluateBaseline<kFriction, kRolling>(k, b);
+}
+
+// every combination of effects the force stage is specialised on
+template void EvaluateContacts<false, RollingKind::kNone>(const StepConstants&, ContactBatch&);
+template void EvaluateContacts<true, RollingKind::kNone>(const StepConstants&, ContactBatch&);
+template void EvaluateContacts<false, RollingKind::kPaper>(const StepConstants&, ContactBatch&);
+template void EvaluateContacts<true, RollingKind::kPaper>(const StepConstants&, ContactBatch&);
+template void EvaluateContacts<false, RollingKind::kEpsd>(const StepConstants&, ContactBatch&);
+template void EvaluateContacts<true, RollingKind::kEpsd>(const StepConstants&, ContactBatch&);
+
+}  // namespace segfill
