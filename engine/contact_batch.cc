@@ -4,25 +4,6 @@
 
 namespace segfill {
 
-namespace {
-
-KernelIsa WidestRun() {
-#if defined(__x86_64__)
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("x86-64-v4")) return KernelIsa::kAvx512;
-  if (__builtin_cpu_supports("x86-64-v3")) return KernelIsa::kAvx2;
-#endif
-  return KernelIsa::kBaseline;
-}
-
-// read once per batch by every force-stage thread; set by tests only
-std::atomic<KernelIsa>& Active() {
-  static std::atomic<KernelIsa> active{WidestRun()};
-  return active;
-}
-
-}  // namespace
-
 bool CpuRuns(KernelIsa isa) {
 #if defined(__x86_64__)
   __builtin_cpu_init();
@@ -37,6 +18,19 @@ bool CpuRuns(KernelIsa isa) {
 #endif
   return isa == KernelIsa::kBaseline;
 }
+
+namespace {
+
+// read once per batch by every force-stage thread; set by the tests and the
+// bench (--kernel)
+std::atomic<KernelIsa>& Active() {
+  static std::atomic<KernelIsa> active{CpuRuns(KernelIsa::kAvx512) ? KernelIsa::kAvx512
+                                       : CpuRuns(KernelIsa::kAvx2) ? KernelIsa::kAvx2
+                                                                   : KernelIsa::kBaseline};
+  return active;
+}
+
+}  // namespace
 
 KernelIsa ActiveKernelIsa() { return Active().load(std::memory_order_relaxed); }
 
