@@ -286,23 +286,25 @@ int main(int argc, char** argv) {
     if (flag == "--skin") skin = std::stod(argv[i + 1]);
     if (flag == "--kernel") kernel = argv[i + 1];
   }
-  const std::pair<const char*, segfill::KernelIsa> kernels[] = {
+  const std::pair<std::string, segfill::KernelIsa> kernels[] = {
       {"baseline", segfill::KernelIsa::kBaseline},
       {"avx2", segfill::KernelIsa::kAvx2},
       {"avx512", segfill::KernelIsa::kAvx512}};
-  for (const auto& [name, isa] : kernels) {
-    if (kernel == name && !segfill::UseKernelIsa(isa)) {
-      std::fprintf(stderr, "--kernel %s: this CPU does not run it\n", name);
+  if (!kernel.empty()) {
+    const auto chosen = std::find_if(std::begin(kernels), std::end(kernels),
+                                     [&](const auto& k) { return k.first == kernel; });
+    if (chosen == std::end(kernels)) {
+      std::fprintf(stderr, "--kernel %s: not one of baseline, avx2, avx512\n", kernel.c_str());
+      return 2;
+    }
+    if (!segfill::UseKernelIsa(chosen->second)) {
+      std::fprintf(stderr, "--kernel %s: this CPU does not run it\n", kernel.c_str());
       return 2;
     }
   }
   const char* kernel_used = "";
   for (const auto& [name, isa] : kernels)
-    if (isa == segfill::ActiveKernelIsa()) kernel_used = name;
-  if (!kernel.empty() && kernel != kernel_used) {
-    std::fprintf(stderr, "--kernel %s: not one of baseline, avx2, avx512\n", kernel.c_str());
-    return 2;
-  }
+    if (isa == segfill::ActiveKernelIsa()) kernel_used = name.c_str();
   if (bed.empty()) {
     bed = "settled_bed_" + std::to_string(particles);
     if (d_max != 0.008 || width != kBaseWidth) {
