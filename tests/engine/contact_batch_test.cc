@@ -290,7 +290,7 @@ void ExpectEveryVariantComputesTheSameBits() {
 }
 
 TEST(ContactBatch, EveryInstructionSetTheCpuRunsComputesTheSameBits) {
-  // the batch's inputs are not all zero and sliding and the rolling limits are hit
+  // the batch holds sliding and sticking lanes: both sides of the Coulomb select
   ContactBatch probe = VariedBatch<true, RollingKind::kEpsd>();
   EvaluateContacts<true, RollingKind::kEpsd>(kStep, probe);
   int sliding = 0;
