@@ -35,8 +35,10 @@ KernelIsa ActiveKernelIsa();
 // false, and nothing changed, when the CPU does not run it.
 bool UseKernelIsa(KernelIsa isa);
 
-// Contacts per batch: one AVX-512 or two AVX2 vectors of doubles per operation.
-inline constexpr int kContactLanes = 8;
+// Contacts per batch: two AVX-512 or four AVX2 vectors of doubles per
+// operation. 16 ran the yardstick 1.10-1.15x faster than 8 with AVX-512 (and
+// as fast with AVX2), and 32 no faster than 16 (bench/RESULTS.md).
+inline constexpr int kContactLanes = 16;
 
 // Step constants of the contact laws.
 struct StepConstants {
