@@ -25,9 +25,11 @@ target_compile_definitions(segfill_engine PRIVATE SEGFILL_ENGINE_VERSION="${SEGF
 # sqrt of a negative never reaches errno here: without errno std::sqrt is one
 # instruction instead of a checked call (about 5 % of a step's instructions)
 target_compile_options(segfill_engine PRIVATE -fno-math-errno)
-# The contact law is vectorised over batches of contacts (contact_batch.h):
+# The contact law is vectorised over batches of contacts (contact_batch.cc):
 # its selects compute both sides, which the compiler may do only when no
 # floating-point operation is taken to trap (none is: no traps are enabled).
-# No fused multiply-add contraction: the AVX2 variant of the kernel then
-# rounds exactly as the baseline one, and a run does not depend on the CPU.
+# No fused multiply-add contraction: the AVX2 and AVX-512 variants of the
+# kernel then round exactly as the baseline one, and a run does not depend
+# on the CPU (tests/engine/contact_batch_test.cc compares their bits). The
+# kernel is compiled here only, so no caller builds it with other flags.
 target_compile_options(segfill_engine PRIVATE -fno-trapping-math -ffp-contract=off)
