@@ -294,7 +294,9 @@ int main(int argc, char** argv) {
     const auto chosen = std::find_if(std::begin(kernels), std::end(kernels),
                                      [&](const auto& k) { return k.first == kernel; });
     if (chosen == std::end(kernels)) {
-      std::fprintf(stderr, "--kernel %s: not one of baseline, avx2, avx512\n", kernel.c_str());
+      std::string names;
+      for (const auto& [name, isa] : kernels) names += (names.empty() ? "" : ", ") + name;
+      std::fprintf(stderr, "--kernel %s: not one of %s\n", kernel.c_str(), names.c_str());
       return 2;
     }
     if (!segfill::UseKernelIsa(chosen->second)) {
