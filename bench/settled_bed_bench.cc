@@ -6,8 +6,10 @@
 //
 //   bench_settled_bed [--threads N] [--steps S] [--particles N] [--bed FILE]
 //                     [--rolling none|paper|epsd] [--friction MU]
-// The last two switch effects for the cost-per-effect table (the bed is the
-// same; only the measured run changes).
+//                     [--energy-balance 0|1]
+// The last three switch effects for the cost-per-effect table (the bed is the
+// same; only the measured run changes); --energy-balance 0 runs without the
+// energy ledger (output.energy_balance false; echoed as energy_balance).
 //
 // Other beds, for the scaling curves (bench/scaling/):
 //   --tiles NX NY --crop F   a bed built from the cached settled bed (--bed, or
@@ -264,7 +266,7 @@ int main(int argc, char** argv) {
   int threads = 1, steps = 20000, particles = 20000, tiles_x = 1, tiles_y = 1, settle_steps = 60000;
   std::string bed = "", rolling = "paper", write_bed = "", label = "-", kernel = "";
   double friction = 0.3, crop = 1.0, d_max = 0.008, width = kBaseWidth, skin = 0.0;
-  bool derived = false;
+  bool derived = false, energy_balance = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--threads") threads = std::stoi(argv[i + 1]);
@@ -285,6 +287,7 @@ int main(int argc, char** argv) {
     if (flag == "--label") label = argv[i + 1];
     if (flag == "--skin") skin = std::stod(argv[i + 1]);
     if (flag == "--kernel") kernel = argv[i + 1];
+    if (flag == "--energy-balance") energy_balance = std::string(argv[i + 1]) != "0";
   }
   const std::pair<std::string, segfill::KernelIsa> kernels[] = {
       {"baseline", segfill::KernelIsa::kBaseline},
@@ -333,6 +336,7 @@ int main(int argc, char** argv) {
   segfill::v1::Scene scene = BedScene(rolling, friction, width_x, width_y);
   scene.set_particles_csv(std::filesystem::absolute(bed).string());
   if (skin > 0.0) scene.mutable_numerics()->set_neighbor_skin(skin);
+  scene.mutable_output()->set_energy_balance(energy_balance);
   segfill::Model model;
   if (!Compile(scene, &model)) return 1;
   segfill::State state;
@@ -381,14 +385,15 @@ int main(int argc, char** argv) {
       "loading) candidate_pairs_per_particle %.2f "
       "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g wall_contacts_per_particle %.3f "
       "ns_per_particle_step %.2f ns_per_contact_step %.2f box %.4f %.4f d_mm %.2f %.2f skin_m %.4g "
-      "rebuild_ms %.3f kernel %s label %s\n",
+      "rebuild_ms %.3f kernel %s energy_balance %d label %s\n",
       rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall,
       1024.0 * static_cast<double>(rss) / n, 1024.0 * static_cast<double>(rss - rss_before) / n,
       static_cast<double>(state.contacts.partner.size()) / n, static_cast<double>(contacts) / n,
       static_cast<long long>(state.neighbor_rebuilds), segfill::MeanKineticEnergy(state),
       static_cast<double>(wall_contacts) / n, 1e9 * wall / (n * steps),
       1e9 * wall / (static_cast<double>(contacts) * steps), width_x, width_y, d_lo * 1e3,
-      d_hi * 1e3, model.numerics.neighbor_skin, rebuild_ms, kernel_used, label.c_str());
+      d_hi * 1e3, model.numerics.neighbor_skin, rebuild_ms, kernel_used, energy_balance ? 1 : 0,
+      label.c_str());
   if (!write_bed.empty())
     std::ofstream(write_bed) << segfill::BedCsv(segfill::BedRecords(model, state));
   PrintMemoryBreakdown(model, state);

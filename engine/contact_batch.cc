@@ -44,8 +44,9 @@ bool UseKernelIsa(KernelIsa isa) {
 namespace kernel {
 
 // The contact law on every lane of the batch, compiled into each variant
-// below for its instruction set.
-template <bool kFriction, RollingKind kRolling>
+// below for its instruction set; with kLedger also what the springs stored
+// and the dissipative forces' power.
+template <bool kFriction, RollingKind kRolling, bool kLedger>
 [[gnu::always_inline]] inline void EvaluateLanes(const StepConstants& k, ContactBatch& b) {
   using lane::V3;
   const double dt = k.dt;
@@ -89,7 +90,7 @@ template <bool kFriction, RollingKind kRolling>
     // springs are not potentials (their stiffness follows the overlap), so
     // what they gain or lose by that is theirs to account, not the bodies'
     [[maybe_unused]] const double sqrt_rd_before =
-        std::sqrt(r_star * std::max(0.0, overlap - v_n * dt));
+        kLedger ? std::sqrt(r_star * std::max(0.0, overlap - v_n * dt)) : 0.0;
 
     V3 f_t{0.0, 0.0, 0.0};
     double sliding = 0.0, tangential_stored = 0.0, rolling_stored = 0.0;
@@ -97,8 +98,9 @@ template <bool kFriction, RollingKind kRolling>
       const V3 v_t = v_rel - v_n * n + lane::Load(b.v_spin, l);
       V3 spring = lane::ProjectToTangentPlane(n, lane::Load(b.spring, l));
       const double s_t = 8.0 * b.shear_star[l] * sqrt_rd;
-      const double stored_before =
-          0.5 * (8.0 * b.shear_star[l] * sqrt_rd_before) * lane::Dot(spring, spring);
+      [[maybe_unused]] const double stored_before =
+          kLedger ? 0.5 * (8.0 * b.shear_star[l] * sqrt_rd_before) * lane::Dot(spring, spring)
+                  : 0.0;
       spring = spring + dt * v_t;
       const double eta_t = eta_n * b.tangential_damping_scale[l];  // c0 sqrt(s_t m*)
       const V3 f_trial = (-s_t) * spring - eta_t * v_t;
@@ -111,7 +113,8 @@ template <bool kFriction, RollingKind kRolling>
       spring = lane::Select(slides, (-1.0 / s_t) * f_t, spring);
       lane::Store(b.spring, l, spring);
       sliding = slides ? 1.0 : 0.0;
-      tangential_stored = 0.5 * s_t * lane::Dot(spring, spring) - stored_before;
+      if constexpr (kLedger)
+        tangential_stored = 0.5 * s_t * lane::Dot(spring, spring) - stored_before;
     }
 
     V3 moment{0.0, 0.0, 0.0};
@@ -139,10 +142,13 @@ template <bool kFriction, RollingKind kRolling>
         V3 rolling_spring = lane::ProjectToTangentPlane(n, lane::Load(b.rolling_spring, l));
         const double mu_r = b.rolling_friction[l];
         const double k_r = 2.25 * s_n * mu_r * mu_r * r_star * r_star;
-        const double k_r_before = k_r * sqrt_rd_before / sqrt_rd;
-        const double stored_before_ratio =
-            0.5 * lane::Dot(rolling_spring, rolling_spring) / k_r_before;
-        const double stored_before = k_r_before > 0.0 ? stored_before_ratio : 0.0;
+        double stored_before = 0.0;
+        if constexpr (kLedger) {
+          const double k_r_before = k_r * sqrt_rd_before / sqrt_rd;
+          const double stored_before_ratio =
+              0.5 * lane::Dot(rolling_spring, rolling_spring) / k_r_before;
+          stored_before = k_r_before > 0.0 ? stored_before_ratio : 0.0;
+        }
         rolling_spring = rolling_spring - (k_r * dt) * w_r;
         const double m_max = mu_r * r_star * f_n;
         const double m2 = lane::Dot(rolling_spring, rolling_spring);
@@ -152,71 +158,79 @@ template <bool kFriction, RollingKind kRolling>
         const double eta_r = 2.0 * k.epsd_damping * std::sqrt(b.rolling_inertia[l] * k_r);
         moment = lane::Select(plastic, rolling_spring, rolling_spring - eta_r * w_r);
         lane::Store(b.rolling_spring, l, rolling_spring);
-        const double stored_ratio = 0.5 * lane::Dot(rolling_spring, rolling_spring) / k_r;
-        rolling_stored = (k_r > 0.0 ? stored_ratio : 0.0) - stored_before;
+        if constexpr (kLedger) {
+          const double stored_ratio = 0.5 * lane::Dot(rolling_spring, rolling_spring) / k_r;
+          rolling_stored = (k_r > 0.0 ? stored_ratio : 0.0) - stored_before;
+        }
       }
     }
     lane::Store(b.tangential, l, f_t);
     lane::Store(b.rolling, l, moment);
     lane::Store(b.force, l, (-f_n) * n + f_t);
     if constexpr (kFriction) lane::Store(b.arm, l, lane::Cross(n, f_t));
-    // the dissipative forces' power on both bodies: the dashpot -damping n
-    // against v_i - v_j, F_t against the contact point's velocity
-    // v_rel + (r_i w_i + r_j w_j) x n, the moment against w_i - w_j
-    b.damping_power[l] = -b.damping[l] * v_n;
-    if constexpr (kFriction) {
-      const double tangential_power = lane::Dot(f_t, v_rel + lane::Load(b.v_spin, l));
-      b.damping_power[l] += (1.0 - sliding) * tangential_power;
-      b.friction_power[l] = sliding * tangential_power;
-    }
-    if constexpr (kRolling != RollingKind::kNone)
-      b.rolling_power[l] = lane::Dot(moment, lane::Load(b.w_rel, l));
     b.sliding[l] = sliding;
-    b.tangential_stored[l] = tangential_stored;
-    b.rolling_stored[l] = rolling_stored;
+    if constexpr (kLedger) {
+      // the dissipative forces' power on both bodies: the dashpot -damping n
+      // against v_i - v_j, F_t against the contact point's velocity
+      // v_rel + (r_i w_i + r_j w_j) x n, the moment against w_i - w_j
+      b.damping_power[l] = -b.damping[l] * v_n;
+      if constexpr (kFriction) {
+        const double tangential_power = lane::Dot(f_t, v_rel + lane::Load(b.v_spin, l));
+        b.damping_power[l] += (1.0 - sliding) * tangential_power;
+        b.friction_power[l] = sliding * tangential_power;
+      }
+      if constexpr (kRolling != RollingKind::kNone)
+        b.rolling_power[l] = lane::Dot(moment, lane::Load(b.w_rel, l));
+      b.tangential_stored[l] = tangential_stored;
+      b.rolling_stored[l] = rolling_stored;
+    }
   }
 }
 
-template <bool kFriction, RollingKind kRolling>
+template <bool kFriction, RollingKind kRolling, bool kLedger>
 void EvaluateBaseline(const StepConstants& k, ContactBatch& b) {
-  EvaluateLanes<kFriction, kRolling>(k, b);
+  EvaluateLanes<kFriction, kRolling, kLedger>(k, b);
 }
 
 #if defined(__x86_64__)
-template <bool kFriction, RollingKind kRolling>
+template <bool kFriction, RollingKind kRolling, bool kLedger>
 [[gnu::target("arch=x86-64-v3")]] void EvaluateAvx2(const StepConstants& k, ContactBatch& b) {
-  EvaluateLanes<kFriction, kRolling>(k, b);
+  EvaluateLanes<kFriction, kRolling, kLedger>(k, b);
 }
 
-template <bool kFriction, RollingKind kRolling>
+template <bool kFriction, RollingKind kRolling, bool kLedger>
 [[gnu::target("arch=x86-64-v4")]] void EvaluateAvx512(const StepConstants& k, ContactBatch& b) {
-  EvaluateLanes<kFriction, kRolling>(k, b);
+  EvaluateLanes<kFriction, kRolling, kLedger>(k, b);
 }
 #endif
 
 }  // namespace kernel
 
-template <bool kFriction, RollingKind kRolling>
+template <bool kFriction, RollingKind kRolling, bool kLedger>
 void EvaluateContacts(const StepConstants& k, ContactBatch& b) {
 #if defined(__x86_64__)
   switch (ActiveKernelIsa()) {
     case KernelIsa::kAvx512:
-      return kernel::EvaluateAvx512<kFriction, kRolling>(k, b);
+      return kernel::EvaluateAvx512<kFriction, kRolling, kLedger>(k, b);
     case KernelIsa::kAvx2:
-      return kernel::EvaluateAvx2<kFriction, kRolling>(k, b);
+      return kernel::EvaluateAvx2<kFriction, kRolling, kLedger>(k, b);
     case KernelIsa::kBaseline:
       break;
   }
 #endif
-  kernel::EvaluateBaseline<kFriction, kRolling>(k, b);
+  kernel::EvaluateBaseline<kFriction, kRolling, kLedger>(k, b);
 }
 
 // every combination of effects the force stage is specialised on
-template void EvaluateContacts<false, RollingKind::kNone>(const StepConstants&, ContactBatch&);
-template void EvaluateContacts<true, RollingKind::kNone>(const StepConstants&, ContactBatch&);
-template void EvaluateContacts<false, RollingKind::kPaper>(const StepConstants&, ContactBatch&);
-template void EvaluateContacts<true, RollingKind::kPaper>(const StepConstants&, ContactBatch&);
-template void EvaluateContacts<false, RollingKind::kEpsd>(const StepConstants&, ContactBatch&);
-template void EvaluateContacts<true, RollingKind::kEpsd>(const StepConstants&, ContactBatch&);
+#define SEGFILL_EVALUATE_CONTACTS(kFriction, kRolling)                                            \
+  template void EvaluateContacts<kFriction, kRolling, true>(const StepConstants&, ContactBatch&); \
+  template void EvaluateContacts<kFriction, kRolling, false>(const StepConstants&, ContactBatch&);
+SEGFILL_EVALUATE_CONTACTS(false, RollingKind::kNone)
+SEGFILL_EVALUATE_CONTACTS(true, RollingKind::kNone)
+SEGFILL_EVALUATE_CONTACTS(false, RollingKind::kPaper)
+SEGFILL_EVALUATE_CONTACTS(true, RollingKind::kPaper)
+SEGFILL_EVALUATE_CONTACTS(false, RollingKind::kEpsd)
+SEGFILL_EVALUATE_CONTACTS(true, RollingKind::kEpsd)
+#undef SEGFILL_EVALUATE_CONTACTS
 
 }  // namespace segfill

@@ -256,11 +256,14 @@ inline V3 ProjectToTangentPlane(V3 n, V3 spring) {
 }  // namespace lane
 
 // Evaluates the contact law on every lane of the batch and updates the
-// lanes' history springs, in the variant ActiveKernelIsa names. Compiled
-// once, in contact_batch.cc, for every combination of effects: with the
-// engine's floating-point flags (no contraction into fused multiply-adds),
-// whichever code calls it.
-template <bool kFriction, RollingKind kRolling>
+// lanes' history springs, in the variant ActiveKernelIsa names. With kLedger
+// it also gives what the springs stored and the dissipative forces' power
+// (the energy ledger; without it those outputs are left as they were, and
+// the forces, moments and springs are the same bits). Compiled once, in
+// contact_batch.cc, for every combination of effects: with the engine's
+// floating-point flags (no contraction into fused multiply-adds), whichever
+// code calls it.
+template <bool kFriction, RollingKind kRolling, bool kLedger = true>
 void EvaluateContacts(const StepConstants& k, ContactBatch& b);
 
 }  // namespace segfill

@@ -78,6 +78,7 @@ v1::Scene NormalizeScene(const v1::Scene& in) {
       end->set_max_time(ch->height() / ch->feed_velocity() + kDefaultSettleTime);
     }
   }
+  if (!scene.output().has_energy_balance()) scene.mutable_output()->set_energy_balance(true);
   auto* an = scene.mutable_analysis();
   if (an->class_edges_size() == 0) {
     for (double mm : {0.0, 4.0, 8.0, 12.0, 16.0, 20.0}) an->add_class_edges(mm * 1e-3);
@@ -293,6 +294,7 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   }
   if (rolling == v1::ROLLING_PAPER && any_alpha) fx.rolling = RollingKind::kPaper;
   if (rolling == v1::ROLLING_EPSD && any_epsd) fx.rolling = RollingKind::kEpsd;
+  fx.energy_ledger = model->scene.output().energy_balance();
 
   // numerics
   Numerics& n = model->numerics;

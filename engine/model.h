@@ -21,6 +21,9 @@ enum class RollingKind { kNone, kPaper, kEpsd };
 struct Effects {
   bool friction = false;  // any pair with sliding friction > 0
   RollingKind rolling = RollingKind::kNone;
+  // book the dissipation by mechanism (output.energy_balance): a ledger,
+  // not a force, so the motion is the same without it
+  bool energy_ledger = true;
   bool rotation() const { return friction || rolling != RollingKind::kNone; }
 };
 

@@ -56,6 +56,29 @@ v1::Segregation AnalyzeState(const Model& model, const State& s) {
   return analysis::Analyze(bed, settings);
 }
 
+// The run's energy balance (the summary's energy), J: what the particles and
+// springs hold now, what went in, and what each mechanism dissipated.
+void SummarizeEnergy(const Model& model, const State& state, const Workspace& ws,
+                     v1::RunSummary* summary) {
+  const EnergySnapshot e = MeasureEnergy(model, state);
+  auto* balance = summary->mutable_energy();
+  balance->set_kinetic(e.kinetic);
+  balance->set_potential(e.potential);
+  balance->set_elastic(e.elastic);
+  const EnergyAccounts accounts = ClosedEnergyAccounts(model, state, ws);
+  balance->set_dissipated_damping(accounts.dissipated_damping);
+  balance->set_dissipated_friction(accounts.dissipated_friction);
+  balance->set_dissipated_rolling(accounts.dissipated_rolling);
+  balance->set_injected(accounts.injected);
+  balance->set_initial(accounts.initial);
+  const double input = accounts.initial + accounts.injected;
+  const double now_total = e.kinetic + e.potential + e.elastic + accounts.dissipated_damping +
+                           accounts.dissipated_friction + accounts.dissipated_rolling;
+  // relative to the energy that could be dissipated: input minus the final potential minimum
+  const double scale = std::max(std::abs(input - e.potential), std::abs(input) * 1e-12);
+  balance->set_relative_error(scale > 0.0 ? std::abs(now_total - input) / scale : 0.0);
+}
+
 }  // namespace
 
 RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
@@ -209,23 +232,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   sum.set_rayleigh_time(model.numerics.rayleigh_time);
   sum.set_feed_blocked_time(state.feed_blocked_time);
   sum.set_particles_unreleased(static_cast<int64_t>(model.feeder.column.size()) - state.next_feed);
-  const EnergySnapshot e = MeasureEnergy(model, state);
-  auto* balance = sum.mutable_energy();
-  balance->set_kinetic(e.kinetic);
-  balance->set_potential(e.potential);
-  balance->set_elastic(e.elastic);
-  const EnergyAccounts accounts = ClosedEnergyAccounts(model, state, ws);
-  balance->set_dissipated_damping(accounts.dissipated_damping);
-  balance->set_dissipated_friction(accounts.dissipated_friction);
-  balance->set_dissipated_rolling(accounts.dissipated_rolling);
-  balance->set_injected(accounts.injected);
-  balance->set_initial(accounts.initial);
-  const double input = accounts.initial + accounts.injected;
-  const double now_total = e.kinetic + e.potential + e.elastic + accounts.dissipated_damping +
-                           accounts.dissipated_friction + accounts.dissipated_rolling;
-  // relative to the energy that could be dissipated: input minus the final potential minimum
-  const double scale = std::max(std::abs(input - e.potential), std::abs(input) * 1e-12);
-  balance->set_relative_error(scale > 0.0 ? std::abs(now_total - input) / scale : 0.0);
+  if (model.effects.energy_ledger) SummarizeEnergy(model, state, ws, &sum);
   if (!control.checkpoint_path.empty()) std::filesystem::remove(control.checkpoint_path);
   return out;
 }

@@ -151,17 +151,18 @@ inline void BookPending(const PairRecord<kFriction, kRolling>& rec, const Relati
   if constexpr (kRolling != RollingKind::kNone) lost->rolling -= weight * rec.rolling.dot(m.w_rel);
 }
 
-// A candidate out of contact: nothing acts, the history springs relax.
+// A candidate out of contact: nothing acts (its record, when it keeps one,
+// holds zeros), the history springs relax.
 template <bool kFriction, RollingKind kRolling>
-void ClearContact(PairRecord<kFriction, kRolling>& rec, Vec3* spring, Vec3* rolling_spring) {
-  rec.normal.setZero();
-  rec.signed_normal = 0.0;
-  rec.damping = 0.0;
-  if constexpr (kFriction) {
-    rec.tangential.setZero();
-    spring->setZero();
+void ClearContact(PairRecord<kFriction, kRolling>* rec, Vec3* spring, Vec3* rolling_spring) {
+  if (rec != nullptr) {
+    rec->normal.setZero();
+    rec->signed_normal = 0.0;
+    rec->damping = 0.0;
+    if constexpr (kFriction) rec->tangential.setZero();
+    if constexpr (kRolling != RollingKind::kNone) rec->rolling.setZero();
   }
-  if constexpr (kRolling != RollingKind::kNone) rec.rolling.setZero();
+  if constexpr (kFriction) spring->setZero();
   if constexpr (kRolling == RollingKind::kEpsd) rolling_spring->setZero();
 }
 
@@ -170,7 +171,8 @@ void ClearContact(PairRecord<kFriction, kRolling>& rec, Vec3* spring, Vec3* roll
 // springs live; a full batch is evaluated, its forces and torques added to
 // the bodies (both, by Newton's third law, when the second particle is in
 // the block; else its share stays in the record) and its records written.
-template <bool kFriction, RollingKind kRolling>
+// kLedger: the contacts' dissipation is booked (output.energy_balance).
+template <bool kFriction, RollingKind kRolling, bool kLedger>
 class ContactBatcher {
  public:
   using Record = PairRecord<kFriction, kRolling>;
@@ -187,8 +189,8 @@ class ContactBatcher {
   // Queues a touching contact of particle i (a wall's with its inputs,
   // ContactInput; a pair's with its geometry, PairInput) whose second body
   // takes its share now (second >= 0, a particle of the block) or later from
-  // the record (-1, and for walls), whose results go to rec and whose history
-  // springs are spring (friction) and rolling_spring (EPSD).
+  // the record (-1, and for walls), whose results go to rec (none: nullptr)
+  // and whose history springs are spring (friction) and rolling_spring (EPSD).
   template <typename Input>
   void Add(const Input& in, const PairCoefficients& c, size_t i, int64_t second, Record* rec,
            Vec3* spring, Vec3* rolling_spring) {
@@ -208,7 +210,7 @@ class ContactBatcher {
 
   void Flush() {
     if (batch_.count == 0) return;
-    EvaluateContacts<kFriction, kRolling>(constants_, batch_);
+    EvaluateContacts<kFriction, kRolling, kLedger>(constants_, batch_);
     // the sums in locals over the lanes (registers; the members are pointers)
     Dissipation lost = *lost_;
     double max_ratio = *max_ratio_;
@@ -219,20 +221,20 @@ class ContactBatcher {
                                : 2.0 * batch_.r_star[l];
       if (batch_.overlap[l] > max_ratio * d_min) max_ratio = batch_.overlap[l] / d_min;
       const ContactOutput out = batch_.Output(l);
-      BookStored<kFriction, kRolling>(out, &lost);
-      lost.damping -= booked_ * out.damping_power;
-      if constexpr (kFriction) lost.friction -= booked_ * out.friction_power;
-      if constexpr (kRolling != RollingKind::kNone) lost.rolling -= booked_ * out.rolling_power;
-      const Vec3 n = batch_.normal.Get(l);
-      Record& rec = *record_[l];
-      rec.normal = n;
-      rec.signed_normal = out.sliding ? -out.normal_force : out.normal_force;
-      rec.damping = out.damping;
-      if constexpr (kFriction) {
-        rec.tangential = out.tangential;
-        *spring_[l] = batch_.spring.Get(l);
+      if constexpr (kLedger) {
+        BookStored<kFriction, kRolling>(out, &lost);
+        lost.damping -= booked_ * out.damping_power;
+        if constexpr (kFriction) lost.friction -= booked_ * out.friction_power;
+        if constexpr (kRolling != RollingKind::kNone) lost.rolling -= booked_ * out.rolling_power;
       }
-      if constexpr (kRolling != RollingKind::kNone) rec.rolling = out.rolling;
+      if (Record* rec = record_[l]; rec != nullptr) {
+        rec->normal = batch_.normal.Get(l);
+        rec->signed_normal = out.sliding ? -out.normal_force : out.normal_force;
+        rec->damping = out.damping;
+        if constexpr (kFriction) rec->tangential = out.tangential;
+        if constexpr (kRolling != RollingKind::kNone) rec->rolling = out.rolling;
+      }
+      if constexpr (kFriction) *spring_[l] = batch_.spring.Get(l);
       if constexpr (kRolling == RollingKind::kEpsd)
         *rolling_spring_[l] = batch_.rolling_spring.Get(l);
       // on the first body the force and the torque r_i arm + M; on the
@@ -277,9 +279,10 @@ class ContactBatcher {
 // forces' power in two halves (BookPending), less what the tangential and
 // EPSD springs stored; the Hertz spring is a potential and left to the
 // measured energy. Without the kick (the initial forces act over half a
-// step) each half weighs dt/4. Returns the first particle whose velocity is
-// not finite, or -1.
-template <bool kFriction, RollingKind kRolling>
+// step) each half weighs dt/4. Without kLedger nothing is booked, and only
+// the pairs whose second particle lies in a later block keep their records.
+// Returns the first particle whose velocity is not finite, or -1.
+template <bool kFriction, RollingKind kRolling, bool kLedger>
 int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
   constexpr bool kRotation = kFriction || kRolling != RollingKind::kNone;
   constexpr bool kRollingOn = kRolling != RollingKind::kNone;
@@ -292,7 +295,8 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
   using Record = PairRecord<kFriction, kRolling>;
   Record* const records = RecordsIn<Record>(&cl.pair_records, cl.partner.size());
-  Record* const wall_records = RecordsIn<Record>(&cl.wall_records, cl.wall.size());
+  // (a wall's record is the ledger's only)
+  Record* const wall_records = RecordsIn<Record>(&cl.wall_records, kLedger ? cl.wall.size() : 0);
   const size_t block = ForceBlockSize(n);
   const size_t blocks = (n + block - 1) / block;
   std::vector<Dissipation> lost_by_block(blocks);
@@ -312,7 +316,8 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
         s.force[i] = s.mass[i] * model.gravity;
         if constexpr (kRotation) s.torque[i].setZero();
       }
-      ContactBatcher<kFriction, kRolling> batcher(constants, &s, booked, &lost, &max_ratio);
+      ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, booked, &lost,
+                                                           &max_ratio);
       for (size_t i = begin; i < end; ++i) {
         for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
           const auto k = static_cast<size_t>(kk);
@@ -325,11 +330,13 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           const bool touching = dist2 < reach * reach;
           // the last step's second half, at this half step's velocities (a
           // record of a pair apart in both steps is zeros and is skipped)
-          if (touching || records[k].acting())
+          if (kLedger && (touching || records[k].acting()))
             BookPending(records[k], PairMotion<kFriction, kRolling>(s, i, j), pending,
                         &pending_lost);
+          // without the ledger only a later block's particle reads the record
+          Record* const rec = kLedger || j >= end ? &records[k] : nullptr;
           if (!touching) {
-            ClearContact(records[k], spring, rolling_spring);
+            ClearContact(rec, spring, rolling_spring);
             continue;
           }
           const RelativeMotion motion = PairMotion<kFriction, kRolling>(s, i, j);  // as booked
@@ -352,7 +359,7 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
             in.rolling_inertia = ri * rj / (ri + rj);
           }
           const int64_t second = j < end ? static_cast<int64_t>(j) : -1;
-          batcher.Add(in, model.Pair(s.material[i], s.material[j]), i, second, &records[k], spring,
+          batcher.Add(in, model.Pair(s.material[i], s.material[j]), i, second, rec, spring,
                       rolling_spring);
         }
         for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
@@ -361,11 +368,13 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
           Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
           const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
-          if (overlap > 0.0 || wall_records[k].acting())
+          if (kLedger && (overlap > 0.0 || wall_records[k].acting()))
             BookPending(wall_records[k], WallMotion<kFriction, kRolling>(s, i), pending,
                         &pending_lost);
+          // a wall's record is the ledger's only
+          Record* const rec = kLedger ? &wall_records[k] : nullptr;
           if (overlap <= 0.0) {
-            ClearContact(wall_records[k], spring, rolling_spring);
+            ClearContact(rec, spring, rolling_spring);
             continue;
           }
           const RelativeMotion motion = WallMotion<kFriction, kRolling>(s, i);  // as booked
@@ -386,7 +395,7 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           }
           in.r_star = s.radius[i];
           in.m_star = s.mass[i];
-          batcher.Add(in, model.Pair(s.material[i], wall.material), i, -1, &wall_records[k], spring,
+          batcher.Add(in, model.Pair(s.material[i], wall.material), i, -1, rec, spring,
                       rolling_spring);
         }
       }
@@ -437,12 +446,12 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
 
 // The dissipation still pending in the records of the contact list, booked
 // at the current velocities (zero for a fresh list).
-template <bool kFriction, RollingKind kRolling>
+template <bool kFriction, RollingKind kRolling, bool kLedger>
 Dissipation PendingDissipation(const State& s) {
   using Record = PairRecord<kFriction, kRolling>;
   const ContactList& cl = s.contacts;
   Dissipation lost;
-  if (cl.pair_records.size() != cl.partner.size() * sizeof(Record) ||
+  if (!kLedger || cl.pair_records.size() != cl.partner.size() * sizeof(Record) ||
       cl.wall_records.size() != cl.wall.size() * sizeof(Record))
     return lost;
   const auto* records = reinterpret_cast<const Record*>(cl.pair_records.data());
@@ -464,43 +473,51 @@ Dissipation PendingDissipation(const State& s) {
   return lost;
 }
 
-// Calls visit.template operator()<kFriction, kRolling>() for the effects e:
-// the one place that maps run-time effects to the compiled stages.
-template <typename Visit>
-auto WithEffects(const Effects& e, Visit&& visit) {
+// Calls visit.template operator()<kFriction, kRolling, kLedger>() for the
+// effects e: the one place that maps run-time effects to the compiled stages.
+template <bool kLedger, typename Visit>
+auto WithForceEffects(const Effects& e, Visit&& visit) {
   switch (e.rolling) {
     case RollingKind::kNone:
-      return e.friction ? visit.template operator()<true, RollingKind::kNone>()
-                        : visit.template operator()<false, RollingKind::kNone>();
+      return e.friction ? visit.template operator()<true, RollingKind::kNone, kLedger>()
+                        : visit.template operator()<false, RollingKind::kNone, kLedger>();
     case RollingKind::kPaper:
-      return e.friction ? visit.template operator()<true, RollingKind::kPaper>()
-                        : visit.template operator()<false, RollingKind::kPaper>();
+      return e.friction ? visit.template operator()<true, RollingKind::kPaper, kLedger>()
+                        : visit.template operator()<false, RollingKind::kPaper, kLedger>();
     case RollingKind::kEpsd:
       break;
   }
-  return e.friction ? visit.template operator()<true, RollingKind::kEpsd>()
-                    : visit.template operator()<false, RollingKind::kEpsd>();
+  return e.friction ? visit.template operator()<true, RollingKind::kEpsd, kLedger>()
+                    : visit.template operator()<false, RollingKind::kEpsd, kLedger>();
+}
+
+template <typename Visit>
+auto WithEffects(const Effects& e, Visit&& visit) {
+  return e.energy_ledger ? WithForceEffects<true>(e, visit) : WithForceEffects<false>(e, visit);
 }
 
 Effects EffectiveEffects(const Model& model, const Workspace& ws) {
   if (!ws.force_general) return model.effects;
   Effects all;
   all.friction = true;
+  all.energy_ledger = model.effects.energy_ledger;
   all.rolling =
       model.effects.rolling == RollingKind::kNone ? RollingKind::kPaper : model.effects.rolling;
   return all;
 }
 
 int64_t ComputeAllForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
-  return WithEffects(EffectiveEffects(model, ws), [&]<bool kFriction, RollingKind kRolling>() {
-    return ComputeForces<kFriction, kRolling>(model, s, ws, closing_kick);
-  });
+  return WithEffects(
+      EffectiveEffects(model, ws), [&]<bool kFriction, RollingKind kRolling, bool kLedger>() {
+        return ComputeForces<kFriction, kRolling, kLedger>(model, s, ws, closing_kick);
+      });
 }
 
 Dissipation PendingDissipation(const Model& model, const State& s, const Workspace& ws) {
-  return WithEffects(EffectiveEffects(model, ws), [&]<bool kFriction, RollingKind kRolling>() {
-    return PendingDissipation<kFriction, kRolling>(s);
-  });
+  return WithEffects(EffectiveEffects(model, ws),
+                     [&]<bool kFriction, RollingKind kRolling, bool kLedger>() {
+                       return PendingDissipation<kFriction, kRolling, kLedger>(s);
+                     });
 }
 
 void AppendParticle(const InitialParticle& p, const Model& model, int64_t id, State* s) {

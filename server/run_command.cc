@@ -217,8 +217,12 @@ int RunMain(int argc, char** argv) {
   std::printf("%lld particles, %lld steps, %.4f s simulated in %.2f s (%s); wrote %s\n",
               static_cast<long long>(sum.particles()), static_cast<long long>(sum.steps()),
               sum.simulated_time(), sum.wall_time(), sum.end_reason().c_str(), out.c_str());
-  std::printf("energy balance error %.2e, largest overlap %.2f %% of the smaller diameter\n",
-              sum.energy().relative_error(), 100.0 * sum.max_overlap_ratio());
+  if (sum.has_energy()) {
+    std::printf("energy balance error %.2e, ", sum.energy().relative_error());
+  } else {
+    std::printf("energy balance not kept (output.energy_balance false), ");
+  }
+  std::printf("largest overlap %.2f %% of the smaller diameter\n", 100.0 * sum.max_overlap_ratio());
   for (int c = 0; c < outcome.segregation.classes_size(); ++c) {
     const auto& cls = outcome.segregation.classes(c);
     if (cls.has_segregation_index()) {

@@ -244,18 +244,20 @@ ContactBatch VariedBatch() {
 }
 
 // Whether two evaluated batches hold the same bits in every result and
-// updated spring.
-::testing::AssertionResult SameResults(const ContactBatch& a, const ContactBatch& b) {
+// updated spring (with_ledger: also in the energy ledger's outputs).
+::testing::AssertionResult SameResults(const ContactBatch& a, const ContactBatch& b,
+                                       bool with_ledger = true) {
   const auto same = [](const auto& x, const auto& y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+  const bool l = with_ledger;
   const std::pair<const char*, bool> fields[] = {
       {"normal_force", same(a.normal_force, b.normal_force)},
       {"damping", same(a.damping, b.damping)},
-      {"tangential_stored", same(a.tangential_stored, b.tangential_stored)},
-      {"rolling_stored", same(a.rolling_stored, b.rolling_stored)},
+      {"tangential_stored", !l || same(a.tangential_stored, b.tangential_stored)},
+      {"rolling_stored", !l || same(a.rolling_stored, b.rolling_stored)},
       {"sliding", same(a.sliding, b.sliding)},
-      {"damping_power", same(a.damping_power, b.damping_power)},
-      {"friction_power", same(a.friction_power, b.friction_power)},
-      {"rolling_power", same(a.rolling_power, b.rolling_power)},
+      {"damping_power", !l || same(a.damping_power, b.damping_power)},
+      {"friction_power", !l || same(a.friction_power, b.friction_power)},
+      {"rolling_power", !l || same(a.rolling_power, b.rolling_power)},
       {"tangential", same(a.tangential, b.tangential)},
       {"rolling", same(a.rolling, b.rolling)},
       {"force", same(a.force, b.force)},
@@ -300,6 +302,34 @@ TEST(ContactBatch, EveryInstructionSetTheCpuRunsComputesTheSameBits) {
   ExpectEveryVariantComputesTheSameBits<true, RollingKind::kPaper>();
   ExpectEveryVariantComputesTheSameBits<true, RollingKind::kEpsd>();
   ExpectEveryVariantComputesTheSameBits<false, RollingKind::kNone>();
+}
+
+// Without the energy ledger the kernel skips what the springs stored and the
+// dissipative forces' power, and nothing else: forces, moments and springs
+// are the same bits, and the ledger's outputs stay as they were (zeros).
+template <bool kFriction, RollingKind kRolling>
+void ExpectTheLedgerChangesNoForce() {
+  ContactBatch with = VariedBatch<kFriction, kRolling>();
+  EvaluateContacts<kFriction, kRolling, true>(kStep, with);
+  ContactBatch without = VariedBatch<kFriction, kRolling>();
+  EvaluateContacts<kFriction, kRolling, false>(kStep, without);
+  EXPECT_TRUE(SameResults(with, without, /*with_ledger=*/false));
+  double with_power = 0.0;
+  for (int l = 0; l < kContactLanes; ++l) {
+    with_power += std::abs(with.damping_power[l]);
+    EXPECT_EQ(without.damping_power[l], 0.0) << "lane " << l;
+    EXPECT_EQ(without.friction_power[l], 0.0) << "lane " << l;
+    EXPECT_EQ(without.rolling_power[l], 0.0) << "lane " << l;
+    EXPECT_EQ(without.tangential_stored[l], 0.0) << "lane " << l;
+    EXPECT_EQ(without.rolling_stored[l], 0.0) << "lane " << l;
+  }
+  EXPECT_GT(with_power, 0.0);  // the dashpots work in this batch
+}
+
+TEST(ContactBatch, WithoutTheEnergyLedgerTheForcesAndSpringsAreTheSameBits) {
+  ExpectTheLedgerChangesNoForce<true, RollingKind::kPaper>();
+  ExpectTheLedgerChangesNoForce<true, RollingKind::kEpsd>();
+  ExpectTheLedgerChangesNoForce<false, RollingKind::kNone>();
 }
 
 TEST(ContactBatch, ProjectingKeepsASpringsLengthAndAZeroSpringZero) {

@@ -75,6 +75,25 @@ TEST(Runner, BitwiseIdenticalOnOneAndTwoThreads) {
   EXPECT_EQ(a.summary.energy().dissipated_damping(), b.summary.energy().dissipated_damping());
 }
 
+// output.energy_balance false: the same bed, bit for bit, and a summary
+// without an energy balance rather than one that books no dissipation.
+TEST(Runner, WithoutTheEnergyBalanceTheBedIsTheSameAndTheSummaryHasNone) {
+  RunControl control;
+  control.threads = 2;
+  const RunOutcome with = RunScene(TinyFilling(), control);
+  v1::Scene scene = TinyFilling();
+  scene.mutable_output()->set_energy_balance(false);
+  const RunOutcome without = RunScene(scene, control);
+  ASSERT_EQ(with.status, RunStatus::kCompleted);
+  ASSERT_EQ(without.status, RunStatus::kCompleted);
+  ExpectSameBed(with, without);
+  EXPECT_TRUE(with.normalized_scene.output().energy_balance());  // the default, written out
+  ASSERT_TRUE(with.summary.has_energy());
+  EXPECT_GT(with.summary.energy().dissipated_damping(), 0.0);
+  EXPECT_LT(with.summary.energy().relative_error(), 0.02);
+  EXPECT_FALSE(without.summary.has_energy());
+}
+
 // Runs TinyFilling on 2 threads until its simulated time passes stop_at (s),
 // then requests a checkpoint at checkpoint and stops there.
 void RunUntilCheckpoint(const std::filesystem::path& checkpoint, double stop_at) {

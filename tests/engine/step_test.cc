@@ -18,7 +18,9 @@ using testing::CompileOrDie;
 using testing::Simulation;
 using testing::TwoMaterialScene;
 
-// n spheres of 3-9 mm packed at random in a 5 cm box with walls, under gravity.
+// n spheres of 3-9 mm packed at random in a 5 cm box with walls, under
+// gravity, thrown (velocity components up to 0.15 m/s) and spinning: within
+// the first hundred steps they collide with each other and with the walls.
 v1::Scene Pile(int n, double friction, double alpha, v1::RollingModel rolling) {
   v1::Scene scene = TwoMaterialScene(5e6, 0.3, friction, alpha);
   scene.mutable_gravity()->set_z(-9.81);
@@ -40,6 +42,9 @@ v1::Scene Pile(int n, double friction, double alpha, v1::RollingModel rolling) {
     const Vec3& c = packing.centres[i];
     auto* p = AddParticle(&scene, c.x(), c.y(), c.z(), packing.diameters[i]);
     p->mutable_angular_velocity()->set_x(20.0 * (Uniform01(rng) - 0.5));
+    p->mutable_velocity()->set_x(0.3 * (Uniform01(rng) - 0.5));
+    p->mutable_velocity()->set_y(0.3 * (Uniform01(rng) - 0.5));
+    p->mutable_velocity()->set_z(0.3 * (Uniform01(rng) - 0.5));
   }
   return scene;
 }
@@ -51,6 +56,18 @@ void ExpectSameState(const State& a, const State& b) {
     ASSERT_EQ(a.v[i], b.v[i]) << "particle " << i;
     ASSERT_EQ(a.w[i], b.w[i]) << "particle " << i;
   }
+}
+
+// Pairs of particles in contact now.
+int TouchingPairs(const State& s) {
+  int touching = 0;
+  for (size_t i = 0; i < s.size(); ++i) {
+    for (int32_t k = s.contacts.row[i]; k < s.contacts.row[i + 1]; ++k) {
+      const auto j = static_cast<size_t>(s.contacts.partner[static_cast<size_t>(k)]);
+      touching += (s.x[j] - s.x[i]).norm() < s.radius[i] + s.radius[j];
+    }
+  }
+  return touching;
 }
 
 TEST(Step, FreeFallIsExactForConstantGravity) {
@@ -165,6 +182,7 @@ void ExpectSameOnOneAndTwoThreads(v1::RollingModel rolling, size_t spatial_sort_
   one.Run(2000);
   two.Run(2000);
   EXPECT_GT(one.state.neighbor_rebuilds, 0);
+  EXPECT_GT(TouchingPairs(one.state), 0);
   ExpectSameState(one.state, two.state);
   EXPECT_EQ(one.state.energy.dissipated_friction, two.state.energy.dissipated_friction);
 }
@@ -231,6 +249,34 @@ TEST(Step, TheDissipationBookedDoesNotDependOnHowOftenTheListIsRebuilt) {
   EXPECT_NEAR(b.dissipated_damping, a.dissipated_damping, 1e-10 * a.dissipated_damping);
   EXPECT_NEAR(b.dissipated_friction, a.dissipated_friction, 1e-10 * a.dissipated_friction);
   EXPECT_NEAR(b.dissipated_rolling, a.dissipated_rolling, 1e-10 * a.dissipated_rolling);
+}
+
+// The energy ledger (output.energy_balance) books the dissipation and
+// changes no force: a pile run without it moves bit for bit as with it, on
+// one thread and on two (its records are then kept only for the pairs whose
+// second particle lies in a later block of the force stage: the pile spans
+// two), and books nothing.
+TEST_P(Determinism, WithoutTheEnergyLedgerThePileMovesTheSame) {
+  v1::Scene scene = Pile(400, 0.4, 4e-5, GetParam());
+  Simulation with(CompileOrDie(scene), 1, false, 0);
+  scene.mutable_output()->set_energy_balance(false);
+  Simulation without(CompileOrDie(scene), 1, false, 0);
+  Simulation without_on_two(CompileOrDie(scene), 2, false, 0);
+  ASSERT_TRUE(with.model.effects.energy_ledger);
+  ASSERT_FALSE(without.model.effects.energy_ledger);
+  with.Run(2000);
+  without.Run(2000);
+  without_on_two.Run(2000);
+  EXPECT_GT(with.state.neighbor_rebuilds, 0);
+  EXPECT_GT(TouchingPairs(with.state), 0);
+  ExpectSameState(with.state, without.state);
+  ExpectSameState(with.state, without_on_two.state);
+  const EnergyAccounts booked = ClosedEnergyAccounts(with.model, with.state, with.ws);
+  const EnergyAccounts none = ClosedEnergyAccounts(without.model, without.state, without.ws);
+  EXPECT_GT(booked.dissipated_damping, 0.0);
+  EXPECT_EQ(none.dissipated_damping, 0.0);
+  EXPECT_EQ(none.dissipated_friction, 0.0);
+  EXPECT_EQ(none.dissipated_rolling, 0.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Rolling, Determinism,

@@ -227,6 +227,30 @@ TEST(Store, CompletedRunFillsTheTablesAndResult) {
   EXPECT_EQ(report, "ok");
 }
 
+// A run with output.energy_balance false has no energy balance: its
+// results row holds NULL, not an error of 0 that would read as a perfect
+// balance.
+TEST(Store, ARunWithoutAnEnergyBalanceLeavesItsErrorNull) {
+  const fs::path db = TempDb("energy");
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::Open(db, &store).ok());
+  const int64_t balanced = SubmitOne(store.get(), MakeJob("balanced"));
+  const int64_t unbalanced = SubmitOne(store.get(), MakeJob("unbalanced"));
+  std::optional<ClaimedJob> c;
+  ASSERT_TRUE(store->ClaimNext(&c).ok());
+  ASSERT_TRUE(store->ClaimNext(&c).ok());
+  CompletedRun with = SampleRun();
+  with.summary.mutable_energy()->set_relative_error(0.25);
+  ASSERT_TRUE(store->FinishCompleted(balanced, with).ok());
+  ASSERT_TRUE(store->FinishCompleted(unbalanced, SampleRun()).ok());
+  const auto error_of = [&](int64_t id) {
+    return Query(db, "SELECT coalesce(energy_relative_error, 'null') FROM results WHERE job_id = " +
+                         std::to_string(id) + ";");
+  };
+  EXPECT_EQ(error_of(balanced), "0.25");
+  EXPECT_EQ(error_of(unbalanced), "null");
+}
+
 TEST(Store, ListFiltersAndPages) {
   std::unique_ptr<Store> store;
   ASSERT_TRUE(Store::Open(TempDb("list"), &store).ok());
