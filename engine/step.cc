@@ -1,5 +1,7 @@
 #include "step.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -29,6 +31,56 @@ size_t BlockCount(size_t n) { return (n + kBlock - 1) / kBlock; }
 // sixteen of them still spread over the threads. The size depends on n
 // only, so the sums do not depend on the thread count.
 size_t ForceBlockSize(size_t n) { return std::max(kBlock, BlockCount(n / 16) * kBlock); }
+
+// The cost of the blocks of particles before each block, prefix sums
+// (size blocks + 1): the force stage's measured seconds per block
+// (Workspace::block_seconds) once every block has been timed, else its
+// candidates, pair and wall, and particles.
+std::vector<double> CostBefore(const ContactList& cl, const std::vector<double>& block_seconds,
+                               size_t n, size_t block, size_t blocks) {
+  const bool timed =
+      block_seconds.size() == blocks && std::all_of(block_seconds.begin(), block_seconds.end(),
+                                                    [](double seconds) { return seconds > 0.0; });
+  std::vector<double> cost_before(blocks + 1, 0.0);
+  for (size_t b = 0; b < blocks; ++b) {
+    const size_t begin = b * block, end = std::min(n, (b + 1) * block);
+    const auto work = static_cast<double>(cl.row[end] - cl.row[begin] + cl.wall_row[end] -
+                                          cl.wall_row[begin] + static_cast<int32_t>(end - begin));
+    cost_before[b + 1] = cost_before[b] + (timed ? block_seconds[b] : work);
+  }
+  return cost_before;
+}
+
+// The blocks [first, last) that thread t of threads runs in the force stage:
+// contiguous runs of about equal cost, so that none waits long for the
+// others and each keeps the same particles (in its cache) from step to step
+// and from stage to stage. Which thread runs a block changes none of the
+// block's sums, so the results do not depend on it.
+std::pair<size_t, size_t> ThreadBlocks(const std::vector<double>& cost_before, int t, int threads) {
+  const size_t blocks = cost_before.size() - 1;
+  const auto split = [&](int k) -> size_t {
+    if (k <= 0) return 0;
+    if (k >= threads) return blocks;
+    // the block boundary nearest to k / threads of the cost
+    const double target = cost_before.back() * k / threads;
+    const auto at = std::lower_bound(cost_before.begin(), cost_before.end() - 1, target);
+    const auto b = static_cast<size_t>(at - cost_before.begin());
+    return b > 0 && target - cost_before[b - 1] < cost_before[b] - target ? b - 1 : b;
+  };
+  return {split(t), split(t + 1)};
+}
+
+// The particles [begin, end) of thread t of threads in the kick and drift:
+// those of its blocks in the last force stage (Workspace::thread_begin)
+// while the team and the particles are the same, else an equal share.
+std::pair<size_t, size_t> ThreadParticles(const Workspace& ws, size_t n, int t, int threads) {
+  const std::vector<size_t>& begin = ws.thread_begin;
+  const auto k = static_cast<size_t>(t);
+  if (begin.size() == static_cast<size_t>(threads) + 1 && begin.back() == n)
+    return {begin[k], begin[k + 1]};
+  const auto share = [&](size_t m) { return n * m / static_cast<size_t>(threads); };
+  return {share(k), share(k + 1)};
+}
 
 // True when every component of a and b is finite (x - x is 0 unless x is
 // infinite or NaN), inline: Eigen's allFinite is a call in the large loops.
@@ -300,14 +352,20 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   const size_t block = ForceBlockSize(n);
   const size_t blocks = (n + block - 1) / block;
   std::vector<Dissipation> lost_by_block(blocks);
-  double max_ratio = 0.0;
+  std::vector<double> max_ratio_by_block(blocks, 0.0);
+  const std::vector<double> cost_before = CostBefore(cl, ws.block_seconds, n, block, blocks);
+  if (ws.block_seconds.size() != blocks) ws.block_seconds.assign(blocks, 0.0);
   int64_t bad = std::numeric_limits<int64_t>::max();
+  int team = 1;
 
 #pragma omp parallel num_threads(ws.threads)
   {
     // contacts: a block writes only its own particles and records
-#pragma omp for schedule(static) reduction(max : max_ratio)
-    for (size_t b = 0; b < blocks; ++b) {
+    if (omp_get_thread_num() == 0) team = omp_get_num_threads();
+    const auto [first_block, last_block] =
+        ThreadBlocks(cost_before, omp_get_thread_num(), omp_get_num_threads());
+    for (size_t b = first_block; b < last_block; ++b) {
+      const double started = omp_get_wtime();
       // the batcher's bookings, and the pending halves' (a sum of its own,
       // which the batcher cannot touch, so it stays in registers)
       Dissipation lost, pending_lost;
@@ -316,6 +374,7 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
         s.force[i] = s.mass[i] * model.gravity;
         if constexpr (kRotation) s.torque[i].setZero();
       }
+      double max_ratio = 0.0;
       ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, booked, &lost,
                                                            &max_ratio);
       for (size_t i = begin; i < end; ++i) {
@@ -402,12 +461,18 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       batcher.Flush();
       lost += pending_lost;
       lost_by_block[b] = lost;
+      max_ratio_by_block[b] = max_ratio;
+      // smoothed over steps, so that one slow step hardly moves the split
+      double& seconds = ws.block_seconds[b];
+      const double took = omp_get_wtime() - started;
+      seconds = seconds > 0.0 ? 0.9 * seconds + 0.1 * took : took;
     }
+#pragma omp barrier
 
     // the second particle's share of pairs listed in earlier blocks, then
-    // the closing kick
-#pragma omp for schedule(static) reduction(min : bad)
-    for (size_t b = 0; b < blocks; ++b) {
+    // the closing kick, by the thread that ran the block's contacts
+    int64_t first_bad = std::numeric_limits<int64_t>::max();
+    for (size_t b = first_block; b < last_block; ++b) {
       const size_t begin = b * block, end = std::min(n, (b + 1) * block);
       // pairs from this block's first row on were added by the contact stage
       const int32_t own_pairs = cl.row[begin];
@@ -431,12 +496,20 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
         if (closing_kick) {
           AddScaled(0.5 * dt * s.inv_mass[j], f, &s.v[j]);
           if constexpr (kRotation) AddScaled(0.5 * dt * s.inv_inertia[j], t, &s.w[j]);
-          if (!BothFinite(s.v[j], s.w[j])) bad = std::min(bad, static_cast<int64_t>(j));
+          if (!BothFinite(s.v[j], s.w[j])) first_bad = std::min(first_bad, static_cast<int64_t>(j));
         }
       }
     }
+#pragma omp critical(segfill_first_bad)
+    bad = std::min(bad, first_bad);
   }
-  s.max_overlap_ratio = std::max(s.max_overlap_ratio, max_ratio);
+  // the next kick and drift gives each thread the particles of its blocks
+  ws.thread_begin.resize(static_cast<size_t>(team) + 1);
+  for (int t = 0; t <= team; ++t)
+    ws.thread_begin[static_cast<size_t>(t)] =
+        std::min(n, ThreadBlocks(cost_before, t, team).first * block);
+  for (const double ratio : max_ratio_by_block)
+    s.max_overlap_ratio = std::max(s.max_overlap_ratio, ratio);
   Dissipation total;
   for (const Dissipation& lost : lost_by_block) total += lost;
   total.BookInto(&s.energy);
@@ -685,16 +758,16 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   // kick and drift
   double max_moved2 = 0.0;
   int64_t bad = std::numeric_limits<int64_t>::max();
-#pragma omp parallel for schedule(static) num_threads(ws->threads) reduction(max           \
-                                                                             : max_moved2) \
-    reduction(min                                                                          \
-              : bad)
-  for (size_t i = 0; i < n; ++i) {
-    AddScaled(0.5 * dt * s.inv_mass[i], s.force[i], &s.v[i]);
-    if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &s.w[i]);
-    AddScaled(dt, s.v[i], &s.x[i]);
-    if (!BothFinite(s.x[i], s.w[i])) bad = std::min(bad, static_cast<int64_t>(i));
-    max_moved2 = std::max(max_moved2, (s.x[i] - s.x_at_build[i]).squaredNorm());
+#pragma omp parallel num_threads(ws->threads) reduction(max : max_moved2) reduction(min : bad)
+  {
+    const auto [begin, end] = ThreadParticles(*ws, n, omp_get_thread_num(), omp_get_num_threads());
+    for (size_t i = begin; i < end; ++i) {
+      AddScaled(0.5 * dt * s.inv_mass[i], s.force[i], &s.v[i]);
+      if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &s.w[i]);
+      AddScaled(dt, s.v[i], &s.x[i]);
+      if (!BothFinite(s.x[i], s.w[i])) bad = std::min(bad, static_cast<int64_t>(i));
+      max_moved2 = std::max(max_moved2, (s.x[i] - s.x_at_build[i]).squaredNorm());
+    }
   }
   s.time = static_cast<double>(s.step + 1) * dt;
   if (bad != std::numeric_limits<int64_t>::max()) {

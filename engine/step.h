@@ -47,6 +47,13 @@ struct Workspace {
   bool force_general = false;
   // reorder the particles spatially from this many on (tests lower it)
   size_t spatial_sort_min_particles = kSpatialSortMinParticles;
+  // the force stage's seconds per block of particles, smoothed over steps:
+  // how its blocks are shared among the threads (none of the results
+  // depends on it)
+  std::vector<double> block_seconds;
+  // thread t's particles in the last force stage, [thread_begin[t],
+  // thread_begin[t + 1]): the next kick and drift gives it the same ones
+  std::vector<size_t> thread_begin;
 };
 
 // Puts the explicit particles into a fresh state at t = 0 and computes the

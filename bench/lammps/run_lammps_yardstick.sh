@@ -7,6 +7,8 @@
 # Installs Debian's lammps (GRANULAR package, OpenMPI) when lmp is missing.
 # Each repetition alternates the engines; one line per run:
 #   engine VARIANT threads T particle_steps_per_s X
+# "-no-ledger" variants run without the energy ledger (output.energy_balance
+# false): LAMMPS keeps no such account, so they compute what LAMMPS computes.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUILD=${BUILD:-build}
@@ -56,10 +58,12 @@ lammps() {  # MODEL PROCS
 for ((rep = 1; rep <= REPS; ++rep)); do
   ours paper-rolling 1
   lammps granular_sds 1
+  ours paper-rolling-no-ledger 1 --energy-balance 0
   ours epsd-rolling 1 --rolling epsd
   ours no-rolling 1 --rolling none
   lammps granular_none 1
   lammps hertz_history 1
   ours paper-rolling 2
   lammps granular_sds 2
+  ours paper-rolling-no-ledger 2 --energy-balance 0
 done
