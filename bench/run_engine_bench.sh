@@ -18,9 +18,12 @@ run() {
   after=$(steal)
   echo "$out steal_cs $((after - before))"
 }
-# the yardstick: paper rolling, friction 0.3, 1 and 2 threads
+# the yardstick: paper rolling, friction 0.3, 1 and 2 threads; then without
+# the energy ledger (output.energy_balance false: what LAMMPS computes)
 run --threads 1
 run --threads 2
+run --threads 1 --energy-balance 0
+run --threads 2 --energy-balance 0
 # each effect off and on, one thread
 run --threads 1 --rolling none
 run --threads 1 --rolling epsd

@@ -694,20 +694,21 @@ Status Store::GetEstimate(int64_t job_id, v1::JobEstimate* e, bool* found) {
   return OkStatus();
 }
 
-Status Store::RecentThroughput(int threads, double mean_particles, int limit, double* median,
-                               int* jobs, double* jobs_mean_particles) {
+Status Store::RecentThroughput(int threads, double mean_particles, bool energy_balance, int limit,
+                               double* median, int* jobs, double* jobs_mean_particles) {
   std::lock_guard lock(read_mu_);
   // mean particles per step of a job = its particle-steps / steps
   Stmt q(reader_,
          "SELECT particle_steps_per_second, "
          "particle_steps_per_second * wall_time / steps AS mean_particles "
          "FROM results WHERE threads = ? AND particle_steps_per_second > 0 AND steps > 0 AND "
-         "mean_particles BETWEEN ? AND ? "
+         "mean_particles BETWEEN ? AND ? AND (energy_relative_error IS NOT NULL) = ? "
          "ORDER BY job_id DESC LIMIT ?;");
   q.Bind(1, threads)
       .Bind(2, mean_particles / kSimilarJobSize)
       .Bind(3, mean_particles * kSimilarJobSize)
-      .Bind(4, limit);
+      .Bind(4, energy_balance ? 1 : 0)
+      .Bind(5, limit);
   std::vector<double> v;
   double particles_sum = 0.0;
   while (q.Step()) {

@@ -135,7 +135,9 @@ class Store {
   Status GetEstimate(int64_t job_id, v1::JobEstimate* estimate, bool* found);
   // Median particle-steps per second of the last `limit` completed jobs that
   // ran on `threads` threads with a mean particle count per step within a
-  // factor kSimilarJobSize of mean_particles (*jobs = how many; 0 leaves
+  // factor kSimilarJobSize of mean_particles, with the energy ledger on or
+  // off as energy_balance says (a run without it, which has no energy
+  // balance, runs faster: docs/model.md) (*jobs = how many; 0 leaves
   // *median at 0), and the mean over those jobs of their particles per step
   // (*jobs_mean_particles). The engine's throughput depends on the bed size
   // (per-step costs weigh on small beds, caches on large ones: the start
@@ -143,8 +145,8 @@ class Store {
   // on one thread, the paper-scale glass filling, 28,626 particles, at
   // 2.0e6; bench/RESULTS.md), so jobs of another size do not predict it.
   static constexpr double kSimilarJobSize = 3.0;
-  Status RecentThroughput(int threads, double mean_particles, int limit, double* median, int* jobs,
-                          double* jobs_mean_particles);
+  Status RecentThroughput(int threads, double mean_particles, bool energy_balance, int limit,
+                          double* median, int* jobs, double* jobs_mean_particles);
   Status PutCalibration(int threads, int64_t particles, double particle_steps_per_second,
                         double wall_time);
 

@@ -122,6 +122,13 @@ TEST(DaemonEstimate, CalibrationThenPastJobsAndTheActualCostIsKept) {
   ASSERT_TRUE(Estimate(stub.get(), scene, &e).ok());
   EXPECT_EQ(e.throughput_source(), "past_jobs");
   EXPECT_DOUBLE_EQ(e.particle_steps_per_second(), result.summary().particle_steps_per_second());
+  // but not for the scene without the energy ledger, which runs faster: no
+  // such job has run, so the calibration (with the ledger) is used, and said
+  v1::Scene unbalanced = scene;
+  unbalanced.mutable_output()->set_energy_balance(false);
+  ASSERT_TRUE(Estimate(stub.get(), unbalanced, &e).ok());
+  EXPECT_EQ(e.throughput_source(), "calibration");
+  EXPECT_NE(e.throughput_note().find("energy ledger"), std::string::npos) << e.throughput_note();
   // but not for a bed of another size: 5x the particles (the box 5x deeper,
   // four more copies of each particle along y) falls back to the calibration
   const v1::Scene larger = DeeperBy(scene, 5);
