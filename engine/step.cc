@@ -142,6 +142,33 @@ struct PairRecord {
   bool acting() const { return normal.x() != 0.0 || normal.y() != 0.0 || normal.z() != 0.0; }
 };
 
+// Candidates ahead whose partner the contact stage prefetches
+// (Workspace::prefetch_min_bytes): 8 ran the 200k bed 1.08-1.28x faster
+// than none, 16 less, and prefetching a row's partners two rows ahead less
+// again (bench/RESULTS.md).
+constexpr size_t kPrefetchAhead = 8;
+
+// Asks for particle j's position, velocity, spin and radius.
+inline void PrefetchParticle(const State& s, int32_t j) {
+  const auto p = static_cast<size_t>(j);
+  __builtin_prefetch(&s.x[p]);
+  __builtin_prefetch(&s.v[p]);
+  __builtin_prefetch(&s.w[p]);
+  __builtin_prefetch(&s.radius[p]);
+}
+
+// Bytes of the arrays the force stage reads and writes for n particles and
+// the given number of pair candidates.
+template <bool kFriction, RollingKind kRolling, bool kLedger>
+size_t ForceStageBytes(size_t n, size_t candidates) {
+  // x, v, w, force, torque; radius, mass, inverse mass and inertia; material, degree
+  constexpr size_t kParticle = 5 * sizeof(Vec3) + 4 * sizeof(double) + 2 * sizeof(int32_t);
+  constexpr size_t kCandidate = sizeof(int32_t) + (kFriction ? sizeof(Vec3) : 0) +
+                                (kRolling == RollingKind::kEpsd ? sizeof(Vec3) : 0) +
+                                (kLedger ? sizeof(PairRecord<kFriction, kRolling>) : 0);
+  return n * kParticle + candidates * kCandidate;
+}
+
 // The records of a buffer of the contact list, count of them: as they are
 // when it holds count (the last step's, with their second halves of
 // dissipation pending), else zeros (nothing pending: a fresh list).
@@ -347,6 +374,9 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
   using Record = PairRecord<kFriction, kRolling>;
   Record* const records = RecordsIn<Record>(&cl.pair_records, cl.partner.size());
+  const size_t partners = cl.partner.size();
+  const bool prefetch =
+      ForceStageBytes<kFriction, kRolling, kLedger>(n, partners) >= ws.prefetch_min_bytes;
   // (a wall's record is the ledger's only)
   Record* const wall_records = RecordsIn<Record>(&cl.wall_records, kLedger ? cl.wall.size() : 0);
   const size_t block = ForceBlockSize(n);
@@ -381,6 +411,8 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
         for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
           const auto k = static_cast<size_t>(kk);
           const auto j = static_cast<size_t>(cl.partner[k]);
+          if (prefetch && k + kPrefetchAhead < partners)
+            PrefetchParticle(s, cl.partner[k + kPrefetchAhead]);
           Vec3* const spring = kFriction ? &cl.tangential[k] : nullptr;
           Vec3* const rolling_spring = kEpsd ? &cl.rolling[k] : nullptr;
           const Vec3 d = s.x[j] - s.x[i];

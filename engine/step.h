@@ -35,6 +35,15 @@ struct HealthError {
 // than the reordering.
 constexpr size_t kSpatialSortMinParticles = 4096;
 
+// Bytes of the force stage's arrays (particles, candidates, springs and
+// records) from which its contact stage prefetches the partners of the
+// candidates ahead: there the partners' cache lines mostly come from memory.
+// On the Zen 5 host, prefetching slowed the 20k yardstick bed without the
+// energy ledger (about 5 MiB) by 1-12 % and sped up the larger footprints
+// (that bed with the ledger, about 12 MiB; 40k-200k beds) by 3-28 %
+// (bench/RESULTS.md).
+constexpr size_t kPrefetchMinBytes = size_t{8} << 20;
+
 // What the stages need besides the State: the rebuild's scratch, which keeps
 // its storage from one rebuild to the next, as the contact list does
 // (engine/refill.h), and how to run.
@@ -47,6 +56,8 @@ struct Workspace {
   bool force_general = false;
   // reorder the particles spatially from this many on (tests lower it)
   size_t spatial_sort_min_particles = kSpatialSortMinParticles;
+  // prefetch the partners from this footprint on (tests lower it)
+  size_t prefetch_min_bytes = kPrefetchMinBytes;
   // the force stage's seconds per block of particles, smoothed over steps:
   // how its blocks are shared among the threads (none of the results
   // depends on it)

@@ -279,6 +279,21 @@ TEST_P(Determinism, WithoutTheEnergyLedgerThePileMovesTheSame) {
   EXPECT_EQ(none.dissipated_rolling, 0.0);
 }
 
+// Large beds prefetch the candidates' partners ahead (kPrefetchMinBytes); a
+// prefetch is only a hint, so the pile, made to take that path, moves the
+// same as without it.
+TEST(Step, PrefetchingThePartnersChangesNoMotion) {
+  const v1::Scene scene = Pile(400, 0.4, 4e-5, v1::ROLLING_PAPER);
+  Simulation plain(CompileOrDie(scene));
+  Simulation prefetching(CompileOrDie(scene));
+  ASSERT_GT(plain.ws.prefetch_min_bytes, size_t{1} << 20);  // far above this pile's
+  prefetching.ws.prefetch_min_bytes = 0;
+  plain.Run(2000);
+  prefetching.Run(2000);
+  EXPECT_GT(TouchingPairs(plain.state), 0);
+  ExpectSameState(plain.state, prefetching.state);
+}
+
 INSTANTIATE_TEST_SUITE_P(Rolling, Determinism,
                          ::testing::Values(v1::ROLLING_NONE, v1::ROLLING_PAPER, v1::ROLLING_EPSD));
 
