@@ -91,38 +91,40 @@ class Frame:
         text(self.l, self.t - 10, title, 13, "start", bold=True)
 
 
-W, H = 980, 440
+# a panel per group in the CSV: particle count (left), size ratio (right)
+W, H = (980 if size and ratio else 520), 440
 blue, red, grey = "#1f5fa8", "#c0392b", "#888"
 
-# left: particle count
-ref = min(size, key=lambda r: abs(int(r["particles"]) - 20000))
-c20 = f(ref, "ns_per_particle_step")
-ys = [f(r, "ns_per_particle_step") for r in size] + [1.25 * c20, 0.75 * c20]
-ytop = math.ceil(max(ys) * 1.1 / 100) * 100
-fl = Frame(70, 50, 360, 300, 3000, 300000, 0, ytop, logx=True)
-rect(fl.l, fl.Y(1.25 * c20), fl.w, fl.Y(0.75 * c20) - fl.Y(1.25 * c20), "#2e8b57", op=0.15)
-line(fl.l, fl.Y(c20), fl.l + fl.w, fl.Y(c20), "#2e8b57", 1, "4 3")
-xt = [(v, s) for v, s in [(5000, "5k"), (10000, "10k"), (20000, "20k"), (50000, "50k"), (100000, "100k"), (200000, "200k")]]
-step = 100 if ytop <= 1000 else 200
-fl.draw(xt, [(v, str(v)) for v in range(0, int(ytop) + 1, step)], "particles (log scale)", "ns per particle-step (1 thread)",
-        "Cost per particle-step vs N (4-8 mm settled bed)")
-pts = [(fl.X(int(r["particles"])), fl.Y(f(r, "ns_per_particle_step"))) for r in size]
-polyline(pts, blue)
-for (x, y), r in zip(pts, size):
-    marker(0, x, y, 4, blue)
-    text(x, y - 9, f'{f(r, "ns_per_particle_step"):.0f}', 10, "middle", fill=blue)
-text(fl.l + 6, fl.Y(1.25 * c20) - 4, "±25 % of the 20k value", 10, fill="#2e8b57")
-# contacts per particle on a right-hand note
-for r in size:
-    text(fl.X(int(r["particles"])), fl.t + fl.h - 6, f'{f(r, "rebuilds"):.0f}', 9, "middle", fill=grey)
-text(fl.l + fl.w - 4, fl.t + fl.h - 18, "rebuilds in the run", 9, "end", fill=grey)
+if size:
+    # left: particle count
+    ref = min(size, key=lambda r: abs(int(r["particles"]) - 20000))
+    c20 = f(ref, "ns_per_particle_step")
+    ys = [f(r, "ns_per_particle_step") for r in size] + [1.25 * c20, 0.75 * c20]
+    ytop = math.ceil(max(ys) * 1.1 / 100) * 100
+    fl = Frame(70, 50, 360, 300, 3000, 300000, 0, ytop, logx=True)
+    rect(fl.l, fl.Y(1.25 * c20), fl.w, fl.Y(0.75 * c20) - fl.Y(1.25 * c20), "#2e8b57", op=0.15)
+    line(fl.l, fl.Y(c20), fl.l + fl.w, fl.Y(c20), "#2e8b57", 1, "4 3")
+    xt = [(v, s) for v, s in [(5000, "5k"), (10000, "10k"), (20000, "20k"), (50000, "50k"), (100000, "100k"), (200000, "200k")]]
+    step = 100 if ytop <= 1000 else 200
+    fl.draw(xt, [(v, str(v)) for v in range(0, int(ytop) + 1, step)], "particles (log scale)", "ns per particle-step (1 thread)",
+            "Cost per particle-step vs N (4-8 mm settled bed)")
+    pts = [(fl.X(int(r["particles"])), fl.Y(f(r, "ns_per_particle_step"))) for r in size]
+    polyline(pts, blue)
+    for (x, y), r in zip(pts, size):
+        marker(0, x, y, 4, blue)
+        text(x, y - 9, f'{f(r, "ns_per_particle_step"):.0f}', 10, "middle", fill=blue)
+    text(fl.l + 6, fl.Y(1.25 * c20) - 4, "±25 % of the 20k value", 10, fill="#2e8b57")
+    # contacts per particle on a right-hand note
+    for r in size:
+        text(fl.X(int(r["particles"])), fl.t + fl.h - 6, f'{f(r, "rebuilds"):.0f}', 9, "middle", fill=grey)
+    text(fl.l + fl.w - 4, fl.t + fl.h - 18, "rebuilds in the run", 9, "end", fill=grey)
 
 if ratio:
     # right: size ratio
     fr_ys = [f(r, "ns_per_particle_step") for r in ratio] + [f(r, "ns_per_contact_step") for r in ratio]
     c2 = f(ratio[0], "ns_per_particle_step") if ratio else 1
     ytop2 = math.ceil(max(fr_ys + [2 * c2]) * 1.1 / 100) * 100
-    fr = Frame(570, 50, 360, 300, 0.5, len(ratio) + 0.5, 0, ytop2)
+    fr = Frame(570 if size else 70, 50, 360, 300, 0.5, len(ratio) + 0.5, 0, ytop2)
     rect(fr.l, fr.Y(2 * c2), fr.w, fr.Y(c2 / 2) - fr.Y(2 * c2), "#2e8b57", op=0.12)
     line(fr.l, fr.Y(c2), fr.l + fr.w, fr.Y(c2), "#2e8b57", 1, "4 3")
     step2 = 100 if ytop2 <= 1000 else 200
@@ -143,20 +145,21 @@ if ratio:
     for i, (col, k, lab) in enumerate([(blue, 0, "ns per particle-step"), (red, 1, "ns per touching contact-step")]):
         marker(k, fr.l + 14, fr.t + fr.h - 50 + 16 * i, 4, col)
         text(fr.l + 24, fr.t + fr.h - 46 + 16 * i, lab, 11)
-commit = size[0]["commit"] if size else ""
-text(20, H - 14, f"bench/scaling/run_scaling.sh, commit {commit}; each point the faster of its repeats; "
-     "one thread, nice -20; c/p = touching contacts per particle (half list)", 10, fill=grey)
+commit = (size or ratio)[0]["commit"]
+text(20, H - 28, f"bench/scaling/run_scaling.sh, commit {commit}; each point the faster of its repeats;", 10, fill=grey)
+text(20, H - 14, "one thread, nice -20; c/p = touching contacts per particle (half list)", 10, fill=grey)
 
 svg = f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}">\n<rect width="100%" height="100%" fill="white"/>\n' + "\n".join(body) + "\n</svg>\n"
 open(dst, "w").write(svg)
 
 # tables
-print("| bed | particles | box (m) | candidate pairs/particle | contacts/particle | wall contacts/particle | rebuilds | ns per particle-step | ratio to 20k | ns per contact-step |")
-print("|---|---|---|---|---|---|---|---|---|---|")
-for r in size:
-    print(f'| {r["label"]} | {int(r["particles"]):,} | {f(r, "box_x_m"):.3f} × {f(r, "box_y_m"):.3f} | {f(r, "candidate_pairs_per_particle"):.2f} | '
-          f'{f(r, "contacts_per_particle"):.2f} | {f(r, "wall_contacts_per_particle"):.3f} | {r["rebuilds"]} | '
-          f'{f(r, "ns_per_particle_step"):.0f} | {f(r, "ns_per_particle_step") / c20:.2f} | {f(r, "ns_per_contact_step"):.0f} |')
+if size:
+    print("| bed | particles | box (m) | candidate pairs/particle | contacts/particle | wall contacts/particle | rebuilds | ns per particle-step | ratio to 20k | ns per contact-step |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for r in size:
+        print(f'| {r["label"]} | {int(r["particles"]):,} | {f(r, "box_x_m"):.3f} × {f(r, "box_y_m"):.3f} | {f(r, "candidate_pairs_per_particle"):.2f} | '
+              f'{f(r, "contacts_per_particle"):.2f} | {f(r, "wall_contacts_per_particle"):.3f} | {r["rebuilds"]} | '
+              f'{f(r, "ns_per_particle_step"):.0f} | {f(r, "ns_per_particle_step") / c20:.2f} | {f(r, "ns_per_contact_step"):.0f} |')
 if ratio:
     print()
     print("| size ratio | d (mm) | particles | column (m) | candidate pairs/particle | contacts/particle | rebuilds | ns per particle-step | ratio to 2:1 | ns per contact-step | ratio to 2:1 |")
