@@ -382,13 +382,13 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   const size_t block = ForceBlockSize(n);
   const size_t blocks = (n + block - 1) / block;
   std::vector<Dissipation> lost_by_block(blocks);
-  std::vector<double> max_ratio_by_block(blocks, 0.0);
+  double max_ratio = 0.0;
   const std::vector<double> cost_before = CostBefore(cl, ws.block_seconds, n, block, blocks);
   if (ws.block_seconds.size() != blocks) ws.block_seconds.assign(blocks, 0.0);
   int64_t bad = std::numeric_limits<int64_t>::max();
   int team = 1;
 
-#pragma omp parallel num_threads(ws.threads)
+#pragma omp parallel num_threads(ws.threads) reduction(max : max_ratio) reduction(min : bad)
   {
     // contacts: a block writes only its own particles and records
     if (omp_get_thread_num() == 0) team = omp_get_num_threads();
@@ -404,7 +404,6 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
         s.force[i] = s.mass[i] * model.gravity;
         if constexpr (kRotation) s.torque[i].setZero();
       }
-      double max_ratio = 0.0;
       ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, booked, &lost,
                                                            &max_ratio);
       for (size_t i = begin; i < end; ++i) {
@@ -493,7 +492,6 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       batcher.Flush();
       lost += pending_lost;
       lost_by_block[b] = lost;
-      max_ratio_by_block[b] = max_ratio;
       // smoothed over steps, so that one slow step hardly moves the split
       double& seconds = ws.block_seconds[b];
       const double took = omp_get_wtime() - started;
@@ -503,7 +501,6 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
 
     // the second particle's share of pairs listed in earlier blocks, then
     // the closing kick, by the thread that ran the block's contacts
-    int64_t first_bad = std::numeric_limits<int64_t>::max();
     for (size_t b = first_block; b < last_block; ++b) {
       const size_t begin = b * block, end = std::min(n, (b + 1) * block);
       // pairs from this block's first row on were added by the contact stage
@@ -528,20 +525,17 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
         if (closing_kick) {
           AddScaled(0.5 * dt * s.inv_mass[j], f, &s.v[j]);
           if constexpr (kRotation) AddScaled(0.5 * dt * s.inv_inertia[j], t, &s.w[j]);
-          if (!BothFinite(s.v[j], s.w[j])) first_bad = std::min(first_bad, static_cast<int64_t>(j));
+          if (!BothFinite(s.v[j], s.w[j])) bad = std::min(bad, static_cast<int64_t>(j));
         }
       }
     }
-#pragma omp critical(segfill_first_bad)
-    bad = std::min(bad, first_bad);
   }
   // the next kick and drift gives each thread the particles of its blocks
   ws.thread_begin.resize(static_cast<size_t>(team) + 1);
   for (int t = 0; t <= team; ++t)
     ws.thread_begin[static_cast<size_t>(t)] =
         std::min(n, ThreadBlocks(cost_before, t, team).first * block);
-  for (const double ratio : max_ratio_by_block)
-    s.max_overlap_ratio = std::max(s.max_overlap_ratio, ratio);
+  s.max_overlap_ratio = std::max(s.max_overlap_ratio, max_ratio);
   Dissipation total;
   for (const Dissipation& lost : lost_by_block) total += lost;
   total.BookInto(&s.energy);
