@@ -30,6 +30,7 @@ bool EstimateRun(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   e.time_step = model.numerics.time_step;
   e.impact_overlap_ratio = model.numerics.impact_overlap_ratio;
   e.max_impact_speed = model.numerics.max_impact_speed;
+  e.energy_ledger = model.effects.energy_ledger;
   e.accuracy = num.accuracy();
   e.resolved.rayleigh_fraction = num.rayleigh_fraction();
   e.resolved.stiffness_scale = num.stiffness_scale();

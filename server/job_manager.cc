@@ -118,10 +118,7 @@ Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
   double pss = 0.0, measured_on = 0.0;
   int jobs = 0;
   const double mean_particles = e.steps > 0 ? e.particle_steps / static_cast<double>(e.steps) : 0.0;
-  // unset is on (engine/model.cc NormalizeScene)
-  const bool energy_balance =
-      !scene.output().has_energy_balance() || scene.output().energy_balance();
-  if (Status s = store_->RecentThroughput(threads, mean_particles, energy_balance, 20, &pss, &jobs,
+  if (Status s = store_->RecentThroughput(threads, mean_particles, e.energy_ledger, 20, &pss, &jobs,
                                           &measured_on);
       !s.ok())
     return s;
@@ -143,7 +140,7 @@ Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
                   "optimistic until a job of this size has run (bench/RESULTS.md)",
                   measured_on, mean_particles);
     out->set_throughput_note(note);
-  } else if (pss > 0 && jobs == 0 && !energy_balance) {
+  } else if (pss > 0 && jobs == 0 && !e.energy_ledger) {
     out->set_throughput_note(
         "throughput measured with the energy ledger, which this scene turns off "
         "(output.energy_balance false): the wall time is pessimistic until such a job has run");

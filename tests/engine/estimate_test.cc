@@ -122,6 +122,19 @@ TEST(Estimate, InvalidSceneGivesItsIssues) {
   EXPECT_FALSE(issues.empty());
 }
 
+// The estimate says whether the run keeps the energy ledger (the daemon
+// takes its throughput from past jobs that did the same).
+TEST(Estimate, CarriesTheEnergyLedgerSetting) {
+  v1::Scene scene = CalibrationScene();
+  RunEstimate e;
+  std::vector<SceneIssue> issues;
+  ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
+  EXPECT_TRUE(e.energy_ledger);  // unset is on
+  scene.mutable_output()->set_energy_balance(false);
+  ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
+  EXPECT_FALSE(e.energy_ledger);
+}
+
 TEST(Estimate, CalibrationSceneCompiles) {
   const Model model = testing::CompileOrDie(CalibrationScene());
   EXPECT_GT(model.TotalParticles(), 500);
