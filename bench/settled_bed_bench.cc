@@ -122,10 +122,8 @@ void PrintMemoryBreakdown(const segfill::Model& model, segfill::State& state) {
   double particles = 0;
   state.ForEachParticleArray([&](const auto& array) { particles += Bytes(array); });
   const segfill::ContactList& c = state.contacts;
-  const double contacts = Bytes(c.row) + Bytes(c.partner) + Bytes(c.tangential) + Bytes(c.rolling) +
-                          Bytes(c.partner_row) + Bytes(c.partner_pair) + Bytes(c.wall_row) +
-                          Bytes(c.wall) + Bytes(c.wall_tangential) + Bytes(c.wall_rolling) +
-                          Bytes(c.degree);
+  double contacts = 0;
+  segfill::ForEachListArray(c, [&](const auto& array) { contacts += Bytes(array); });
   const double records = Bytes(c.pair_records) + Bytes(c.wall_records);
   const double scene = Bytes(model.particles) + Bytes(model.feeder.column);
   std::printf(

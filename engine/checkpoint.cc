@@ -15,7 +15,7 @@ namespace segfill {
 namespace {
 
 // 02: wall_time; 03: the force stage's records, whose dissipation is half booked
-constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '3'};
+constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '4'};
 
 class Writer {
  public:
@@ -88,10 +88,8 @@ template <typename Visitor>
 void VisitState(State& s, Visitor&& v) {
   v(s.x), v(s.v), v(s.w), v(s.force), v(s.torque), v(s.radius), v(s.mass), v(s.inv_mass);
   v(s.inv_inertia), v(s.material), v(s.id), v(s.x_at_build);
-  auto& c = s.contacts;
-  v(c.row), v(c.partner), v(c.tangential), v(c.rolling), v(c.partner_row), v(c.partner_pair);
-  v(c.wall_row), v(c.wall), v(c.wall_tangential), v(c.wall_rolling), v(c.degree);
-  v(c.pair_records), v(c.wall_records);
+  ForEachListArray(s.contacts, v);
+  v(s.contacts.pair_records), v(s.contacts.wall_records);
 }
 
 }  // namespace

@@ -119,6 +119,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   AssignForRefill(&list->wall_row, n + 1, 0);
   list->wall.clear();
   if (n == 0) {
+    list->owner.clear();
     list->degree.clear();
     list->partner_row.assign(1, 0);
     list->partner_pair.clear();
@@ -250,6 +251,11 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   // moves to the row of its lower-index particle
   FillRows(n, threads, for_each_candidate, &list->row, &list->partner);
   ListUnderTheLowerIndex(list);
+  ResizeForRefill(&list->owner, list->partner.size());
+  for (size_t i = 0; i < n; ++i) {
+    std::fill(list->owner.begin() + list->row[i], list->owner.begin() + list->row[i + 1],
+              static_cast<int32_t>(i));
+  }
 
   // transposed index: pairs by partner, in ascending pair order
   AssignForRefill(&list->partner_row, n + 1, 0);

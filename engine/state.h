@@ -18,6 +18,9 @@ namespace segfill {
 struct ContactList {
   std::vector<int32_t> row;      // size n + 1
   std::vector<int32_t> partner;  // the other particle of the pair
+  // the particle whose row holds the pair (row[owner[k]] <= k < row[owner[k]
+  // + 1]): the force stage runs over a block's pairs in one flat loop
+  std::vector<int32_t> owner;
   std::vector<Vec3> tangential;  // Mindlin spring displacement, m (friction)
   std::vector<Vec3> rolling;     // EPSD spring moment, N m (EPSD only)
   // transposed index: the pairs in which particle j is the partner, in
@@ -42,6 +45,16 @@ struct ContactList {
   std::vector<std::byte> wall_records;
   double pending_booking_dt = 0.0;  // s, the weight of the half still to book
 };
+
+// Calls f on every array of the contact list (a ContactList, const or not)
+// but the force stage's records, so that saving or measuring the list
+// cannot miss one.
+template <typename List, typename F>
+void ForEachListArray(List& l, F&& f) {
+  f(l.row), f(l.partner), f(l.owner), f(l.tangential), f(l.rolling), f(l.partner_row);
+  f(l.partner_pair), f(l.wall_row), f(l.wall), f(l.wall_tangential), f(l.wall_rolling);
+  f(l.degree);
+}
 
 // Energy accounts, J, integrated over the run.
 struct EnergyAccounts {

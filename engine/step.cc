@@ -163,7 +163,8 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
 size_t ForceStageBytes(size_t n, size_t candidates) {
   // x, v, w, force, torque; radius, mass, inverse mass and inertia; material, degree
   constexpr size_t kParticle = 5 * sizeof(Vec3) + 4 * sizeof(double) + 2 * sizeof(int32_t);
-  constexpr size_t kCandidate = sizeof(int32_t) + (kFriction ? sizeof(Vec3) : 0) +
+  // partner and owner, the springs, the record
+  constexpr size_t kCandidate = 2 * sizeof(int32_t) + (kFriction ? sizeof(Vec3) : 0) +
                                 (kRolling == RollingKind::kEpsd ? sizeof(Vec3) : 0) +
                                 (kLedger ? sizeof(PairRecord<kFriction, kRolling>) : 0);
   return n * kParticle + candidates * kCandidate;
@@ -387,6 +388,7 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   if (ws.block_seconds.size() != blocks) ws.block_seconds.assign(blocks, 0.0);
   int64_t bad = std::numeric_limits<int64_t>::max();
   int team = 1;
+  ws.sorted_candidates.resize(static_cast<size_t>(std::max(ws.threads, 1)));
 
 #pragma omp parallel num_threads(ws.threads) reduction(max : max_ratio) reduction(min : bad)
   {
@@ -406,52 +408,72 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       }
       ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, booked, &lost,
                                                            &max_ratio);
-      for (size_t i = begin; i < end; ++i) {
-        for (int32_t kk = cl.row[i]; kk < cl.row[i + 1]; ++kk) {
-          const auto k = static_cast<size_t>(kk);
-          const auto j = static_cast<size_t>(cl.partner[k]);
-          if (prefetch && k + kPrefetchAhead < partners)
-            PrefetchParticle(s, cl.partner[k + kPrefetchAhead]);
-          Vec3* const spring = kFriction ? &cl.tangential[k] : nullptr;
-          Vec3* const rolling_spring = kEpsd ? &cl.rolling[k] : nullptr;
-          const Vec3 d = s.x[j] - s.x[i];
-          const double dist2 = d.squaredNorm();
-          const double reach = s.radius[i] + s.radius[j];
-          const bool touching = dist2 < reach * reach;
-          // the last step's second half, at this half step's velocities (a
-          // record of a pair apart in both steps is zeros and is skipped)
-          if (kLedger && (touching || records[k].acting()))
-            BookPending(records[k], PairMotion<kFriction, kRolling>(s, i, j), pending,
-                        &pending_lost);
-          // without the ledger only a later block's particle reads the record
-          Record* const rec = kLedger || j >= end ? &records[k] : nullptr;
-          if (!touching) {
-            ClearContact(rec, spring, rolling_spring);
-            continue;
-          }
-          const RelativeMotion motion = PairMotion<kFriction, kRolling>(s, i, j);  // as booked
-          PairInput in;
-          in.separation = d;
-          in.distance2 = dist2;
-          in.radius_i = s.radius[i], in.radius_j = s.radius[j];
-          in.inv_mass_sum = s.inv_mass[i] + s.inv_mass[j];
-          in.v_rel = motion.v_rel;
-          in.spin_arms = motion.spin_arms;
-          if constexpr (kRollingOn) {
-            in.w_rel = motion.w_rel;
-            in.inv_inertia_sum = s.inv_inertia[i] + s.inv_inertia[j];
-            in.busiest = std::max({cl.degree[i], cl.degree[j], 1});
-            in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
-          }
-          if constexpr (kEpsd) {
-            const double ri = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
-            const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
-            in.rolling_inertia = ri * rj / (ri + rj);
-          }
-          const int64_t second = j < end ? static_cast<int64_t>(j) : -1;
-          batcher.Add(in, model.Pair(s.material[i], s.material[j]), i, second, rec, spring,
-                      rolling_spring);
+      // the block's pair candidates are first sorted, without a branch, into
+      // the touching and the apart (a branch on touching mispredicts in a
+      // dense bed, as does the end of a row: the loop runs over the block's
+      // pairs at once), then each list is worked off in order
+      const auto first_pair = static_cast<size_t>(cl.row[begin]);
+      const auto last_pair = static_cast<size_t>(cl.row[end]);
+      std::vector<int32_t>& sorted =
+          ws.sorted_candidates[static_cast<size_t>(omp_get_thread_num())];
+      ResizeForRefill(&sorted, 2 * (last_pair - first_pair));
+      int32_t* const touching_k = sorted.data();
+      int32_t* const apart_k = touching_k + (last_pair - first_pair);
+      size_t touching_count = 0, apart_count = 0;
+      for (size_t k = first_pair; k < last_pair; ++k) {
+        const auto i = static_cast<size_t>(cl.owner[k]);
+        const auto j = static_cast<size_t>(cl.partner[k]);
+        if (prefetch && k + kPrefetchAhead < partners)
+          PrefetchParticle(s, cl.partner[k + kPrefetchAhead]);
+        const double reach = s.radius[i] + s.radius[j];
+        const bool touching = (s.x[j] - s.x[i]).squaredNorm() < reach * reach;
+        touching_k[touching_count] = static_cast<int32_t>(k);
+        apart_k[apart_count] = static_cast<int32_t>(k);
+        touching_count += touching ? 1 : 0;
+        apart_count += touching ? 0 : 1;
+      }
+      for (size_t q = 0; q < apart_count; ++q) {
+        const auto k = static_cast<size_t>(apart_k[q]);
+        const auto i = static_cast<size_t>(cl.owner[k]);
+        const auto j = static_cast<size_t>(cl.partner[k]);
+        // the last step's second half, at this half step's velocities (a
+        // record of a pair apart in both steps is zeros and is skipped)
+        if (kLedger && records[k].acting())
+          BookPending(records[k], PairMotion<kFriction, kRolling>(s, i, j), pending, &pending_lost);
+        // without the ledger only a later block's particle reads the record
+        ClearContact(kLedger || j >= end ? &records[k] : nullptr,
+                     kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
+      }
+      for (size_t q = 0; q < touching_count; ++q) {
+        const auto k = static_cast<size_t>(touching_k[q]);
+        const auto i = static_cast<size_t>(cl.owner[k]);
+        const auto j = static_cast<size_t>(cl.partner[k]);
+        const RelativeMotion motion = PairMotion<kFriction, kRolling>(s, i, j);
+        if constexpr (kLedger) BookPending(records[k], motion, pending, &pending_lost);
+        PairInput in;
+        in.separation = s.x[j] - s.x[i];
+        in.distance2 = in.separation.squaredNorm();
+        in.radius_i = s.radius[i], in.radius_j = s.radius[j];
+        in.inv_mass_sum = s.inv_mass[i] + s.inv_mass[j];
+        in.v_rel = motion.v_rel;
+        in.spin_arms = motion.spin_arms;
+        if constexpr (kRollingOn) {
+          in.w_rel = motion.w_rel;
+          in.inv_inertia_sum = s.inv_inertia[i] + s.inv_inertia[j];
+          in.busiest = std::max({cl.degree[i], cl.degree[j], 1});
+          in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
         }
+        if constexpr (kEpsd) {
+          const double ri = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
+          const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
+          in.rolling_inertia = ri * rj / (ri + rj);
+        }
+        const int64_t second = j < end ? static_cast<int64_t>(j) : -1;
+        batcher.Add(in, model.Pair(s.material[i], s.material[j]), i, second,
+                    kLedger || j >= end ? &records[k] : nullptr,
+                    kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
+      }
+      for (size_t i = begin; i < end; ++i) {
         for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
           const auto k = static_cast<size_t>(kk);
           const WallPlane& wall = model.walls[static_cast<size_t>(cl.wall[k])];

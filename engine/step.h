@@ -65,6 +65,9 @@ struct Workspace {
   // thread t's particles in the last force stage, [thread_begin[t],
   // thread_begin[t + 1]): the next kick and drift gives it the same ones
   std::vector<size_t> thread_begin;
+  // per thread, the force stage's scratch: a block's touching pair
+  // candidates, then its apart ones
+  std::vector<std::vector<int32_t>> sorted_candidates;
 };
 
 // Puts the explicit particles into a fresh state at t = 0 and computes the

@@ -89,20 +89,20 @@ TEST(Checkpoint, TruncatedFileIsRefused) {
   std::filesystem::remove(path);
 }
 
-// A checkpoint of an older format (02 kept no force-stage records) is refused
-// by its format, not as garbage.
+// A checkpoint of an older format (03 kept no row owner of each pair
+// candidate) is refused by its format, not as garbage.
 TEST(Checkpoint, AnOlderFormatIsRefusedByName) {
   const Model model = CompileOrDie(Bouncing());
   const auto path = FreshCheckpoint("old_", model);
   {
     std::fstream file(path, std::ios::in | std::ios::out | std::ios::binary);
     file.seekp(6);
-    file.write("02", 2);
+    file.write("03", 2);
   }
   State s;
   std::string error;
   EXPECT_FALSE(ReadCheckpoint(path, model, &s, &error));
-  EXPECT_NE(error.find("checkpoint format 02, this engine reads format 03"), std::string::npos)
+  EXPECT_NE(error.find("checkpoint format 03, this engine reads format 04"), std::string::npos)
       << error;
   std::filesystem::remove(path);
 }

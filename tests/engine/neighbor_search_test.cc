@@ -51,10 +51,13 @@ TEST_P(NeighborSearch, FindsExactlyTheBruteForcePairs) {
   const std::set<std::pair<int, int>> expected(brute.begin(), brute.end());
   EXPECT_EQ(ListedPairs(list), expected);
   EXPECT_EQ(list.partner.size(), brute.size());  // no duplicates
-  // each pair in the row of its lower-index particle, rows sorted
+  // each pair in the row of its lower-index particle, rows sorted, and the
+  // row's particle its owner
+  ASSERT_EQ(list.owner.size(), list.partner.size());
   for (size_t i = 0; i + 1 < list.row.size(); ++i) {
     for (int32_t k = list.row[i]; k < list.row[i + 1]; ++k) {
       EXPECT_GT(list.partner[static_cast<size_t>(k)], static_cast<int32_t>(i));
+      EXPECT_EQ(list.owner[static_cast<size_t>(k)], static_cast<int32_t>(i));
       if (k > list.row[i]) {
         EXPECT_LT(list.partner[static_cast<size_t>(k) - 1], list.partner[static_cast<size_t>(k)]);
       }
