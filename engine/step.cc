@@ -139,7 +139,12 @@ struct PairRecord {
 
   double normal_force() const { return std::abs(signed_normal); }
   bool sliding() const { return std::signbit(signed_normal); }
-  bool acting() const { return normal.x() != 0.0 || normal.y() != 0.0 || normal.z() != 0.0; }
+  // (no short cut: a branch here mispredicts in the force stage's sorting)
+  bool acting() const {
+    return static_cast<bool>(static_cast<int>(normal.x() != 0.0) |
+                             static_cast<int>(normal.y() != 0.0) |
+                             static_cast<int>(normal.z() != 0.0));
+  }
 };
 
 // Candidates ahead whose partner the contact stage prefetches
@@ -411,15 +416,19 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       // the block's pair candidates are first sorted, without a branch, into
       // the touching and the apart (a branch on touching mispredicts in a
       // dense bed, as does the end of a row: the loop runs over the block's
-      // pairs at once), then each list is worked off in order
+      // pairs at once), and with the ledger the apart whose record still
+      // acts (the pair parted in this step: the last step's second half is
+      // booked), then each list is worked off in order
       const auto first_pair = static_cast<size_t>(cl.row[begin]);
       const auto last_pair = static_cast<size_t>(cl.row[end]);
+      const size_t listed = last_pair - first_pair;
       std::vector<int32_t>& sorted =
           ws.sorted_candidates[static_cast<size_t>(omp_get_thread_num())];
-      ResizeForRefill(&sorted, 2 * (last_pair - first_pair));
+      ResizeForRefill(&sorted, (kLedger ? 3 : 2) * listed);
       int32_t* const touching_k = sorted.data();
-      int32_t* const apart_k = touching_k + (last_pair - first_pair);
-      size_t touching_count = 0, apart_count = 0;
+      int32_t* const apart_k = touching_k + listed;
+      int32_t* const parted_k = apart_k + listed;  // (the ledger's)
+      size_t touching_count = 0, apart_count = 0, parted_count = 0;
       for (size_t k = first_pair; k < last_pair; ++k) {
         const auto i = static_cast<size_t>(cl.owner[k]);
         const auto j = static_cast<size_t>(cl.partner[k]);
@@ -431,15 +440,25 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
         apart_k[apart_count] = static_cast<int32_t>(k);
         touching_count += touching ? 1 : 0;
         apart_count += touching ? 0 : 1;
+        if constexpr (kLedger) {
+          parted_k[parted_count] = static_cast<int32_t>(k);
+          const bool acting = records[k].acting();
+          parted_count +=
+              static_cast<size_t>(static_cast<int>(acting) & static_cast<int>(!touching));
+        }
+      }
+      // the last step's second half, at this half step's velocities (a
+      // record of a pair apart in both steps is zeros and is skipped)
+      for (size_t q = 0; q < parted_count; ++q) {
+        const auto k = static_cast<size_t>(parted_k[q]);
+        BookPending(records[k],
+                    PairMotion<kFriction, kRolling>(s, static_cast<size_t>(cl.owner[k]),
+                                                    static_cast<size_t>(cl.partner[k])),
+                    pending, &pending_lost);
       }
       for (size_t q = 0; q < apart_count; ++q) {
         const auto k = static_cast<size_t>(apart_k[q]);
-        const auto i = static_cast<size_t>(cl.owner[k]);
         const auto j = static_cast<size_t>(cl.partner[k]);
-        // the last step's second half, at this half step's velocities (a
-        // record of a pair apart in both steps is zeros and is skipped)
-        if (kLedger && records[k].acting())
-          BookPending(records[k], PairMotion<kFriction, kRolling>(s, i, j), pending, &pending_lost);
         // without the ledger only a later block's particle reads the record
         ClearContact(kLedger || j >= end ? &records[k] : nullptr,
                      kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
