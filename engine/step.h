@@ -65,8 +65,9 @@ struct Workspace {
   // thread t's particles in the last force stage, [thread_begin[t],
   // thread_begin[t + 1]): the next kick and drift gives it the same ones
   std::vector<size_t> thread_begin;
-  // per thread, the force stage's scratch: a block's touching pair
-  // candidates, then its apart ones
+  // per thread, the force stage's scratch: the touching pair candidates of
+  // the rows it works on, then the apart ones, then (with the energy
+  // ledger) the ones that parted in this step
   std::vector<std::vector<int32_t>> sorted_candidates;
 };
 
