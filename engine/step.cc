@@ -354,6 +354,162 @@ class ContactBatcher {
   Vec3* rolling_spring_[kContactLanes];
 };
 
+// What one block of the force stage hands to the functions that queue its
+// contacts: the particles, the batcher, where the records and the pending
+// halves of the dissipation go.
+template <bool kFriction, RollingKind kRolling, bool kLedger>
+struct BlockStage {
+  using Record = PairRecord<kFriction, kRolling>;
+  const Model& model;
+  State& s;
+  ContactBatcher<kFriction, kRolling, kLedger>& batcher;
+  Record* records;       // per pair candidate
+  Record* wall_records;  // per wall candidate (the ledger's only)
+  size_t end;            // the block's: a pair whose second particle lies beyond keeps its record
+  double pending;        // s, the weight of the last step's pending halves
+  bool prefetch;         // ask for the partners kPrefetchAhead candidates ahead
+  Dissipation* pending_lost;  // takes the pending halves booked
+};
+
+// Queues the touching pair contacts of rows [rows_begin, rows_end) of the
+// block, and clears the apart ones. The candidates are first sorted, without
+// a branch, into the touching and the apart (a branch on touching
+// mispredicts in a dense bed, as does the end of a row: the loop runs over
+// the rows' pairs at once), and with the ledger the apart whose record still
+// acts (the pair parted in this step: the last step's second half is
+// booked); then each list is worked off in order. scratch holds two
+// entries per candidate of the rows (three with the ledger). A particle's sums run in the same
+// order as row by row: a row's pairs add to no particle before it.
+template <bool kFriction, RollingKind kRolling, bool kLedger>
+[[gnu::always_inline]] inline void QueuePairContacts(
+    const BlockStage<kFriction, kRolling, kLedger>& stage, size_t rows_begin, size_t rows_end,
+    int32_t* scratch) {
+  constexpr bool kRollingOn = kRolling != RollingKind::kNone;
+  constexpr bool kEpsd = kRolling == RollingKind::kEpsd;
+  State& s = stage.s;
+  ContactList& cl = s.contacts;
+  const size_t partners = cl.partner.size();
+  const auto first_pair = static_cast<size_t>(cl.row[rows_begin]);
+  const auto last_pair = static_cast<size_t>(cl.row[rows_end]);
+  const size_t listed = last_pair - first_pair;
+  int32_t* const touching_k = scratch;
+  int32_t* const apart_k = touching_k + listed;
+  int32_t* const parted_k = apart_k + listed;  // (the ledger's)
+  size_t touching_count = 0, apart_count = 0, parted_count = 0;
+  for (size_t k = first_pair; k < last_pair; ++k) {
+    const auto i = static_cast<size_t>(cl.owner[k]);
+    const auto j = static_cast<size_t>(cl.partner[k]);
+    if (stage.prefetch && k + kPrefetchAhead < partners)
+      PrefetchParticle(s, cl.partner[k + kPrefetchAhead]);
+    const double reach = s.radius[i] + s.radius[j];
+    const bool touching = (s.x[j] - s.x[i]).squaredNorm() < reach * reach;
+    touching_k[touching_count] = static_cast<int32_t>(k);
+    apart_k[apart_count] = static_cast<int32_t>(k);
+    touching_count += touching ? 1 : 0;
+    apart_count += touching ? 0 : 1;
+    if constexpr (kLedger) {
+      parted_k[parted_count] = static_cast<int32_t>(k);
+      const bool acting = stage.records[k].acting();
+      parted_count += static_cast<size_t>(static_cast<int>(acting) & static_cast<int>(!touching));
+    }
+  }
+  // the last step's second half, at this half step's velocities (a
+  // record of a pair apart in both steps is zeros and is skipped)
+  for (size_t q = 0; q < parted_count; ++q) {
+    const auto k = static_cast<size_t>(parted_k[q]);
+    BookPending(stage.records[k],
+                PairMotion<kFriction, kRolling>(s, static_cast<size_t>(cl.owner[k]),
+                                                static_cast<size_t>(cl.partner[k])),
+                stage.pending, stage.pending_lost);
+  }
+  for (size_t q = 0; q < apart_count; ++q) {
+    const auto k = static_cast<size_t>(apart_k[q]);
+    const auto j = static_cast<size_t>(cl.partner[k]);
+    // without the ledger only a later block's particle reads the record
+    ClearContact(kLedger || j >= stage.end ? &stage.records[k] : nullptr,
+                 kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
+  }
+  for (size_t q = 0; q < touching_count; ++q) {
+    const auto k = static_cast<size_t>(touching_k[q]);
+    const auto i = static_cast<size_t>(cl.owner[k]);
+    const auto j = static_cast<size_t>(cl.partner[k]);
+    const RelativeMotion motion = PairMotion<kFriction, kRolling>(s, i, j);
+    if constexpr (kLedger) BookPending(stage.records[k], motion, stage.pending, stage.pending_lost);
+    PairInput in;
+    in.separation = s.x[j] - s.x[i];
+    in.distance2 = in.separation.squaredNorm();
+    in.radius_i = s.radius[i], in.radius_j = s.radius[j];
+    in.inv_mass_sum = s.inv_mass[i] + s.inv_mass[j];
+    in.v_rel = motion.v_rel;
+    in.spin_arms = motion.spin_arms;
+    if constexpr (kRollingOn) {
+      in.w_rel = motion.w_rel;
+      in.inv_inertia_sum = s.inv_inertia[i] + s.inv_inertia[j];
+      in.busiest = std::max({cl.degree[i], cl.degree[j], 1});
+      in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
+    }
+    if constexpr (kEpsd) {
+      const double ri = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
+      const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
+      in.rolling_inertia = ri * rj / (ri + rj);
+    }
+    const int64_t second = j < stage.end ? static_cast<int64_t>(j) : -1;
+    stage.batcher.Add(in, stage.model.Pair(s.material[i], s.material[j]), i, second,
+                      kLedger || j >= stage.end ? &stage.records[k] : nullptr,
+                      kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
+  }
+}
+
+// Queues the touching wall contacts of rows [rows_begin, rows_end) of the
+// block (after their pairs), and clears the apart ones.
+template <bool kFriction, RollingKind kRolling, bool kLedger>
+[[gnu::always_inline]] inline void QueueWallContacts(
+    const BlockStage<kFriction, kRolling, kLedger>& stage, size_t rows_begin, size_t rows_end) {
+  constexpr bool kRollingOn = kRolling != RollingKind::kNone;
+  constexpr bool kEpsd = kRolling == RollingKind::kEpsd;
+  using Record = PairRecord<kFriction, kRolling>;
+  State& s = stage.s;
+  ContactList& cl = s.contacts;
+  for (size_t i = rows_begin; i < rows_end; ++i) {
+    for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
+      const auto k = static_cast<size_t>(kk);
+      const WallPlane& wall = stage.model.walls[static_cast<size_t>(cl.wall[k])];
+      Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
+      Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
+      const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
+      if (kLedger && (overlap > 0.0 || stage.wall_records[k].acting()))
+        BookPending(stage.wall_records[k], WallMotion<kFriction, kRolling>(s, i), stage.pending,
+                    stage.pending_lost);
+      // a wall's record is the ledger's only
+      Record* const rec = kLedger ? &stage.wall_records[k] : nullptr;
+      if (overlap <= 0.0) {
+        ClearContact(rec, spring, rolling_spring);
+        continue;
+      }
+      const RelativeMotion motion = WallMotion<kFriction, kRolling>(s, i);  // as booked
+      ContactInput in;
+      in.normal = -wall.normal;
+      in.overlap = overlap;
+      in.v_rel = motion.v_rel;
+      if constexpr (kFriction) in.v_spin = s.radius[i] * s.w[i].cross(in.normal);
+      if constexpr (kRollingOn) {
+        in.w_rel = motion.w_rel;
+        in.inv_inertia_sum = s.inv_inertia[i];
+        in.r_roll = s.radius[i];
+        in.limit_share = 1.0 / std::max(cl.degree[i], 1);
+        in.arm_inertia = s.radius[i] * s.inv_inertia[i];
+      }
+      if constexpr (kEpsd) {
+        in.rolling_inertia = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
+      }
+      in.r_star = s.radius[i];
+      in.m_star = s.mass[i];
+      stage.batcher.Add(in, stage.model.Pair(s.material[i], wall.material), i, -1, rec, spring,
+                        rolling_spring);
+    }
+  }
+}
+
 // The force stage, in blocks of ForceBlockSize particles: each block's pair
 // and wall contacts are evaluated once each in batches of the contact law and
 // their forces added to both particles of a pair within the block (Newton's
@@ -371,7 +527,6 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
 int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
   constexpr bool kRotation = kFriction || kRolling != RollingKind::kNone;
   constexpr bool kRollingOn = kRolling != RollingKind::kNone;
-  constexpr bool kEpsd = kRolling == RollingKind::kEpsd;
   ContactList& cl = s.contacts;
   const size_t n = s.size();
   const double dt = model.numerics.time_step;
@@ -418,125 +573,12 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           ws.sorted_candidates[static_cast<size_t>(omp_get_thread_num())];
       ResizeForRefill(&sorted,
                       (kLedger ? 3 : 2) * static_cast<size_t>(cl.row[end] - cl.row[begin]));
+      const BlockStage<kFriction, kRolling, kLedger> stage{
+          model, s, batcher, records, wall_records, end, pending, prefetch, &pending_lost};
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock) {
         const size_t rows_end = std::min(end, rows_begin + kBlock);
-        // the pair candidates of each kBlock particles' rows are first sorted,
-        // without a branch, into the touching and the apart (a branch on touching
-        // mispredicts in a dense bed, as does the end of a row: the loop runs over
-        // the rows' pairs at once), and with the ledger the apart whose record still
-        // acts (the pair parted in this step: the last step's second half is
-        // booked), then each list is worked off in order, then the rows' walls (a
-        // particle's sums run in the same order as row by row: a row's pairs add to
-        // no particle before it). kBlock rows at a time keep their particles in
-        // the cache from the sort to the lists.
-        const auto first_pair = static_cast<size_t>(cl.row[rows_begin]);
-        const auto last_pair = static_cast<size_t>(cl.row[rows_end]);
-        const size_t listed = last_pair - first_pair;
-        int32_t* const touching_k = sorted.data();
-        int32_t* const apart_k = touching_k + listed;
-        int32_t* const parted_k = apart_k + listed;  // (the ledger's)
-        size_t touching_count = 0, apart_count = 0, parted_count = 0;
-        for (size_t k = first_pair; k < last_pair; ++k) {
-          const auto i = static_cast<size_t>(cl.owner[k]);
-          const auto j = static_cast<size_t>(cl.partner[k]);
-          if (prefetch && k + kPrefetchAhead < partners)
-            PrefetchParticle(s, cl.partner[k + kPrefetchAhead]);
-          const double reach = s.radius[i] + s.radius[j];
-          const bool touching = (s.x[j] - s.x[i]).squaredNorm() < reach * reach;
-          touching_k[touching_count] = static_cast<int32_t>(k);
-          apart_k[apart_count] = static_cast<int32_t>(k);
-          touching_count += touching ? 1 : 0;
-          apart_count += touching ? 0 : 1;
-          if constexpr (kLedger) {
-            parted_k[parted_count] = static_cast<int32_t>(k);
-            const bool acting = records[k].acting();
-            parted_count +=
-                static_cast<size_t>(static_cast<int>(acting) & static_cast<int>(!touching));
-          }
-        }
-        // the last step's second half, at this half step's velocities (a
-        // record of a pair apart in both steps is zeros and is skipped)
-        for (size_t q = 0; q < parted_count; ++q) {
-          const auto k = static_cast<size_t>(parted_k[q]);
-          BookPending(records[k],
-                      PairMotion<kFriction, kRolling>(s, static_cast<size_t>(cl.owner[k]),
-                                                      static_cast<size_t>(cl.partner[k])),
-                      pending, &pending_lost);
-        }
-        for (size_t q = 0; q < apart_count; ++q) {
-          const auto k = static_cast<size_t>(apart_k[q]);
-          const auto j = static_cast<size_t>(cl.partner[k]);
-          // without the ledger only a later block's particle reads the record
-          ClearContact(kLedger || j >= end ? &records[k] : nullptr,
-                       kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
-        }
-        for (size_t q = 0; q < touching_count; ++q) {
-          const auto k = static_cast<size_t>(touching_k[q]);
-          const auto i = static_cast<size_t>(cl.owner[k]);
-          const auto j = static_cast<size_t>(cl.partner[k]);
-          const RelativeMotion motion = PairMotion<kFriction, kRolling>(s, i, j);
-          if constexpr (kLedger) BookPending(records[k], motion, pending, &pending_lost);
-          PairInput in;
-          in.separation = s.x[j] - s.x[i];
-          in.distance2 = in.separation.squaredNorm();
-          in.radius_i = s.radius[i], in.radius_j = s.radius[j];
-          in.inv_mass_sum = s.inv_mass[i] + s.inv_mass[j];
-          in.v_rel = motion.v_rel;
-          in.spin_arms = motion.spin_arms;
-          if constexpr (kRollingOn) {
-            in.w_rel = motion.w_rel;
-            in.inv_inertia_sum = s.inv_inertia[i] + s.inv_inertia[j];
-            in.busiest = std::max({cl.degree[i], cl.degree[j], 1});
-            in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
-          }
-          if constexpr (kEpsd) {
-            const double ri = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
-            const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
-            in.rolling_inertia = ri * rj / (ri + rj);
-          }
-          const int64_t second = j < end ? static_cast<int64_t>(j) : -1;
-          batcher.Add(in, model.Pair(s.material[i], s.material[j]), i, second,
-                      kLedger || j >= end ? &records[k] : nullptr,
-                      kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
-        }
-        for (size_t i = rows_begin; i < rows_end; ++i) {
-          for (int32_t kk = cl.wall_row[i]; kk < cl.wall_row[i + 1]; ++kk) {
-            const auto k = static_cast<size_t>(kk);
-            const WallPlane& wall = model.walls[static_cast<size_t>(cl.wall[k])];
-            Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
-            Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
-            const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
-            if (kLedger && (overlap > 0.0 || wall_records[k].acting()))
-              BookPending(wall_records[k], WallMotion<kFriction, kRolling>(s, i), pending,
-                          &pending_lost);
-            // a wall's record is the ledger's only
-            Record* const rec = kLedger ? &wall_records[k] : nullptr;
-            if (overlap <= 0.0) {
-              ClearContact(rec, spring, rolling_spring);
-              continue;
-            }
-            const RelativeMotion motion = WallMotion<kFriction, kRolling>(s, i);  // as booked
-            ContactInput in;
-            in.normal = -wall.normal;
-            in.overlap = overlap;
-            in.v_rel = motion.v_rel;
-            if constexpr (kFriction) in.v_spin = s.radius[i] * s.w[i].cross(in.normal);
-            if constexpr (kRollingOn) {
-              in.w_rel = motion.w_rel;
-              in.inv_inertia_sum = s.inv_inertia[i];
-              in.r_roll = s.radius[i];
-              in.limit_share = 1.0 / std::max(cl.degree[i], 1);
-              in.arm_inertia = s.radius[i] * s.inv_inertia[i];
-            }
-            if constexpr (kEpsd) {
-              in.rolling_inertia = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
-            }
-            in.r_star = s.radius[i];
-            in.m_star = s.mass[i];
-            batcher.Add(in, model.Pair(s.material[i], wall.material), i, -1, rec, spring,
-                        rolling_spring);
-          }
-        }
+        QueuePairContacts(stage, rows_begin, rows_end, sorted.data());
+        QueueWallContacts(stage, rows_begin, rows_end);
       }
       batcher.Flush();
       lost += pending_lost;
