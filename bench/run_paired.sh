@@ -8,14 +8,19 @@
 # Each line gives both rates and B/A; the geometric mean of two consecutive
 # rounds (one per placement) cancels a difference between the vCPUs.
 #   bench/run_paired.sh BIN_A BIN_B [ROUNDS=6] [STEPS=1500] [FLAGS="--energy-balance 0"]
+#     [FLAGS_A=...] [FLAGS_B=...]
 # BIN_A and BIN_B: copies of build/bench/bench_settled_bed (copy the first
-# away before rebuilding). The bed is build/bench-data/settled_bed_20000.csv.
+# away before rebuilding), or one binary twice with FLAGS_A and FLAGS_B
+# (added to FLAGS for A and B: an option's cost). The bed is
+# build/bench-data/settled_bed_20000.csv.
 set -euo pipefail
-[[ $# -eq 2 ]] || { sed -n '2,13p' "$0" >&2; exit 2; }
+[[ $# -eq 2 ]] || { sed -n '2,16p' "$0" >&2; exit 2; }
 a=$(realpath "$1") b=$(realpath "$2")
 ROUNDS=${ROUNDS:-6}
 STEPS=${STEPS:-1500}
 FLAGS=${FLAGS:-}
+FLAGS_A=${FLAGS_A:-}
+FLAGS_B=${FLAGS_B:-}
 cd "$(dirname "$0")/../build/bench-data"
 [[ -f settled_bed_20000.csv ]] || { echo "no cached bed: run bench_settled_bed once" >&2; exit 1; }
 out_a=$(mktemp) out_b=$(mktemp)
@@ -25,10 +30,10 @@ for ((round = 1; round <= ROUNDS; ++round)); do
   cpu_a=$((round % 2)) cpu_b=$((1 - round % 2))
   # shellcheck disable=SC2086
   taskset -c $cpu_a nice -n -20 "$a" --particles 20000 --threads 1 --steps "$STEPS" \
-    --bed settled_bed_20000.csv $FLAGS >"$out_a" 2>&1 &
+    --bed settled_bed_20000.csv $FLAGS $FLAGS_A >"$out_a" 2>&1 &
   # shellcheck disable=SC2086
   taskset -c $cpu_b nice -n -20 "$b" --particles 20000 --threads 1 --steps "$STEPS" \
-    --bed settled_bed_20000.csv $FLAGS >"$out_b" 2>&1 &
+    --bed settled_bed_20000.csv $FLAGS $FLAGS_B >"$out_b" 2>&1 &
   wait
   ra=$(rate "$out_a") rb=$(rate "$out_b")
   awk -v r="$round" -v ca="$cpu_a" -v ra="$ra" -v rb="$rb" 'BEGIN {

@@ -79,7 +79,7 @@ void FillRows(size_t n, int threads, const ForEach& for_each, std::vector<int32_
 
 // Moves each pair of the half list to the row of its lower-index particle
 // (rows sorted), so that a particle's pairs are all listed by itself or by
-// particles before it: with the Morton order the gather then reads a
+// particles before it: with the particles ordered by cell the gather reads a
 // particle's pairs as partner from rows it has just passed, still in cache.
 // partner_row and partner_pair serve as the scratch; the caller rebuilds
 // them.

@@ -66,8 +66,8 @@ struct EnergyAccounts {
 };
 
 struct State {
-  // particles; reordered along a space-filling curve at neighbour-list
-  // rebuilds of large beds (for cache locality), so identify them by id
+  // particles; reordered by cell (near in space, near in memory) at
+  // neighbour-list rebuilds of large beds (for cache locality), so identify them by id
   std::vector<Vec3> x, v, w;        // m, m/s, rad/s
   std::vector<Vec3> force, torque;  // N, N m, from the last force computation
   std::vector<double> radius, mass, inv_mass, inv_inertia;  // m, kg, 1/kg, 1/(kg m^2)

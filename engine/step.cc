@@ -745,21 +745,16 @@ bool OutletBlocked(const InitialParticle& p, double d_max, const State& s) {
   return false;
 }
 
-// Spreads the low 21 bits of v to every third bit (for a 3-D Morton key).
-uint64_t SpreadBits(uint64_t v) {
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffULL;
-  v = (v | v << 16) & 0x1f0000ff0000ffULL;
-  v = (v | v << 8) & 0x100f00f00f00f00fULL;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-  v = (v | v << 2) & 0x1249249249249249ULL;
-  return v;
-}
-
-// Reorders the particles along a Morton (Z-order) curve over cells of the
-// smallest diameter, so that particles near in space are near in memory.
-// Leaves old index -> new index in ws->old_to_new (empty when the order did
-// not change).
+// Reorders the particles by cell, over cells of the smallest diameter, in
+// lexicographic order with the bed's longest axis slowest and its shortest
+// fastest, so that particles near in space are near in memory: a pair's
+// partners lie within a few layers of cells of each other, a window of a few
+// thousand particles at most, which stays in the core's cache as the force
+// stage sweeps the rows. (A Morton curve, used before, keeps most pairs
+// closer but sends some across the bed at its coarse boundaries: the 200k
+// bed ran 1.07-1.25x and the 20k bed 1.02-1.13x faster by cells,
+// bench/RESULTS.md.) Leaves old index -> new index in ws->old_to_new (empty
+// when the order did not change).
 void ReorderSpatially(State* s, Workspace* ws) {
   ws->old_to_new.clear();
   const size_t n = s->size();
@@ -770,17 +765,24 @@ void ReorderSpatially(State* s, Workspace* ws) {
     hi = hi.cwiseMax(s->x[i]);
     d_min = std::min(d_min, 2.0 * s->radius[i]);
   }
-  // 21 bits per axis; a stray particle far out coarsens the cells
+  // at most 2^21 cells per axis, so a key fits 63 bits; a stray particle
+  // far out coarsens the cells
   constexpr double kCellsPerAxis = 2097151.0;
   const double cell = std::max(d_min, (hi - lo).maxCoeff() / kCellsPerAxis);
-  std::vector<std::pair<uint64_t, int32_t>>& keyed = ws->morton_keys;
+  const Vec3 span = (hi - lo) / cell;  // cells per axis, less one
+  int slow = 0, fast = 0;
+  span.maxCoeff(&slow);
+  span.minCoeff(&fast);
+  if (fast == slow) fast = (slow + 1) % 3;  // a cube
+  const int mid = 3 - slow - fast;
+  const auto cells = [&](int axis) { return static_cast<uint64_t>(span[axis]) + 1; };
+  const uint64_t n_mid = cells(mid), n_fast = cells(fast);
+  std::vector<std::pair<uint64_t, int32_t>>& keyed = ws->cell_keys;
   ResizeForRefill(&keyed, n);
   for (size_t i = 0; i < n; ++i) {
     const Vec3 c = (s->x[i] - lo) / cell;
-    keyed[i] = {SpreadBits(static_cast<uint64_t>(c.x())) |
-                    SpreadBits(static_cast<uint64_t>(c.y())) << 1 |
-                    SpreadBits(static_cast<uint64_t>(c.z())) << 2,
-                static_cast<int32_t>(i)};
+    const auto at = [&](int axis) { return static_cast<uint64_t>(c[axis]); };
+    keyed[i] = {(at(slow) * n_mid + at(mid)) * n_fast + at(fast), static_cast<int32_t>(i)};
   }
   std::sort(keyed.begin(), keyed.end());
   bool unchanged = true;

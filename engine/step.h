@@ -29,8 +29,8 @@ struct HealthError {
   std::string quantity;
 };
 
-// Particle counts from which the state is reordered along a Morton curve at
-// each neighbour-list rebuild: beyond a few thousand particles the arrays
+// Particle counts from which the state is reordered by cell at each
+// neighbour-list rebuild: beyond a few thousand particles the arrays
 // outgrow the core's L2 cache and partners scattered in memory cost more
 // than the reordering.
 constexpr size_t kSpatialSortMinParticles = 4096;
@@ -49,8 +49,8 @@ constexpr size_t kPrefetchMinBytes = size_t{8} << 20;
 // (engine/refill.h), and how to run.
 struct Workspace {
   SavedHistory saved_history;
-  std::vector<std::pair<uint64_t, int32_t>> morton_keys;  // (key, old index)
-  std::vector<int32_t> old_to_new;                        // empty: order unchanged
+  std::vector<std::pair<uint64_t, int32_t>> cell_keys;  // (key, old index)
+  std::vector<int32_t> old_to_new;                      // empty: order unchanged
   int threads = 1;
   // testing: run the general (all effects) force stage regardless of Effects
   bool force_general = false;
@@ -76,8 +76,8 @@ struct Workspace {
 void InitializeState(const Model& model, State* state, Workspace* ws);
 
 // Rebuilds the contact list around the particles' current positions (with
-// their history), renumbering them along a space-filling curve first in beds
-// of ws.spatial_sort_min_particles or more. Step calls it when a particle
+// their history), renumbering them by cell first (near in space, near in
+// memory) in beds of ws.spatial_sort_min_particles or more. Step calls it when a particle
 // moved half the skin or one was released.
 void RebuildContacts(const Model& model, State* state, Workspace& ws);
 

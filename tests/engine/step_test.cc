@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 
 #include "chute_packing.h"
 #include "size_distribution.h"
@@ -192,7 +195,7 @@ TEST_P(Determinism, SameResultForAnyThreadCount) {
 }
 
 TEST_P(Determinism, SameResultForAnyThreadCountWithTheParticlesReordered) {
-  // as a large bed runs: the particles are renumbered along a Morton curve at
+  // as a large bed runs: the particles are renumbered by cell at
   // every neighbour-list rebuild, and the contact history follows them
   ExpectSameOnOneAndTwoThreads(GetParam(), 0);
 }
@@ -222,6 +225,51 @@ TEST(Step, ReorderingTheParticlesDoesNotChangeTheMotion) {
   EXPECT_TRUE(renumbered);
   EXPECT_NEAR(plain.state.energy.dissipated_friction, sorted.state.energy.dissipated_friction,
               1e-6 * plain.state.energy.dissipated_friction);
+}
+
+// A large bed is renumbered by cell (cells of the smallest diameter, the
+// longest axis slowest, the shortest fastest), so that the partners of a
+// pair lie within a few layers of cells of each other in memory. Spheres on
+// a jittered lattice in a box long in x and short in y, listed in a random
+// order: along the arrays the cells come in lexicographic order (x, then z,
+// then y), and no candidate pair is farther apart in index than the
+// particles of three layers of cells across x (a pair touches within a
+// diameter plus the skin, less than two cells).
+TEST(Step, ARebuildNumbersTheParticlesByCellLongestAxisSlowest) {
+  constexpr double kDiameter = 0.004;  // m
+  constexpr double kSpacing = 0.005;   // m, of the lattice
+  constexpr int kAlongX = 48, kAlongY = 8, kAlongZ = 12;
+  constexpr int kParticles = kAlongX * kAlongY * kAlongZ;
+  std::vector<Vec3> sites;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> jitter(-0.0004, 0.0004);
+  for (int i = 0; i < kAlongX; ++i)
+    for (int j = 0; j < kAlongY; ++j)
+      for (int k = 0; k < kAlongZ; ++k)
+        sites.push_back(kSpacing * Vec3(i, j, k) + Vec3(jitter(rng), jitter(rng), jitter(rng)));
+  std::shuffle(sites.begin(), sites.end(), rng);
+  v1::Scene scene = TwoMaterialScene(1e7, 0.5, 0.0, 0.0);
+  for (const Vec3& x : sites) AddParticle(&scene, x.x(), x.y(), x.z(), kDiameter);
+  Simulation sim(CompileOrDie(scene), 1, false, 0);
+  const State& s = sim.state;
+  ASSERT_EQ(s.size(), static_cast<size_t>(kParticles));
+  Vec3 lo = s.x[0];
+  for (const Vec3& x : s.x) lo = lo.cwiseMin(x);
+  const auto cell = [&](size_t i) {
+    const Vec3 c = (s.x[i] - lo) / kDiameter;
+    return std::array<int64_t, 3>{static_cast<int64_t>(c.x()), static_cast<int64_t>(c.z()),
+                                  static_cast<int64_t>(c.y())};
+  };
+  for (size_t i = 1; i < s.size(); ++i) ASSERT_LE(cell(i - 1), cell(i)) << "particle " << i;
+  // particles per layer of cells across x, and the widest index gap of a pair
+  const double per_layer = kParticles * kDiameter / (kAlongX * kSpacing);
+  int32_t widest = 0;
+  for (size_t i = 0; i < s.size(); ++i)
+    for (int32_t k = s.contacts.row[i]; k < s.contacts.row[i + 1]; ++k)
+      widest =
+          std::max(widest, s.contacts.partner[static_cast<size_t>(k)] - static_cast<int32_t>(i));
+  EXPECT_GT(widest, 0);
+  EXPECT_LT(widest, 3.0 * per_layer) << "particles per layer " << per_layer;
 }
 
 // Each step books its contacts' dissipation in two halves, the second at the
