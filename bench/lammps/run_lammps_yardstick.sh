@@ -3,12 +3,20 @@
 # run: issue 6 sets the one-thread bar at twice what LAMMPS does on this bed,
 # and machines here differ and drift, so only the ratio measured side by side
 # means anything (bench/RESULTS.md, "Against LAMMPS").
-#   bench/lammps/run_lammps_yardstick.sh [BUILD=build] [STEPS=2000] [REPS=2]
+#   bench/lammps/run_lammps_yardstick.sh [BUILD=build] [STEPS=2000] [REPS=2] [PAIRED=0]
 # Installs Debian's lammps (GRANULAR package, OpenMPI) when lmp is missing.
 # Each repetition alternates the engines; one line per run:
 #   engine VARIANT threads T particle_steps_per_s X
 # "-no-ledger" variants run without the energy ledger (output.energy_balance
 # false): LAMMPS keeps no such account, so they compute what LAMMPS computes.
+# PAIRED=1 runs the one-thread bar instead with both engines at the same
+# moment, segfill on one vCPU and LAMMPS granular_sds on the other, then the
+# other way round (with and without the ledger): this host's speed drifts by
+# a quarter within minutes and one vCPU at times runs a quarter slower, so
+# read the bar as the geometric mean of the two placements' ratios, printed
+# as one "ratio" line per placement pair:
+#   paired VARIANT rep R segfill_cpu C segfill X lammps Y ratio X/Y
+#   ratio VARIANT rep R geometric_mean G
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUILD=${BUILD:-build}
@@ -34,15 +42,17 @@ python3 bench/lammps/bed_to_lammps_data.py "$bed" 2650 "$lammps_data"
 ours() {  # VARIANT THREADS [bench flags]
   local variant=$1 threads=$2
   shift 2
-  local rate
-  rate=$(cd "$data_dir" && "$bench" --particles 20000 --threads "$threads" --steps "$STEPS" \
-    --bed "$bed" "$@" | grep -o 'particle_steps_per_s [0-9.e+]*' | cut -d' ' -f2)
+  local rate pin=()
+  [[ -z ${CPU:-} ]] || pin=(taskset -c "$CPU")
+  rate=$(cd "$data_dir" && "${pin[@]}" "$bench" --particles 20000 --threads "$threads" \
+    --steps "$STEPS" --bed "$bed" "$@" | grep -o 'particle_steps_per_s [0-9.e+]*' | cut -d' ' -f2)
   echo "segfill $variant threads $threads particle_steps_per_s $rate"
 }
 lammps() {  # MODEL PROCS
   local model=$1 procs=$2 log
   log=$(mktemp)
   local launch=(lmp)
+  [[ -z ${CPU:-} ]] || launch=(taskset -c "$CPU" lmp)
   if ((procs > 1)); then
     launch=(env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
       mpirun -np "$procs" --bind-to none lmp)
@@ -54,6 +64,31 @@ lammps() {  # MODEL PROCS
         printf "lammps %s threads %d particle_steps_per_s %.4g\n", model, procs, $9 * $12 / $4 }' "$log"
   rm -f "$log"
 }
+
+rate_of() { grep -o 'particle_steps_per_s [0-9.e+]*' "$1" | cut -d' ' -f2; }
+if [[ ${PAIRED:-0} == 1 ]]; then
+  out_ours=$(mktemp) out_lammps=$(mktemp)
+  trap 'rm -f "$out_ours" "$out_lammps"' EXIT
+  for ((rep = 1; rep <= REPS; ++rep)); do
+    for variant in paper-rolling paper-rolling-no-ledger; do
+      flags=()
+      [[ $variant == paper-rolling ]] || flags=(--energy-balance 0)
+      ratios=()
+      for cpu in 0 1; do
+        CPU=$cpu ours "$variant" 1 "${flags[@]}" >"$out_ours" &
+        CPU=$((1 - cpu)) lammps granular_sds 1 >"$out_lammps" &
+        wait
+        x=$(rate_of "$out_ours") y=$(rate_of "$out_lammps")
+        ratio=$(awk -v x="$x" -v y="$y" 'BEGIN { printf "%.3f", x / y }')
+        ratios+=("$ratio")
+        echo "paired $variant rep $rep segfill_cpu $cpu segfill $x lammps $y ratio $ratio"
+      done
+      awk -v v="$variant" -v r="$rep" -v a="${ratios[0]}" -v b="${ratios[1]}" \
+        'BEGIN { printf "ratio %s rep %d geometric_mean %.3f\n", v, r, sqrt(a * b) }'
+    done
+  done
+  exit 0
+fi
 
 for ((rep = 1; rep <= REPS; ++rep)); do
   ours paper-rolling 1
