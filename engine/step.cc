@@ -568,11 +568,14 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       }
       ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, booked, &lost,
                                                            &max_ratio);
-      // the lists' room, for the rows of all the block's pairs
+      // the lists' room, for the pairs of the block's fullest kBlock rows
+      int32_t fullest = 0;
+      for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock)
+        fullest =
+            std::max(fullest, cl.row[std::min(end, rows_begin + kBlock)] - cl.row[rows_begin]);
       std::vector<int32_t>& sorted =
           ws.sorted_candidates[static_cast<size_t>(omp_get_thread_num())];
-      ResizeForRefill(&sorted,
-                      (kLedger ? 3 : 2) * static_cast<size_t>(cl.row[end] - cl.row[begin]));
+      ResizeForRefill(&sorted, (kLedger ? 3 : 2) * static_cast<size_t>(fullest));
       const BlockStage<kFriction, kRolling, kLedger> stage{
           model, s, batcher, records, wall_records, end, pending, prefetch, &pending_lost};
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock) {

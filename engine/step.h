@@ -66,8 +66,9 @@ struct Workspace {
   // thread_begin[t + 1]): the next kick and drift gives it the same ones
   std::vector<size_t> thread_begin;
   // per thread, the force stage's scratch: the touching pair candidates of
-  // the rows it works on, then the apart ones, then (with the energy
-  // ledger) the ones that parted in this step
+  // the kBlock rows it works on, then the apart ones, then (with the energy
+  // ledger) the ones that parted in this step; sized for a block's fullest
+  // kBlock rows
   std::vector<std::vector<int32_t>> sorted_candidates;
 };
 

@@ -8,6 +8,11 @@ add_test(NAME slurm_cluster_start
          COMMAND ${PROJECT_SOURCE_DIR}/deploy/slurm/single-node-cluster.sh start ${SEGFILL_SLURM_DIR})
 set_tests_properties(slurm_cluster_start PROPERTIES FIXTURES_SETUP slurm_cluster LABELS slurm
                      TIMEOUT 120)
+# and stopped after the last test that needs it: ctest leaves no daemons behind
+add_test(NAME slurm_cluster_stop
+         COMMAND ${PROJECT_SOURCE_DIR}/deploy/slurm/single-node-cluster.sh stop ${SEGFILL_SLURM_DIR})
+set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm_cluster LABELS slurm
+                     TIMEOUT 60)
 
 add_executable(segfill_slurm_tests slurm_daemon_test.cc)
 target_link_libraries(segfill_slurm_tests PRIVATE segfill_test_daemon segfill_store segfill_engine
