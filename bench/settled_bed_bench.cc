@@ -31,6 +31,9 @@
 //   --skin S                 neighbour skin of the measured run, m (default
 //                            0.2 d_min = 0.8 mm); the run also times 20 rebuilds of the
 //                            loaded bed's contact list (rebuild_ms)
+//   --prefetch-min-mib M     the force stage prefetches partners from M MiB of
+//                            its arrays on (Workspace::prefetch_min_bytes;
+//                            default kPrefetchMinBytes, 8; 0 always, a huge M never)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -264,6 +267,7 @@ int main(int argc, char** argv) {
   int threads = 1, steps = 20000, particles = 20000, tiles_x = 1, tiles_y = 1, settle_steps = 60000;
   std::string bed = "", rolling = "paper", write_bed = "", label = "-", kernel = "";
   double friction = 0.3, crop = 1.0, d_max = 0.008, width = kBaseWidth, skin = 0.0;
+  double prefetch_min_mib = static_cast<double>(segfill::kPrefetchMinBytes) / (1 << 20);
   bool derived = false, energy_balance = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
@@ -286,6 +290,7 @@ int main(int argc, char** argv) {
     if (flag == "--skin") skin = std::stod(argv[i + 1]);
     if (flag == "--kernel") kernel = argv[i + 1];
     if (flag == "--energy-balance") energy_balance = std::string(argv[i + 1]) != "0";
+    if (flag == "--prefetch-min-mib") prefetch_min_mib = std::stod(argv[i + 1]);
   }
   const std::pair<std::string, segfill::KernelIsa> kernels[] = {
       {"baseline", segfill::KernelIsa::kBaseline},
@@ -340,6 +345,7 @@ int main(int argc, char** argv) {
   segfill::State state;
   segfill::Workspace ws;
   ws.threads = threads;
+  ws.prefetch_min_bytes = static_cast<size_t>(prefetch_min_mib * (1 << 20));
   segfill::InitializeState(model, &state, &ws);
   // what one rebuild of the contact list costs (search, history carried,
   // renumbering), ms: a filling's falling stream triggers one every few steps
