@@ -33,8 +33,6 @@ if(SEGFILL_NATIVE)
   add_compile_options(-march=native)
 endif()
 
-set(SEGFILL_ENGINE_VERSION "${PROJECT_VERSION}")
-
 add_subdirectory(proto)
 add_subdirectory(engine)
 add_subdirectory(server)

@@ -21,7 +21,16 @@ target_include_directories(segfill_engine PUBLIC ${PROJECT_SOURCE_DIR}/engine ${
 target_link_libraries(segfill_engine
     PUBLIC segfill_proto segfill_analysis Eigen3::Eigen OpenMP::OpenMP_CXX
     PRIVATE segfill_warnings)
-target_compile_definitions(segfill_engine PRIVATE SEGFILL_ENGINE_VERSION="${SEGFILL_ENGINE_VERSION}")
+# The engine version (EngineVersion): the release and a hash of the engine's
+# and the protocol's sources, regenerated at every build (engine_version.cmake)
+set(SEGFILL_ENGINE_VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/engine_version.h)
+add_custom_target(segfill_engine_version
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DRELEASE=${PROJECT_VERSION}
+            -DOUT=${SEGFILL_ENGINE_VERSION_HEADER} -P ${CMAKE_CURRENT_SOURCE_DIR}/engine_version.cmake
+    BYPRODUCTS ${SEGFILL_ENGINE_VERSION_HEADER}
+    COMMENT "Engine version from the sources")
+add_dependencies(segfill_engine segfill_engine_version)
+target_include_directories(segfill_engine PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # sqrt of a negative never reaches errno here: without errno std::sqrt is one
 # instruction instead of a checked call (about 5 % of a step's instructions)
 target_compile_options(segfill_engine PRIVATE -fno-math-errno)

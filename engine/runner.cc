@@ -8,13 +8,10 @@
 
 #include "analysis/segregation.h"
 #include "checkpoint.h"
+#include "engine_version.h"  // generated: SEGFILL_ENGINE_VERSION
 #include "output.h"
 #include "scene_io.h"
 #include "step.h"
-
-#ifndef SEGFILL_ENGINE_VERSION
-#define SEGFILL_ENGINE_VERSION "dev"
-#endif
 
 namespace segfill {
 

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 
 #include "checkpoint.h"
 #include "scene_io.h"
@@ -43,6 +44,16 @@ void ExpectSameBed(const RunOutcome& a, const RunOutcome& b) {
     ASSERT_EQ(a.bed[i].vx, b.bed[i].vx) << "particle " << i;
     ASSERT_EQ(a.bed[i].wy, b.bed[i].wy) << "particle " << i;
   }
+}
+
+// The engine version, part of every cache key and checkpoint fingerprint,
+// names the release and a hash of the engine's and the protocol's sources
+// (engine/engine_version.cmake), so that an engine whose results may differ
+// never serves another's from the cache.
+TEST(Runner, TheEngineVersionNamesTheReleaseAndTheSourcesHash) {
+  EXPECT_TRUE(
+      std::regex_match(EngineVersion(), std::regex(R"([0-9]+\.[0-9]+\.[0-9]+\+[0-9a-f]{12})")))
+      << EngineVersion();
 }
 
 TEST(Runner, FillsTheContainerFromTheChute) {
