@@ -14,8 +14,10 @@ namespace segfill {
 
 namespace {
 
-// 02: wall_time; 03: the force stage's records, whose dissipation is half booked
-constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '4'};
+// 02: wall_time; 03: the force stage's records, whose dissipation is half
+// booked; 04: the row owner of each pair candidate; 05: the engine version
+// on its own, before the scene's fingerprint
+constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '5'};
 
 class Writer {
  public:
@@ -95,13 +97,14 @@ void VisitState(State& s, Visitor&& v) {
 }  // namespace
 
 std::string SceneFingerprint(const Model& model) {
-  return std::to_string(Fnv1a(CanonicalSceneJson(model.scene) + EngineVersion()));
+  return std::to_string(Fnv1a(CanonicalSceneJson(model.scene)));
 }
 
 bool WriteCheckpoint(const std::filesystem::path& path, const Model& model, const State& state,
                      std::string* error) {
   Writer w;
   w.Put(kMagic);
+  w.PutString(EngineVersion());
   w.PutString(SceneFingerprint(model));
   State& s = const_cast<State&>(state);
   VisitState(s, [&](auto& vec) { w.PutVector(vec); });
@@ -142,7 +145,10 @@ bool WriteCheckpoint(const std::filesystem::path& path, const Model& model, cons
 }
 
 bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State* state,
-                    std::string* error) {
+                    std::string* error, CheckpointRefusal* refusal) {
+  CheckpointRefusal ignored;
+  CheckpointRefusal& why = refusal != nullptr ? *refusal : ignored;
+  why = CheckpointRefusal::kUnreadable;
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     *error = path.string() + ": cannot open checkpoint";
@@ -151,7 +157,7 @@ bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State
   std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   Reader r(std::move(data));
   char magic[8];
-  std::string fingerprint;
+  std::string engine, fingerprint;
   // the magic's last two characters are the format's version
   if (!r.Get(&magic) || std::memcmp(magic, kMagic, 6) != 0) {
     *error = path.string() + ": not a segfill checkpoint";
@@ -160,14 +166,22 @@ bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State
   if (std::memcmp(magic, kMagic, 8) != 0) {
     *error = path.string() + ": checkpoint format " + std::string(magic + 6, 2) +
              ", this engine reads format " + std::string(kMagic + 6, 2);
+    why = CheckpointRefusal::kOtherEngine;
     return false;
   }
-  if (!r.GetString(&fingerprint)) {
+  if (!r.GetString(&engine) || !r.GetString(&fingerprint)) {
     *error = path.string() + ": not a segfill checkpoint";
     return false;
   }
+  if (engine != EngineVersion()) {
+    *error =
+        path.string() + ": checkpoint of engine " + engine + ", this is engine " + EngineVersion();
+    why = CheckpointRefusal::kOtherEngine;
+    return false;
+  }
   if (fingerprint != SceneFingerprint(model)) {
-    *error = path.string() + ": checkpoint belongs to another scene or engine version";
+    *error = path.string() + ": checkpoint belongs to another scene";
+    why = CheckpointRefusal::kOtherScene;
     return false;
   }
   State s;
@@ -183,6 +197,7 @@ bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State
     return false;
   }
   *state = std::move(s);
+  why = CheckpointRefusal::kNone;
   return true;
 }
 

@@ -10,15 +10,24 @@
 
 namespace segfill {
 
-// Identifies the scene a checkpoint belongs to (hash of the resolved scene).
+// Identifies the scene a checkpoint belongs to (hash of the resolved scene);
+// the file also names the engine version that wrote it.
 std::string SceneFingerprint(const Model& model);
 
 bool WriteCheckpoint(const std::filesystem::path& path, const Model& model, const State& state,
                      std::string* error);
 
-// Fails (with the reason) when the file is unreadable, truncated, or from
-// another scene or engine version.
+// Why ReadCheckpoint refused a file.
+enum class CheckpointRefusal {
+  kNone,
+  kOtherEngine,  // another format or engine version: its state means nothing here
+  kOtherScene,   // this engine's, of another scene
+  kUnreadable,   // missing, not a checkpoint, truncated or corrupt
+};
+
+// Fails (with the reason in error, and its kind in refusal when given) when
+// the file is unreadable, truncated, or from another scene or engine.
 bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State* state,
-                    std::string* error);
+                    std::string* error, CheckpointRefusal* refusal = nullptr);
 
 }  // namespace segfill

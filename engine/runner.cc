@@ -93,12 +93,20 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   Workspace ws;
   ws.threads = threads;
   bool resumed = false;
+  std::string discarded_checkpoint;
   if (!control.checkpoint_path.empty() && std::filesystem::exists(control.checkpoint_path)) {
     std::string error;
-    if (!ReadCheckpoint(control.checkpoint_path, model, &state, &error)) {
+    CheckpointRefusal refusal = CheckpointRefusal::kNone;
+    if (ReadCheckpoint(control.checkpoint_path, model, &state, &error, &refusal)) {
+      resumed = true;
+    } else if (refusal == CheckpointRefusal::kOtherEngine) {
+      // an engine upgrade while the job waited: its results would mix two
+      // engines, so the run starts again with this one
+      discarded_checkpoint = error + ": set aside, the run starts again";
+      InitializeState(model, &state, &ws);
+    } else {
       return Failure("io", error);
     }
-    resumed = true;
   } else {
     InitializeState(model, &state, &ws);
   }
@@ -209,6 +217,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   RunOutcome out;
   out.status = RunStatus::kCompleted;
   out.resumed = resumed;
+  out.discarded_checkpoint = discarded_checkpoint;
   out.normalized_scene = model.scene;
   out.bed = BedRecords(model, state);
   out.segregation = AnalyzeState(model, state);

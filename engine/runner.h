@@ -71,6 +71,9 @@ struct RunOutcome {
   v1::Scene normalized_scene;   // the scene with every default filled in
   std::string final_vtp;        // the final bed as .vtp when output.write_vtk
   bool resumed = false;         // started from a checkpoint
+  // why a checkpoint of another engine was set aside (the run started again
+  // from t = 0, with this engine); empty when none was
+  std::string discarded_checkpoint;
 };
 
 // Runs the scene. Never throws for bad input: an invalid scene returns

@@ -481,6 +481,8 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
     outcome.error.set_message(e.what());
     outcome.error.set_particle(-1);
   }
+  if (!outcome.discarded_checkpoint.empty())
+    Log("job " + std::to_string(id) + ": " + outcome.discarded_checkpoint);
   double fraction = 0;
   {
     std::lock_guard lock(mu_);

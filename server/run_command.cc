@@ -180,6 +180,10 @@ int RunMain(int argc, char** argv) {
   };
   const RunOutcome outcome = RunScene(scene, control);
   if (tty) std::fputs("\n", stderr);
+  if (!outcome.discarded_checkpoint.empty()) {
+    std::fprintf(stderr, "segfilld run: %s\n", outcome.discarded_checkpoint.c_str());
+    status.status().set_resumed(false);
+  }
   if (outcome.status == RunStatus::kCancelled) {
     if (checkpoint.empty()) {
       std::fprintf(stderr, "segfilld run: stopped by signal; nothing written\n");

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "runner.h"
 #include "step.h"
 #include "test_scenes.h"
 
@@ -89,21 +90,48 @@ TEST(Checkpoint, TruncatedFileIsRefused) {
   std::filesystem::remove(path);
 }
 
-// A checkpoint of an older format (03 kept no row owner of each pair
-// candidate) is refused by its format, not as garbage.
+// A checkpoint of an older format (04 named no engine version of its own)
+// is refused by its format, as another engine's, not as garbage.
 TEST(Checkpoint, AnOlderFormatIsRefusedByName) {
   const Model model = CompileOrDie(Bouncing());
   const auto path = FreshCheckpoint("old_", model);
   {
     std::fstream file(path, std::ios::in | std::ios::out | std::ios::binary);
     file.seekp(6);
-    file.write("03", 2);
+    file.write("04", 2);
   }
   State s;
   std::string error;
-  EXPECT_FALSE(ReadCheckpoint(path, model, &s, &error));
-  EXPECT_NE(error.find("checkpoint format 03, this engine reads format 04"), std::string::npos)
+  CheckpointRefusal refusal = CheckpointRefusal::kNone;
+  EXPECT_FALSE(ReadCheckpoint(path, model, &s, &error, &refusal));
+  EXPECT_EQ(refusal, CheckpointRefusal::kOtherEngine);
+  EXPECT_NE(error.find("checkpoint format 04, this engine reads format 05"), std::string::npos)
       << error;
+  std::filesystem::remove(path);
+}
+
+// Another engine version's checkpoint, and this engine's of another scene,
+// are refused each with its own reason; the same file read back is not.
+TEST(Checkpoint, AnotherEngineAndAnotherSceneAreToldApart) {
+  const Model model = CompileOrDie(Bouncing());
+  State s;
+  std::string error;
+  CheckpointRefusal refusal = CheckpointRefusal::kUnreadable;
+  const auto path = FreshCheckpoint("which_", model);
+  EXPECT_TRUE(ReadCheckpoint(path, model, &s, &error, &refusal)) << error;
+  EXPECT_EQ(refusal, CheckpointRefusal::kNone);
+
+  v1::Scene other_scene = Bouncing();
+  other_scene.mutable_numerics()->set_seed(other_scene.numerics().seed() + 1);
+  EXPECT_FALSE(ReadCheckpoint(path, CompileOrDie(other_scene), &s, &error, &refusal));
+  EXPECT_EQ(refusal, CheckpointRefusal::kOtherScene);
+  EXPECT_NE(error.find("another scene"), std::string::npos) << error;
+
+  testing::PretendWrittenByAnotherEngine(path);
+  EXPECT_FALSE(ReadCheckpoint(path, model, &s, &error, &refusal));
+  EXPECT_EQ(refusal, CheckpointRefusal::kOtherEngine);
+  EXPECT_NE(error.find("checkpoint of engine"), std::string::npos) << error;
+  EXPECT_NE(error.find("this is engine " + EngineVersion()), std::string::npos) << error;
   std::filesystem::remove(path);
 }
 

@@ -203,6 +203,35 @@ TEST(Runner, CheckpointOfAnotherSceneIsRefused) {
   std::filesystem::remove_all(dir);
 }
 
+// A job checkpointed by one engine and taken up after an upgrade: another
+// engine's state would mix two engines in one result, so the checkpoint is
+// set aside, the run starts again from t = 0 and says so, and its bed is the
+// bed of a run that was never interrupted.
+TEST(Runner, ACheckpointOfAnotherEngineIsSetAsideAndTheRunStartsAgain) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("segfill_ckpt3_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::atomic<bool> request{true};
+  RunControl first;
+  first.checkpoint_path = dir / "run.ckpt";
+  first.checkpoint_request = &request;
+  first.stop_after_checkpoint_request = true;
+  ASSERT_EQ(RunScene(TinyFilling(), first).status, RunStatus::kCancelled);
+  testing::PretendWrittenByAnotherEngine(first.checkpoint_path);
+
+  RunControl second;
+  second.checkpoint_path = first.checkpoint_path;
+  const RunOutcome again = RunScene(TinyFilling(), second);
+  ASSERT_EQ(again.status, RunStatus::kCompleted) << again.error.message();
+  EXPECT_FALSE(again.resumed);
+  EXPECT_NE(again.discarded_checkpoint.find("checkpoint of engine"), std::string::npos)
+      << again.discarded_checkpoint;
+  const RunOutcome uninterrupted = RunScene(TinyFilling(), RunControl());
+  ASSERT_EQ(uninterrupted.status, RunStatus::kCompleted);
+  ExpectSameBed(again, uninterrupted);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Runner, HeapAtTheChuteExitBlocksTheFeedInsteadOfOverlapping) {
   // a low chute exit over a narrow box: the heap reaches the outlet
   v1::Scene scene = TinyFilling();

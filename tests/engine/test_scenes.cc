@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
+#include <iterator>
 
+#include "runner.h"
 #include "scene_io.h"
 
 namespace segfill::testing {
@@ -94,6 +97,20 @@ ImpactTrace TraceImpact(Simulation& sim, const std::function<double()>& overlap,
   }
   trace.duration = static_cast<double>(steps_in_contact) * sim.model.numerics.time_step;
   return trace;
+}
+
+void PretendWrittenByAnotherEngine(const std::filesystem::path& path) {
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::string version = EngineVersion();
+  const size_t at = bytes.find(version);
+  ASSERT_NE(at, std::string::npos) << path << " names no engine version " << version;
+  char& last = bytes[at + version.size() - 1];
+  last = last == '0' ? '1' : '0';
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
 }
 
 }  // namespace segfill::testing

@@ -1,6 +1,7 @@
 // Small scenes for engine tests, written as JSON like a user would.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <string>
 
@@ -44,5 +45,9 @@ struct ImpactTrace {
 };
 ImpactTrace TraceImpact(Simulation& sim, const std::function<double()>& overlap,
                         size_t force_particle, int max_steps = 4000);
+
+// Makes the checkpoint at path look written by another engine version: the
+// version it names (EngineVersion) gets another last digit of its hash.
+void PretendWrittenByAnotherEngine(const std::filesystem::path& path);
 
 }  // namespace segfill::testing
