@@ -183,24 +183,31 @@ TEST(Runner, AResumedRunReportsTheWallTimeOfEverySegment) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(Runner, CheckpointOfAnotherSceneIsRefused) {
+// A checkpoint of TinyFilling taken at once (the run stops after it), in a
+// fresh temporary directory named after tag: the file's path.
+std::filesystem::path CheckpointOfTinyFillingAtItsStart(const std::string& tag) {
   const auto dir =
-      std::filesystem::temp_directory_path() / ("segfill_ckpt2_" + std::to_string(::getpid()));
+      std::filesystem::temp_directory_path() / ("segfill_" + tag + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::atomic<bool> request{true};
   RunControl first;
   first.checkpoint_path = dir / "run.ckpt";
   first.checkpoint_request = &request;
   first.stop_after_checkpoint_request = true;
-  ASSERT_EQ(RunScene(TinyFilling(), first).status, RunStatus::kCancelled);
+  EXPECT_EQ(RunScene(TinyFilling(), first).status, RunStatus::kCancelled);
+  return first.checkpoint_path;
+}
+
+TEST(Runner, CheckpointOfAnotherSceneIsRefused) {
+  const std::filesystem::path checkpoint = CheckpointOfTinyFillingAtItsStart("ckpt2_");
   v1::Scene other = TinyFilling();
   other.mutable_numerics()->set_seed(99);
   RunControl second;
-  second.checkpoint_path = first.checkpoint_path;
+  second.checkpoint_path = checkpoint;
   const RunOutcome out = RunScene(other, second);
   EXPECT_EQ(out.status, RunStatus::kFailed);
   EXPECT_NE(out.error.message().find("another scene"), std::string::npos);
-  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(checkpoint.parent_path());
 }
 
 // A job checkpointed by one engine and taken up after an upgrade: another
@@ -208,19 +215,11 @@ TEST(Runner, CheckpointOfAnotherSceneIsRefused) {
 // set aside, the run starts again from t = 0 and says so, and its bed is the
 // bed of a run that was never interrupted.
 TEST(Runner, ACheckpointOfAnotherEngineIsSetAsideAndTheRunStartsAgain) {
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("segfill_ckpt3_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  std::atomic<bool> request{true};
-  RunControl first;
-  first.checkpoint_path = dir / "run.ckpt";
-  first.checkpoint_request = &request;
-  first.stop_after_checkpoint_request = true;
-  ASSERT_EQ(RunScene(TinyFilling(), first).status, RunStatus::kCancelled);
-  testing::PretendWrittenByAnotherEngine(first.checkpoint_path);
+  const std::filesystem::path checkpoint = CheckpointOfTinyFillingAtItsStart("ckpt3_");
+  testing::PretendWrittenByAnotherEngine(checkpoint);
 
   RunControl second;
-  second.checkpoint_path = first.checkpoint_path;
+  second.checkpoint_path = checkpoint;
   const RunOutcome again = RunScene(TinyFilling(), second);
   ASSERT_EQ(again.status, RunStatus::kCompleted) << again.error.message();
   EXPECT_FALSE(again.resumed);
@@ -229,7 +228,7 @@ TEST(Runner, ACheckpointOfAnotherEngineIsSetAsideAndTheRunStartsAgain) {
   const RunOutcome uninterrupted = RunScene(TinyFilling(), RunControl());
   ASSERT_EQ(uninterrupted.status, RunStatus::kCompleted);
   ExpectSameBed(again, uninterrupted);
-  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(checkpoint.parent_path());
 }
 
 TEST(Runner, HeapAtTheChuteExitBlocksTheFeedInsteadOfOverlapping) {
