@@ -754,9 +754,9 @@ bool OutletBlocked(const InitialParticle& p, double d_max, const State& s) {
 // partners lie within a few layers of cells of each other, a window of a few
 // thousand particles at most, which stays in the core's cache as the force
 // stage sweeps the rows. (A Morton curve, used before, keeps most pairs
-// closer but sends some across the bed at its coarse boundaries: the 200k
-// bed ran 1.07-1.25x and the 20k bed 1.02-1.13x faster by cells,
-// bench/RESULTS.md.) Leaves old index -> new index in ws->old_to_new (empty
+// closer but sends some across the bed at its coarse boundaries: in paired
+// runs the 20k bed ran 1.04-1.14x and the 200k bed 0.95-1.16x as fast by
+// cells, bench/RESULTS.md.) Leaves old index -> new index in ws->old_to_new (empty
 // when the order did not change).
 void ReorderSpatially(State* s, Workspace* ws) {
   ws->old_to_new.clear();
