@@ -79,6 +79,13 @@ void JobManager::Calibrate() {
     return;
   }
   const v1::RunSummary& sum = out.summary;
+  // kept in the database first, then used: an estimate that names the
+  // calibration finds its row (an estimate between the two had raced it)
+  if (Status s = store_->PutCalibration(control.threads, sum.particles(),
+                                        sum.particle_steps_per_second(), sum.wall_time());
+      !s.ok()) {
+    Log("calibration: " + s.message());
+  }
   {
     std::lock_guard lock(mu_);
     calibrated_pss_ = sum.particle_steps_per_second();
@@ -86,11 +93,6 @@ void JobManager::Calibrate() {
         sum.steps() > 0
             ? sum.particle_steps_per_second() * sum.wall_time() / static_cast<double>(sum.steps())
             : 0.0;
-  }
-  if (Status s = store_->PutCalibration(control.threads, sum.particles(),
-                                        sum.particle_steps_per_second(), sum.wall_time());
-      !s.ok()) {
-    Log("calibration: " + s.message());
   }
   char line[160];
   std::snprintf(line, sizeof line,
