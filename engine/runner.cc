@@ -103,13 +103,11 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
       // an engine upgrade while the job waited: its results would mix two
       // engines, so the run starts again with this one
       discarded_checkpoint = error + ": set aside, the run starts again";
-      InitializeState(model, &state, &ws);
     } else {
       return Failure("io", error);
     }
-  } else {
-    InitializeState(model, &state, &ws);
   }
+  if (!resumed) InitializeState(model, &state, &ws);
 
   const auto start = Clock::now();
   auto last_poll = start, last_progress = start, last_checkpoint = start;

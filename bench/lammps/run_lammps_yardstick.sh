@@ -39,13 +39,14 @@ bed=$data_dir/settled_bed_20000.csv
 lammps_data=$data_dir/settled_bed_20000.lammps.data
 python3 bench/lammps/bed_to_lammps_data.py "$bed" 2650 "$lammps_data"
 
+rate_of() { grep -o 'particle_steps_per_s [0-9.e+]*' | cut -d' ' -f2; }  # of stdin
 ours() {  # VARIANT THREADS [bench flags]
   local variant=$1 threads=$2
   shift 2
   local rate pin=()
   [[ -z ${CPU:-} ]] || pin=(taskset -c "$CPU")
   rate=$(cd "$data_dir" && "${pin[@]}" "$bench" --particles 20000 --threads "$threads" \
-    --steps "$STEPS" --bed "$bed" "$@" | grep -o 'particle_steps_per_s [0-9.e+]*' | cut -d' ' -f2)
+    --steps "$STEPS" --bed "$bed" "$@" | rate_of)
   echo "segfill $variant threads $threads particle_steps_per_s $rate"
 }
 lammps() {  # MODEL PROCS
@@ -65,7 +66,6 @@ lammps() {  # MODEL PROCS
   rm -f "$log"
 }
 
-rate_of() { grep -o 'particle_steps_per_s [0-9.e+]*' "$1" | cut -d' ' -f2; }
 if [[ ${PAIRED:-0} == 1 ]]; then
   out_ours=$(mktemp) out_lammps=$(mktemp)
   trap 'rm -f "$out_ours" "$out_lammps"' EXIT
@@ -78,7 +78,7 @@ if [[ ${PAIRED:-0} == 1 ]]; then
         CPU=$cpu ours "$variant" 1 "${flags[@]}" >"$out_ours" &
         CPU=$((1 - cpu)) lammps granular_sds 1 >"$out_lammps" &
         wait
-        x=$(rate_of "$out_ours") y=$(rate_of "$out_lammps")
+        x=$(rate_of <"$out_ours") y=$(rate_of <"$out_lammps")
         ratio=$(awk -v x="$x" -v y="$y" 'BEGIN { printf "%.3f", x / y }')
         ratios+=("$ratio")
         echo "paired $variant rep $rep segfill_cpu $cpu segfill $x lammps $y ratio $ratio"
