@@ -15,7 +15,8 @@ namespace segfill {
 
 namespace {
 
-// One level of the grid: particles with diameters up to cell - skin.
+// One level of the grid: particles with reaches (radius plus half skin) up
+// to cell / 2.
 struct GridLevel {
   double cell = 0.0;  // m
   std::array<int64_t, 3> dims{1, 1, 1};
@@ -113,6 +114,13 @@ void ListUnderTheLowerIndex(ContactList* list) {
 void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,
                       const std::vector<WallPlane>& walls, double skin, int threads,
                       const HistoryKinds& kinds, ContactList* list) {
+  BuildContactList(x, radius, std::vector<double>(x.size(), 0.5 * skin), walls, threads, kinds,
+                   list);
+}
+
+void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,
+                      const std::vector<double>& half_skin, const std::vector<WallPlane>& walls,
+                      int threads, const HistoryKinds& kinds, ContactList* list) {
   const size_t n = x.size();
   AssignForRefill(&list->row, n + 1, 0);
   list->partner.clear();
@@ -127,24 +135,29 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     return;
   }
 
+  // each particle's reach (m): a pair is a candidate within the sum of theirs
+  std::vector<double> reach(n);
+  for (size_t i = 0; i < n; ++i) reach[i] = radius[i] + half_skin[i];
+
   // bounding box and levels
   Vec3 lo = x[0], hi = x[0];
-  double r_min = radius[0], r_max = radius[0];
+  double reach_min = reach[0], reach_max = reach[0];
   for (size_t i = 1; i < n; ++i) {
     lo = lo.cwiseMin(x[i]);
     hi = hi.cwiseMax(x[i]);
-    r_min = std::min(r_min, radius[i]);
-    r_max = std::max(r_max, radius[i]);
+    reach_min = std::min(reach_min, reach[i]);
+    reach_max = std::max(reach_max, reach[i]);
   }
-  const int levels = 1 + static_cast<int>(std::floor(std::log2(r_max / r_min) + 1e-12));
+  const int levels = 1 + static_cast<int>(std::floor(std::log2(reach_max / reach_min) + 1e-12));
   std::vector<int8_t> level_of(n);
-  std::vector<double> level_r_max(static_cast<size_t>(levels), 0.0);
+  std::vector<double> level_reach_max(static_cast<size_t>(levels), 0.0);
   std::vector<int64_t> level_count(static_cast<size_t>(levels), 0);
   for (size_t i = 0; i < n; ++i) {
     const int l =
-        std::min(levels - 1, static_cast<int>(std::floor(std::log2(radius[i] / r_min) + 1e-12)));
+        std::min(levels - 1, static_cast<int>(std::floor(std::log2(reach[i] / reach_min) + 1e-12)));
     level_of[i] = static_cast<int8_t>(l);
-    level_r_max[static_cast<size_t>(l)] = std::max(level_r_max[static_cast<size_t>(l)], radius[i]);
+    level_reach_max[static_cast<size_t>(l)] =
+        std::max(level_reach_max[static_cast<size_t>(l)], reach[i]);
     ++level_count[static_cast<size_t>(l)];
   }
 
@@ -154,7 +167,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     GridLevel& g = grid[static_cast<size_t>(l)];
     const auto ul = static_cast<size_t>(l);
     if (level_count[ul] == 0) continue;
-    g.cell = 2.0 * level_r_max[ul] + skin;
+    g.cell = 2.0 * level_reach_max[ul];
     // coarsen the grid when the particles span a huge box (a stray particle)
     const int64_t cap =
         std::min<int64_t>(kMaxCellsPerLevel, std::max<int64_t>(64, 8 * level_count[ul]));
@@ -211,8 +224,8 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     auto scan = [&](const GridLevel& g, int32_t first, int32_t last) {
       for (int32_t m = first; m < last; ++m) {
         const auto j = static_cast<size_t>(g.members[static_cast<size_t>(m)]);
-        const double reach = radius[i] + radius[j] + skin;
-        if ((x[i] - x[j]).squaredNorm() < reach * reach) emit(j);
+        const double both = reach[i] + reach[j];
+        if ((x[i] - x[j]).squaredNorm() < both * both) emit(j);
       }
     };
     for (int l = own; l < levels; ++l) {
@@ -273,7 +286,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   // wall candidates
   auto for_each_wall = [&](size_t i, auto&& emit) {
     for (size_t w = 0; w < walls.size(); ++w) {
-      if (WallDistance(walls[w], x[i]) < radius[i] + skin) emit(w);
+      if (WallDistance(walls[w], x[i]) < reach[i] + half_skin[i]) emit(w);
     }
   };
   FillRows(n, threads, for_each_wall, &list->wall_row, &list->wall);
@@ -392,13 +405,20 @@ double DefaultNeighborSkin(double d_min, double max_speed, double dt, double flo
   return std::max(floor_fraction * d_min, std::min(kMaxSkinFraction * d_min, lasting));
 }
 
+double ParticleHalfSkin(double floor, double speed, double g, double dt, double cap) {
+  const double lifetime = kStepsPerParticleSkin * dt;  // s
+  const double covered = speed * lifetime + 0.5 * g * lifetime * lifetime;
+  return std::max(floor, std::min(cap, covered));
+}
+
 std::vector<std::pair<int, int>> BruteForcePairs(const std::vector<Vec3>& x,
-                                                 const std::vector<double>& radius, double skin) {
+                                                 const std::vector<double>& radius,
+                                                 const std::vector<double>& half_skin) {
   std::vector<std::pair<int, int>> pairs;
   for (size_t i = 0; i < x.size(); ++i) {
     for (size_t j = i + 1; j < x.size(); ++j) {
-      const double reach = radius[i] + radius[j] + skin;
-      if ((x[i] - x[j]).squaredNorm() < reach * reach) {
+      const double both = (radius[i] + half_skin[i]) + (radius[j] + half_skin[j]);
+      if ((x[i] - x[j]).squaredNorm() < both * both) {
         pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
       }
     }

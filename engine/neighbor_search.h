@@ -1,7 +1,10 @@
 // Contact candidates: a multi-level cell grid (one level per factor two in
-// diameter) so that a 10:1 size ratio does not make small particles scan cells
-// sized for the largest. Each particle queries only its own level and the
-// coarser ones, 27 cells each. Candidate pairs are within r_i + r_j + skin.
+// reach, a particle's radius plus its half skin) so that a 10:1 size ratio
+// does not make small particles scan cells sized for the largest. Each
+// particle queries only its own level and the coarser ones, 27 cells each.
+// Candidate pairs are within r_i + r_j + h_i + h_j, h being each particle's
+// half skin: no pair can touch before one of its particles has moved
+// farther than its half skin from where the list was built.
 #pragma once
 
 #include <cstdint>
@@ -19,10 +22,15 @@ struct HistoryKinds {
 };
 
 // Builds the half list and the wall candidates of the particles in x (m) with
-// radii r (m); skin in m. Each pair is listed once, in the row of its
+// radii r (m) and half skins h (m): pairs within r_i + r_j + h_i + h_j, walls
+// within r_i + 2 h_i. Each pair is listed once, in the row of its
 // lower-index particle; rows are sorted.
 // History fields are sized and zeroed; use CarryHistory to keep what the old
 // list had.
+void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,
+                      const std::vector<double>& half_skin, const std::vector<WallPlane>& walls,
+                      int threads, const HistoryKinds& kinds, ContactList* list);
+// The same with one skin (m) for every particle: half skins of skin / 2.
 void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& radius,
                       const std::vector<WallPlane>& walls, double skin, int threads,
                       const HistoryKinds& kinds, ContactList* list);
@@ -56,21 +64,33 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list);
 void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,
                   ContactList* new_list);
 
-// The default Verlet skin, m. The list is rebuilt as soon as a particle has
-// moved half the skin, so a skin of a fifth of d_min (the floor) makes a
-// filling's falling stream (v up to feed + free fall, several m/s) rebuild
-// the whole bed every 3-4 steps, which then costs as much as the forces. The
-// skin is widened so that a particle at max_speed (m/s) moving dt (s) per
-// step triggers a rebuild no more often than every kStepsPerRebuild steps,
-// up to kMaxSkinFraction d_min (wider skins add candidate pairs to the whole
-// bed). Accuracy is unaffected: no contact is ever missed at any skin.
+// The default Verlet skin, m: the skin of a particle at rest (twice the
+// floor of ParticleHalfSkin). The list is rebuilt as soon as a particle has
+// moved its half skin. A particle moving fast at a rebuild gets a wider
+// skin of its own (ParticleHalfSkin), but one hit by another starts from
+// rest, so the skin is sized so that a particle at max_speed (m/s) moving dt
+// (s) per step triggers a rebuild no more often than every kStepsPerRebuild
+// steps, up to kMaxSkinFraction d_min (wider skins add candidate pairs to the
+// whole bed). Accuracy is unaffected: no contact is ever missed at any skin.
 inline constexpr double kStepsPerRebuild = 20.0;
 inline constexpr double kMaxSkinFraction = 1.0;
 double DefaultNeighborSkin(double d_min, double max_speed, double dt, double floor_fraction);
 
-// The O(N^2) reference: every pair (i < j) within r_i + r_j + skin.
+// Steps that a particle moving at a rebuild is given before its own motion
+// (at its speed then, and falling freely) would need the next one.
+inline constexpr double kStepsPerParticleSkin = 60.0;
+
+// The half skin of a particle at a rebuild, m: the distance it covers in
+// kStepsPerParticleSkin steps of dt (s) at speed (m/s) under gravity g
+// (m/s^2), at least floor (m, half the scene's skin) and at most cap (m).
+// A filling's falling stream then no longer rebuilds the whole bed every few
+// steps; it only lists more candidates for its own few particles.
+double ParticleHalfSkin(double floor, double speed, double g, double dt, double cap);
+
+// The O(N^2) reference: every pair (i < j) within r_i + r_j + h_i + h_j.
 std::vector<std::pair<int, int>> BruteForcePairs(const std::vector<Vec3>& x,
-                                                 const std::vector<double>& radius, double skin);
+                                                 const std::vector<double>& radius,
+                                                 const std::vector<double>& half_skin);
 
 // Signed distance of a point to a wall plane, m (positive on the particle side).
 inline double WallDistance(const WallPlane& wall, const Vec3& p) {

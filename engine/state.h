@@ -76,6 +76,9 @@ struct State {
 
   ContactList contacts;
   std::vector<Vec3> x_at_build;  // positions when the contact list was built
+  // m, how far each particle may move from there before the list is rebuilt
+  // (engine/neighbor_search.h, ParticleHalfSkin)
+  std::vector<double> half_skin;
 
   int64_t step = 0;
   double time = 0.0;               // s
@@ -97,7 +100,7 @@ struct State {
   // reordering the particles cannot miss one.
   template <typename F>
   void ForEachParticleArray(F&& f) {
-    f(x), f(v), f(w), f(force), f(torque), f(x_at_build);
+    f(x), f(v), f(w), f(force), f(torque), f(x_at_build), f(half_skin);
     f(radius), f(mass), f(inv_mass), f(inv_inertia);
     f(material), f(id);
   }

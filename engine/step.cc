@@ -729,6 +729,7 @@ void AppendParticle(const InitialParticle& p, const Model& model, int64_t id, St
   s->material.push_back(p.material);
   s->id.push_back(id);
   s->x_at_build.push_back(p.position);
+  s->half_skin.push_back(0.5 * model.numerics.neighbor_skin);  // until the rebuild it calls for
 }
 
 double MechanicalEnergy(const Model& model, const State& s, size_t i) {
@@ -836,8 +837,16 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   HistoryKinds kinds;
   kinds.tangential = model.effects.friction || ws.force_general;
   kinds.rolling = model.effects.rolling == RollingKind::kEpsd;
-  BuildContactList(s->x, s->radius, model.walls, model.numerics.neighbor_skin, ws.threads, kinds,
-                   &s->contacts);
+  // each particle's half skin from its speed now: a fast one (a filling's
+  // falling stream) gets a wider one, so that it does not rebuild the bed
+  // every few steps
+  const double floor = 0.5 * model.numerics.neighbor_skin, g = model.gravity.norm();
+  for (size_t i = 0; i < s->size(); ++i) {
+    s->half_skin[i] = ws.particle_skins ? ParticleHalfSkin(floor, s->v[i].norm(), g,
+                                                           model.numerics.time_step, model.d_max)
+                                        : floor;
+  }
+  BuildContactList(s->x, s->radius, s->half_skin, model.walls, ws.threads, kinds, &s->contacts);
   RestoreHistory(ws.saved_history, &s->contacts);
   s->x_at_build = s->x;
   ++s->neighbor_rebuilds;
@@ -875,12 +884,11 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   const double dt = model.numerics.time_step;
   const bool rotation = EffectiveEffects(model, *ws).rotation();
   const size_t n = s.size();
-  const double half_skin2 = 0.25 * model.numerics.neighbor_skin * model.numerics.neighbor_skin;
 
   // kick and drift
-  double max_moved2 = 0.0;
+  bool beyond_skin = false;  // a particle moved farther than its half skin since the list was built
   int64_t bad = std::numeric_limits<int64_t>::max();
-#pragma omp parallel num_threads(ws->threads) reduction(max : max_moved2) reduction(min : bad)
+#pragma omp parallel num_threads(ws->threads) reduction(|| : beyond_skin) reduction(min : bad)
   {
     const auto [begin, end] = ThreadParticles(*ws, n, omp_get_thread_num(), omp_get_num_threads());
     for (size_t i = begin; i < end; ++i) {
@@ -888,7 +896,8 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
       if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &s.w[i]);
       AddScaled(dt, s.v[i], &s.x[i]);
       if (!BothFinite(s.x[i], s.w[i])) bad = std::min(bad, static_cast<int64_t>(i));
-      max_moved2 = std::max(max_moved2, (s.x[i] - s.x_at_build[i]).squaredNorm());
+      const double moved2 = (s.x[i] - s.x_at_build[i]).squaredNorm();
+      beyond_skin = beyond_skin || moved2 > s.half_skin[i] * s.half_skin[i];
     }
   }
   s.time = static_cast<double>(s.step + 1) * dt;
@@ -900,14 +909,22 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
 
   // feed: the column moves down at the feed velocity while its outlet is
   // free; a heap grown up to the exit blocks it (the column waits, as a real
-  // chute stops discharging), so no particle is released into another
+  // chute stops discharging), so no particle is released into another. A
+  // particle that passed the exit waits in the column, moving with it, until
+  // the list is rebuilt anyway or the column has carried it kReleaseLag d_min
+  // past the exit (a rebuild per released particle was most of a filling's
+  // rebuilds); then every particle past the exit is released at once.
   bool released = false;
   const Feeder& feeder = model.feeder;
   if (s.next_feed < static_cast<int64_t>(feeder.column.size())) {
     const double clock = s.feed_clock + dt;
+    const double lag_time =
+        feeder.feed_velocity > 0.0 ? kReleaseLag * model.d_min / feeder.feed_velocity : 0.0;  // s
     bool blocked = false;
     while (s.next_feed < static_cast<int64_t>(feeder.column.size()) &&
            feeder.release_time[static_cast<size_t>(s.next_feed)] <= clock) {
+      const double waited = clock - feeder.release_time[static_cast<size_t>(s.next_feed)];  // s
+      if (!beyond_skin && !released && waited < lag_time) break;
       InitialParticle p = feeder.column[static_cast<size_t>(s.next_feed)];
       p.position.z() -= feeder.feed_velocity * clock;
       if (OutletBlocked(p, model.d_max, s)) {
@@ -927,7 +944,7 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   }
 
   // neighbours
-  if (released || max_moved2 > half_skin2) RebuildContacts(model, &s, *ws);
+  if (released || beyond_skin) RebuildContacts(model, &s, *ws);
 
   // forces and the closing kick
   const int64_t bad_velocity = ComputeAllForces(model, s, *ws, /*closing_kick=*/true);

@@ -1,7 +1,7 @@
 // One time step of the DEM: velocity Verlet with the stages
 //   kick_drift  -> v += dt/2 a, w += dt/2 alpha, x += dt v
 //   feed        -> release chute particles whose centre passed the exit
-//   neighbours  -> rebuild the contact list when a particle moved skin/2
+//   neighbours  -> rebuild the contact list when a particle moved its half skin
 //   forces      -> pair and wall contacts (Hertz-Mindlin, rolling), gravity
 //   kick        -> v += dt/2 a, w += dt/2 alpha
 //   health      -> NaN/Inf and excessive overlap stop the run as data
@@ -58,6 +58,9 @@ struct Workspace {
   size_t spatial_sort_min_particles = kSpatialSortMinParticles;
   // prefetch the partners from this footprint on (tests lower it)
   size_t prefetch_min_bytes = kPrefetchMinBytes;
+  // each particle's half skin from its speed at a rebuild (ParticleHalfSkin);
+  // false: half the scene's skin for every particle (tests)
+  bool particle_skins = true;
   // the force stage's seconds per block of particles, smoothed over steps:
   // how its blocks are shared among the threads (none of the results
   // depends on it)
@@ -78,13 +81,22 @@ void InitializeState(const Model& model, State* state, Workspace* ws);
 
 // Rebuilds the contact list around the particles' current positions (with
 // their history), renumbering them by cell first (near in space, near in
-// memory) in beds of ws.spatial_sort_min_particles or more. Step calls it when a particle
-// moved half the skin or one was released.
+// memory) in beds of ws.spatial_sort_min_particles or more, each particle
+// with a half skin from its speed now (ParticleHalfSkin). Step calls it when
+// a particle moved its half skin or particles were released.
 void RebuildContacts(const Model& model, State* state, Workspace& ws);
 
 // A run stops with an "overlap" error when a contact's overlap passes this
 // fraction of the smaller diameter (half the smaller radius).
 inline constexpr double kOverlapAbortRatio = 0.25;
+
+// How far past the chute's exit, in d_min, the column may carry a particle
+// before it is released (engine/step.cc, feed): it waits there for the next
+// rebuild of the contact list, which the bed calls for anyway, so a filling
+// does not rebuild the whole bed for each particle it releases. The particle
+// then starts its fall up to this much lower, at the feed velocity, and up to
+// kReleaseLag d_min / feed_velocity later (docs/model.md).
+inline constexpr double kReleaseLag = 0.5;
 
 // Advances the state by one time step. Returns an error (and leaves the state
 // as it was after the failed step) when the numbers went bad.

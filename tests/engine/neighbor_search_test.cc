@@ -39,15 +39,28 @@ std::set<std::pair<int, int>> ListedPairs(const ContactList& list) {
   return pairs;
 }
 
-class NeighborSearch : public ::testing::TestWithParam<std::tuple<double, int>> {};
+// Half skins of the cloud's particles, m: all 0.2 mm, or (own_skins) most
+// 0.2 mm and one in ten up to 5 mm, as a filling's falling stream has at a
+// rebuild.
+std::vector<double> HalfSkins(const Cloud& c, bool own_skins) {
+  std::vector<double> half(c.x.size(), 0.0002);
+  std::mt19937_64 rng(5);
+  if (own_skins) {
+    for (double& h : half)
+      if (Uniform01(rng) < 0.1) h = 0.0002 + 0.0048 * Uniform01(rng);
+  }
+  return half;
+}
+
+class NeighborSearch : public ::testing::TestWithParam<std::tuple<double, int, bool>> {};
 
 TEST_P(NeighborSearch, FindsExactlyTheBruteForcePairs) {
-  const auto [size_ratio, threads] = GetParam();
+  const auto [size_ratio, threads, own_skins] = GetParam();
   const Cloud c = RandomCloud(1500, 0.001, 0.001 * size_ratio, 0.12, 42);
-  const double skin = 0.0004;
+  const std::vector<double> half_skin = HalfSkins(c, own_skins);
   ContactList list;
-  BuildContactList(c.x, c.r, {}, skin, threads, {}, &list);
-  const auto brute = BruteForcePairs(c.x, c.r, skin);
+  BuildContactList(c.x, c.r, half_skin, {}, threads, {}, &list);
+  const auto brute = BruteForcePairs(c.x, c.r, half_skin);
   const std::set<std::pair<int, int>> expected(brute.begin(), brute.end());
   EXPECT_EQ(ListedPairs(list), expected);
   EXPECT_EQ(list.partner.size(), brute.size());  // no duplicates
@@ -79,7 +92,33 @@ TEST_P(NeighborSearch, FindsExactlyTheBruteForcePairs) {
 
 INSTANTIATE_TEST_SUITE_P(SizeRatios, NeighborSearch,
                          ::testing::Combine(::testing::Values(1.0, 2.0, 5.0, 10.0),
-                                            ::testing::Values(1, 2)));
+                                            ::testing::Values(1, 2), ::testing::Bool()));
+
+// One skin for all is half skins of half of it.
+TEST(NeighborSearchEdge, OneSkinForAllIsHalfOfItForEach) {
+  const Cloud c = RandomCloud(800, 0.001, 0.004, 0.06, 13);
+  WallPlane floor;
+  floor.normal = Vec3::UnitZ();
+  ContactList one, each;
+  BuildContactList(c.x, c.r, {floor}, 0.0008, 1, {}, &one);
+  BuildContactList(c.x, c.r, std::vector<double>(c.x.size(), 0.0004), {floor}, 1, {}, &each);
+  ASSERT_GT(one.partner.size(), 100u);
+  EXPECT_EQ(one.row, each.row);
+  EXPECT_EQ(one.partner, each.partner);
+  EXPECT_EQ(one.wall_row, each.wall_row);
+}
+
+TEST(ParticleHalfSkin, CoversWhatTheParticleTravelsInItsStepsBetweenFloorAndCap) {
+  constexpr double g = 9.81, dt = 1e-5, floor = 2e-4, cap = 0.02;  // m/s^2, s, m, m
+  const double lifetime = kStepsPerParticleSkin * dt;              // s
+  // at 2 m/s: 2 m/s x 0.6 ms + g (0.6 ms)^2 / 2 = 1.2018 mm
+  EXPECT_DOUBLE_EQ(ParticleHalfSkin(floor, 2.0, g, dt, cap),
+                   2.0 * lifetime + 0.5 * g * lifetime * lifetime);
+  EXPECT_NEAR(ParticleHalfSkin(floor, 2.0, g, dt, cap), 1.2018e-3, 1e-7);
+  // at rest: the floor (free fall from rest covers 1.8 um); very fast: the cap
+  EXPECT_EQ(ParticleHalfSkin(floor, 0.0, g, dt, cap), floor);
+  EXPECT_EQ(ParticleHalfSkin(floor, 1e3, g, dt, cap), cap);
+}
 
 TEST(DefaultNeighborSkin, LastsTheStepsItIsSizedForBetweenItsFloorAndCap) {
   constexpr double d_min = 0.002, floor = 0.2;  // m, -
@@ -99,7 +138,7 @@ TEST(NeighborSearchEdge, StrayParticleFarAwayDoesNotHideNeighbours) {
   c.r.push_back(0.005);
   ContactList list;
   BuildContactList(c.x, c.r, {}, 0.001, 1, {}, &list);
-  const auto brute = BruteForcePairs(c.x, c.r, 0.001);
+  const auto brute = BruteForcePairs(c.x, c.r, std::vector<double>(c.x.size(), 0.0005));
   const std::set<std::pair<int, int>> expected(brute.begin(), brute.end());
   EXPECT_EQ(ListedPairs(list), expected);
 }
@@ -114,6 +153,15 @@ TEST(NeighborSearchEdge, WallCandidatesAndHistoryCarryOver) {
   size_t expected_walls = 0;
   for (size_t i = 0; i < c.x.size(); ++i) expected_walls += c.x[i].z() < c.r[i] + skin;
   EXPECT_EQ(a.wall.size(), expected_walls);
+  // with a half skin of its own, a particle lists the walls within r + 2 h
+  const std::vector<double> half_skin = HalfSkins(c, true);
+  ContactList own;
+  BuildContactList(c.x, c.r, half_skin, {floor}, 1, {}, &own);
+  size_t expected_own = 0;
+  for (size_t i = 0; i < c.x.size(); ++i)
+    expected_own += c.x[i].z() < (c.r[i] + half_skin[i]) + half_skin[i];
+  EXPECT_GT(expected_own, expected_walls);
+  EXPECT_EQ(own.wall.size(), expected_own);
   for (size_t k = 0; k < a.tangential.size(); ++k)
     a.tangential[k] = Vec3(static_cast<double>(k), 0, 0);
   for (size_t k = 0; k < a.wall_tangential.size(); ++k)

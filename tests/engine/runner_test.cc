@@ -14,26 +14,7 @@
 namespace segfill {
 namespace {
 
-// A small filling: 4-8 mm spheres fed from a 2 x 2 cm chute into a 12 x 2 cm box.
-constexpr const char* kTinyFilling = R"({
-  "name": "tiny-filling",
-  "materials": [
-    {"name": "sand", "density": 2650, "youngs_modulus": 4.9e9, "poisson_ratio": 0.23, "alpha": 4e-5},
-    {"name": "acryl", "density": 1180, "youngs_modulus": 2.94e9, "poisson_ratio": 0.3}],
-  "pairs": [{"material_a": "sand", "material_b": "sand", "restitution": 0.0799, "sliding_friction": 0.351}],
-  "wall_pairs": [{"particle_material": "sand", "wall_material": "acryl", "restitution": 0.182,
-                  "sliding_friction": 0.618}],
-  "container": {"width": 0.12, "depth": 0.02, "height": 0.08, "wall_material": "acryl"},
-  "chute": {"width": 0.02, "height": 0.10, "x_offset": 0.0, "feed_velocity": 0.5,
-            "packing_fraction": 0.3, "material": "sand",
-            "size_distribution": {"geometric_mean": 0.005, "geometric_std": 1.3, "d_min": 0.004,
-                                  "d_max": 0.008}},
-  "numerics": {"stiffness_scale": 0.001, "seed": 4, "end": {"max_time": 0.6}},
-  "analysis": {"class_edges": [0.004, 0.005, 0.006, 0.008], "x_sections": 4, "z_sections": 2,
-               "ranges": [{"first": 1, "last": 4}]}
-})";
-
-v1::Scene TinyFilling() { return testing::SceneFromJson(kTinyFilling); }
+using testing::TinyFilling;
 
 void ExpectSameBed(const RunOutcome& a, const RunOutcome& b) {
   ASSERT_EQ(a.bed.size(), b.bed.size());

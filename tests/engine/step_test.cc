@@ -284,6 +284,7 @@ TEST(Step, TheDissipationBookedDoesNotDependOnHowOftenTheListIsRebuilt) {
   Simulation rare(CompileOrDie(scene));
   scene.mutable_numerics()->set_neighbor_skin(1e-9);
   Simulation every(CompileOrDie(scene));
+  every.ws.particle_skins = false;  // (a moving particle's own skin would outlast a step)
   rare.Run(2000);
   every.Run(2000);
   EXPECT_LT(rare.state.neighbor_rebuilds, 20);
@@ -297,6 +298,91 @@ TEST(Step, TheDissipationBookedDoesNotDependOnHowOftenTheListIsRebuilt) {
   EXPECT_NEAR(b.dissipated_damping, a.dissipated_damping, 1e-10 * a.dissipated_damping);
   EXPECT_NEAR(b.dissipated_friction, a.dissipated_friction, 1e-10 * a.dissipated_friction);
   EXPECT_NEAR(b.dissipated_rolling, a.dissipated_rolling, 1e-10 * a.dissipated_rolling);
+}
+
+// A particle moving at a rebuild gets a half skin of what it travels in
+// kStepsPerParticleSkin steps. Alone at 1 m/s without gravity it then
+// rebuilds its list every 60 or 61 steps (the 60th step ends on the skin's
+// edge, to rounding), not every 11 steps as the scene's 0.105 mm half skin
+// (10.5 steps of travel) alone would have it.
+TEST(Step, AMovingParticleKeepsItsListForTheStepsItsOwnSkinIsSizedFor) {
+  ASSERT_EQ(kStepsPerParticleSkin, 60.0);
+  v1::Scene scene = TwoMaterialScene(5e6, 0.5, 0.3, 0.0);
+  AddParticle(&scene, 0.0, 0.0, 0.0, 0.004)->mutable_velocity()->set_x(1.0);  // m/s
+  scene.mutable_numerics()->set_time_step(1e-5);                              // s
+  scene.mutable_numerics()->set_neighbor_skin(2.0 * 10.5 * 1e-5);             // m
+  Simulation own(CompileOrDie(scene)), shared(CompileOrDie(scene));
+  // (the first list was built with the particle's own skin)
+  shared.ws.particle_skins = false;
+  RebuildContacts(shared.model, &shared.state, shared.ws);
+  shared.state.neighbor_rebuilds = 0;
+  own.Run(1220);
+  shared.Run(1220);
+  EXPECT_EQ(own.state.neighbor_rebuilds, 20);      // 1220 / 61 = 20, 1220 / 60 = 20.3
+  EXPECT_EQ(shared.state.neighbor_rebuilds, 110);  // 1220 / 11 = 110.9
+  ExpectSameState(own.state, shared.state);
+}
+
+// With skins of their own (wider for the fast), every pair of particles that
+// touches is in the contact list at every step: a brute-force count over all
+// pairs against the touching pairs listed. One particle in ten is thrown down
+// at 1.5 m/s into the pile, whose skin is 0.2 mm.
+TEST(Step, EveryTouchingPairIsListedWithSkinsOfTheirOwn) {
+  v1::Scene scene = Pile(300, 0.4, 4e-5, v1::ROLLING_PAPER);
+  for (int i = 0; i < scene.particles_size(); i += 10)
+    scene.mutable_particles(i)->mutable_velocity()->set_z(-1.5);
+  scene.mutable_numerics()->set_neighbor_skin(2e-4);
+  Simulation sim(CompileOrDie(scene));
+  const double floor = 0.5 * sim.model.numerics.neighbor_skin;
+  double widest = 0.0;
+  for (int step = 0; step < 800; ++step) {
+    sim.Run(1);
+    const State& s = sim.state;
+    int touching = 0;
+    for (size_t i = 0; i < s.size(); ++i) {
+      for (size_t j = i + 1; j < s.size(); ++j)
+        touching += (s.x[j] - s.x[i]).norm() < s.radius[i] + s.radius[j];
+    }
+    ASSERT_EQ(TouchingPairs(s), touching) << "step " << step;
+    widest = std::max(widest, *std::max_element(s.half_skin.begin(), s.half_skin.end()));
+  }
+  EXPECT_GT(widest, 3.0 * floor);  // the thrown particles had skins of their own
+  EXPECT_GT(sim.state.neighbor_rebuilds, 5);
+}
+
+// A particle past the chute's exit waits in the column, moving with it, for
+// the next rebuild of the list, but no longer than the column takes to carry
+// it kReleaseLag d_min past the exit; it then starts from where the column
+// has carried it, and every particle past the exit goes with it.
+TEST(Step, AChuteParticleIsReleasedWithinTheLagPastTheExit) {
+  Simulation sim(CompileOrDie(testing::TinyFilling()));
+  const Feeder& feeder = sim.model.feeder;
+  const double dt = sim.model.numerics.time_step;
+  const double lag = kReleaseLag * sim.model.d_min;  // m
+  const auto column = static_cast<int64_t>(feeder.column.size());
+  int64_t releases = 0;
+  while (sim.state.next_feed < column && sim.state.time < 0.3) {
+    const int64_t first = sim.state.next_feed;
+    const size_t particles = sim.state.size();
+    sim.Run(1);
+    const State& s = sim.state;
+    ASSERT_EQ(s.feed_blocked_time, 0.0);
+    // the first particle still in the column has not waited out the lag
+    if (s.next_feed < column) {
+      EXPECT_GT(feeder.release_time[static_cast<size_t>(s.next_feed)],
+                s.feed_clock - lag / feeder.feed_velocity - 1e-12);
+    }
+    for (int64_t k = first; k < s.next_feed; ++k) {
+      const auto uk = static_cast<size_t>(k);
+      const size_t i = particles + static_cast<size_t>(k - first);  // appended in order
+      EXPECT_LE(feeder.release_time[uk], s.feed_clock);
+      EXPECT_EQ(s.x[i].z(), feeder.column[uk].position.z() - feeder.feed_velocity * s.feed_clock);
+      EXPECT_LE(feeder.exit_height - s.x[i].z(), lag + feeder.feed_velocity * dt + 1e-12);
+    }
+    releases += s.next_feed > first ? 1 : 0;
+  }
+  ASSERT_GT(sim.state.next_feed, 20);
+  EXPECT_LT(releases, sim.state.next_feed);  // some left together
 }
 
 // The energy ledger (output.energy_balance) books the dissipation and

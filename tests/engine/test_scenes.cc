@@ -63,6 +63,26 @@ v1::Particle* AddParticle(v1::Scene* scene, double x, double y, double z, double
   return p;
 }
 
+v1::Scene TinyFilling() {
+  return SceneFromJson(R"({
+  "name": "tiny-filling",
+  "materials": [
+    {"name": "sand", "density": 2650, "youngs_modulus": 4.9e9, "poisson_ratio": 0.23, "alpha": 4e-5},
+    {"name": "acryl", "density": 1180, "youngs_modulus": 2.94e9, "poisson_ratio": 0.3}],
+  "pairs": [{"material_a": "sand", "material_b": "sand", "restitution": 0.0799, "sliding_friction": 0.351}],
+  "wall_pairs": [{"particle_material": "sand", "wall_material": "acryl", "restitution": 0.182,
+                  "sliding_friction": 0.618}],
+  "container": {"width": 0.12, "depth": 0.02, "height": 0.08, "wall_material": "acryl"},
+  "chute": {"width": 0.02, "height": 0.10, "x_offset": 0.0, "feed_velocity": 0.5,
+            "packing_fraction": 0.3, "material": "sand",
+            "size_distribution": {"geometric_mean": 0.005, "geometric_std": 1.3, "d_min": 0.004,
+                                  "d_max": 0.008}},
+  "numerics": {"stiffness_scale": 0.001, "seed": 4, "end": {"max_time": 0.6}},
+  "analysis": {"class_edges": [0.004, 0.005, 0.006, 0.008], "x_sections": 4, "z_sections": 2,
+               "ranges": [{"first": 1, "last": 4}]}
+})");
+}
+
 Simulation::Simulation(Model m, int threads, bool force_general, size_t spatial_sort_min_particles)
     : model(std::move(m)) {
   ws.threads = threads;
