@@ -77,7 +77,10 @@ inline constexpr double kMaxSkinFraction = 1.0;
 double DefaultNeighborSkin(double d_min, double max_speed, double dt, double floor_fraction);
 
 // Steps that a particle moving at a rebuild is given before its own motion
-// (at its speed then, and falling freely) would need the next one.
+// (at its speed then, and falling freely) would need the next one. On the
+// first 3 s of the paper's draft glass filling 20 left 6,699 rebuilds, 60
+// 2,483, 150 1,578 and 400 1,108, and 60 ran fastest: wider skins list
+// ever more candidates for the fast particles (bench/RESULTS.md).
 inline constexpr double kStepsPerParticleSkin = 60.0;
 
 // The half skin of a particle at a rebuild, m: the distance it covers in
