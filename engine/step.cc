@@ -713,6 +713,10 @@ Dissipation PendingDissipation(const Model& model, const State& s, const Workspa
                      });
 }
 
+// m, the half skin of a particle at rest: half the scene's skin (a moving
+// one gets more at a rebuild, ParticleHalfSkin).
+double RestingHalfSkin(const Model& model) { return 0.5 * model.numerics.neighbor_skin; }
+
 void AppendParticle(const InitialParticle& p, const Model& model, int64_t id, State* s) {
   const MaterialProperties& mat = model.materials[static_cast<size_t>(p.material)];
   const double r = 0.5 * p.diameter;
@@ -729,7 +733,7 @@ void AppendParticle(const InitialParticle& p, const Model& model, int64_t id, St
   s->material.push_back(p.material);
   s->id.push_back(id);
   s->x_at_build.push_back(p.position);
-  s->half_skin.push_back(0.5 * model.numerics.neighbor_skin);  // until the rebuild it calls for
+  s->half_skin.push_back(RestingHalfSkin(model));  // until the rebuild it calls for
 }
 
 double MechanicalEnergy(const Model& model, const State& s, size_t i) {
@@ -840,7 +844,7 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   // each particle's half skin from its speed now: a fast one (a filling's
   // falling stream) gets a wider one, so that it does not rebuild the bed
   // every few steps
-  const double floor = 0.5 * model.numerics.neighbor_skin, g = model.gravity.norm();
+  const double floor = RestingHalfSkin(model), g = model.gravity.norm();
   for (size_t i = 0; i < s->size(); ++i) {
     s->half_skin[i] = ws.particle_skins ? ParticleHalfSkin(floor, s->v[i].norm(), g,
                                                            model.numerics.time_step, model.d_max)

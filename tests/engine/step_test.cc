@@ -10,6 +10,7 @@
 #include <random>
 
 #include "chute_packing.h"
+#include "neighbor_search.h"
 #include "size_distribution.h"
 #include "test_scenes.h"
 
@@ -338,12 +339,10 @@ TEST(Step, EveryTouchingPairIsListedWithSkinsOfTheirOwn) {
   for (int step = 0; step < 800; ++step) {
     sim.Run(1);
     const State& s = sim.state;
-    int touching = 0;
-    for (size_t i = 0; i < s.size(); ++i) {
-      for (size_t j = i + 1; j < s.size(); ++j)
-        touching += (s.x[j] - s.x[i]).norm() < s.radius[i] + s.radius[j];
-    }
-    ASSERT_EQ(TouchingPairs(s), touching) << "step " << step;
+    // every pair within r_i + r_j: the brute-force reference with no skin
+    const size_t touching =
+        BruteForcePairs(s.x, s.radius, std::vector<double>(s.size(), 0.0)).size();
+    ASSERT_EQ(static_cast<size_t>(TouchingPairs(s)), touching) << "step " << step;
     widest = std::max(widest, *std::max_element(s.half_skin.begin(), s.half_skin.end()));
   }
   EXPECT_GT(widest, 3.0 * floor);  // the thrown particles had skins of their own
