@@ -1,3 +1,5 @@
 add_executable(bench_settled_bed settled_bed_bench.cc)
 target_link_libraries(bench_settled_bed PRIVATE segfill_engine segfill_warnings)
 add_subdirectory(load)
+add_executable(checkpoint_probe checkpoint_probe.cc)
+target_link_libraries(checkpoint_probe PRIVATE segfill_engine segfill_warnings)

@@ -338,10 +338,13 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   } else {
     n.time_step = limits.automatic;
   }
+  // the skin of a particle at rest: a moving one gets its own at every
+  // rebuild (ParticleHalfSkin), so the default need not cover the impact
+  // speed; 0.2 d_min ran the draft fillings 5-10 % faster than a skin that
+  // did (bench/RESULTS.md, "Thirteenth session")
   n.neighbor_skin = num.has_neighbor_skin()
                         ? num.neighbor_skin()
-                        : DefaultNeighborSkin(model->d_min, n.max_impact_speed, n.time_step,
-                                              PresetValues(num.accuracy()).skin_fraction);
+                        : PresetValues(num.accuracy()).skin_fraction * model->d_min;
   n.max_time = num.end().max_time();
   n.rest_kinetic_energy = num.end().has_rest_kinetic_energy()
                               ? num.end().rest_kinetic_energy()

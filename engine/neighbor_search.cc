@@ -400,11 +400,6 @@ void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_t
   RestoreHistory(saved, new_list);
 }
 
-double DefaultNeighborSkin(double d_min, double max_speed, double dt, double floor_fraction) {
-  const double lasting = 2.0 * max_speed * dt * kStepsPerRebuild;
-  return std::max(floor_fraction * d_min, std::min(kMaxSkinFraction * d_min, lasting));
-}
-
 double ParticleHalfSkin(double floor, double speed, double g, double dt, double cap) {
   const double lifetime = kStepsPerParticleSkin * dt;  // s
   const double covered = speed * lifetime + 0.5 * g * lifetime * lifetime;

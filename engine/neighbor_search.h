@@ -64,18 +64,6 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list);
 void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,
                   ContactList* new_list);
 
-// The default Verlet skin, m: the skin of a particle at rest (twice the
-// floor of ParticleHalfSkin). The list is rebuilt as soon as a particle has
-// moved its half skin. A particle moving fast at a rebuild gets a wider
-// skin of its own (ParticleHalfSkin), but one hit by another starts from
-// rest, so the skin is sized so that a particle at max_speed (m/s) moving dt
-// (s) per step triggers a rebuild no more often than every kStepsPerRebuild
-// steps, up to kMaxSkinFraction d_min (wider skins add candidate pairs to the
-// whole bed). Accuracy is unaffected: no contact is ever missed at any skin.
-inline constexpr double kStepsPerRebuild = 20.0;
-inline constexpr double kMaxSkinFraction = 1.0;
-double DefaultNeighborSkin(double d_min, double max_speed, double dt, double floor_fraction);
-
 // Steps that a particle moving at a rebuild is given before its own motion
 // (at its speed then, and falling freely) would need the next one. On the
 // first 3 s of the paper's draft glass filling 20 left 6,699 rebuilds, 60

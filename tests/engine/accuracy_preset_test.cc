@@ -37,10 +37,8 @@ TEST(AccuracyPreset, PresetResolvesToItsValues) {
     EXPECT_EQ(num.rayleigh_fraction(), p.rayleigh_fraction) << AccuracyName(a);
     EXPECT_EQ(num.stiffness_scale(), p.stiffness_scale) << AccuracyName(a);
     EXPECT_EQ(num.restitution_tolerance(), p.restitution_tolerance) << AccuracyName(a);
-    // the preset's skin fraction is the floor of the kinematic default
-    EXPECT_DOUBLE_EQ(model.numerics.neighbor_skin,
-                     DefaultNeighborSkin(model.d_min, model.numerics.max_impact_speed,
-                                         model.numerics.time_step, p.skin_fraction))
+    // the resting particles' skin is the preset's fraction of d_min
+    EXPECT_DOUBLE_EQ(model.numerics.neighbor_skin, p.skin_fraction * model.d_min)
         << AccuracyName(a);
     EXPECT_DOUBLE_EQ(model.materials[0].youngs_modulus, 4.9e9 * p.stiffness_scale)
         << AccuracyName(a);
@@ -93,9 +91,7 @@ TEST(AccuracyPreset, UnspecifiedKeepsTheEngineDefaults) {
   EXPECT_EQ(model.scene.numerics().rayleigh_fraction(), 0.2);
   EXPECT_EQ(model.scene.numerics().stiffness_scale(), 1.0);
   EXPECT_EQ(model.scene.numerics().restitution_tolerance(), kRestitutionTolerance);
-  EXPECT_DOUBLE_EQ(model.numerics.neighbor_skin,
-                   DefaultNeighborSkin(model.d_min, model.numerics.max_impact_speed,
-                                       model.numerics.time_step, 0.2));
+  EXPECT_DOUBLE_EQ(model.numerics.neighbor_skin, 0.2 * model.d_min);
 }
 
 TEST(AccuracyPreset, ExplicitValuesOverrideThePreset) {

@@ -120,18 +120,6 @@ TEST(ParticleHalfSkin, CoversWhatTheParticleTravelsInItsStepsBetweenFloorAndCap)
   EXPECT_EQ(ParticleHalfSkin(floor, 1e3, g, dt, cap), cap);
 }
 
-TEST(DefaultNeighborSkin, LastsTheStepsItIsSizedForBetweenItsFloorAndCap) {
-  constexpr double d_min = 0.002, floor = 0.2;  // m, -
-  // a particle at 2 m/s, 10 us steps: half the skin takes kStepsPerRebuild steps
-  const double skin = DefaultNeighborSkin(d_min, 2.0, 1e-5, floor);
-  EXPECT_NEAR(0.5 * skin / (2.0 * 1e-5), kStepsPerRebuild, 1e-9);
-  EXPECT_GT(skin, floor * d_min);
-  EXPECT_LT(skin, kMaxSkinFraction * d_min);
-  // slow: the floor; a fast stream with long steps: the cap
-  EXPECT_EQ(DefaultNeighborSkin(d_min, 0.01, 5e-6, floor), floor * d_min);
-  EXPECT_EQ(DefaultNeighborSkin(d_min, 4.0, 3e-5, floor), kMaxSkinFraction * d_min);
-}
-
 TEST(NeighborSearchEdge, StrayParticleFarAwayDoesNotHideNeighbours) {
   Cloud c = RandomCloud(400, 0.001, 0.01, 0.05, 7);
   c.x.emplace_back(500.0, -300.0, 1e4);  // a particle thrown far out
