@@ -30,8 +30,9 @@ struct RunEstimate {
   bool preset_as_is = false;  // the scene uses its preset's values unchanged
   ExpectedAccuracy expected;  // from the study; measured = false off the presets
   // the design impact (smallest sphere at max_impact_speed on a wall or its
-  // like, undamped Hertz): peak overlap / d_min; a run stops beyond
-  // kOverlapAbortRatio
+  // like, undamped Hertz): peak overlap / d_min; past kHertzRangeRatio a
+  // contact is out of the Hertz range, and a run stops beyond
+  // kOverlapAbortRatio (engine/step.h)
   double impact_overlap_ratio = 0.0;
   double max_impact_speed = 0.0;  // m/s, as resolved
   bool energy_ledger = true;      // output.energy_balance, as resolved (a run without is faster)

@@ -961,16 +961,16 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
                        s.v[i].allFinite() ? "angular_velocity" : "velocity"};
   }
   if (s.max_overlap_ratio > kOverlapAbortRatio) {
-    // an overlap beyond half the smaller radius: find the pair for the report
+    // an overlap beyond the smaller radius: find the pair for the report
     for (size_t i = 0; i < m; ++i) {
       for (int32_t kk = s.contacts.row[i]; kk < s.contacts.row[i + 1]; ++kk) {
         const auto j = static_cast<size_t>(s.contacts.partner[static_cast<size_t>(kk)]);
         const double overlap = s.radius[i] + s.radius[j] - (s.x[j] - s.x[i]).norm();
-        if (overlap > 0.5 * std::min(s.radius[i], s.radius[j])) {
+        if (overlap > 2.0 * kOverlapAbortRatio * std::min(s.radius[i], s.radius[j])) {
           return HealthError{"overlap",
                              "overlap of particles " + std::to_string(s.id[i]) + " and " +
                                  std::to_string(s.id[j]) + " is " + std::to_string(overlap) +
-                                 " m, beyond half the smaller radius: the time step is too " +
+                                 " m, beyond the smaller radius: the time step is too " +
                                  "large or the stiffness too low for the impact speeds",
                              s.step, s.id[i], "overlap"};
         }
@@ -979,11 +979,11 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
         const WallPlane& wall =
             model.walls[static_cast<size_t>(s.contacts.wall[static_cast<size_t>(kk)])];
         const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
-        if (overlap > 0.5 * s.radius[i]) {
+        if (overlap > 2.0 * kOverlapAbortRatio * s.radius[i]) {
           return HealthError{"overlap",
                              "particle " + std::to_string(s.id[i]) + " overlaps wall " +
                                  wall.label + " by " + std::to_string(overlap) +
-                                 " m, beyond half its radius (" + std::to_string(s.radius[i]) +
+                                 " m, beyond its radius (" + std::to_string(s.radius[i]) +
                                  " m), at t = " + std::to_string(s.time) + " s moving at " +
                                  std::to_string(s.v[i].norm()) + " m/s",
                              s.step, s.id[i], "overlap"};

@@ -87,8 +87,17 @@ void InitializeState(const Model& model, State* state, Workspace* ws);
 void RebuildContacts(const Model& model, State* state, Workspace& ws);
 
 // A run stops with an "overlap" error when a contact's overlap passes this
-// fraction of the smaller diameter (half the smaller radius).
-inline constexpr double kOverlapAbortRatio = 0.25;
+// fraction of the smaller diameter (the smaller radius): there the time step
+// no longer resolves the impacts, or the stiffness is far too low for them.
+inline constexpr double kOverlapAbortRatio = 0.5;
+
+// Beyond this fraction of the smaller diameter a contact is far outside the
+// Hertz law's range. A run that went there is kept, and says so
+// (RunSummary.max_overlap_ratio; segfilld run warns). At the draft preset a
+// small sphere pinched between the floor and a large one reaches it: with
+// the stop here, 2 of 10 seeds of the paper's draft glass filling stopped
+// within 1.5 s (bench/RESULTS.md, "Thirteenth session").
+inline constexpr double kHertzRangeRatio = 0.25;
 
 // How far past the chute's exit, in d_min, the column may carry a particle
 // before it is released (engine/step.cc, feed): it waits there for the next

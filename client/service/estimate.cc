@@ -73,7 +73,8 @@ void PrintEstimate(const v1::JobEstimate& e, std::ostream& out) {
   if (e.impact_overlap_ratio() > 0) {
     std::snprintf(line, sizeof line,
                   "  design impact: the smallest sphere at %.2g m/s overlaps %.1f %% of its "
-                  "diameter (undamped Hertz); a run stops at 25 %%\n",
+                  "diameter (undamped Hertz); beyond 25 %% a contact is out of the Hertz "
+                  "range (the run goes on and says so), beyond 50 %% the run stops\n",
                   e.max_impact_speed(), 100 * e.impact_overlap_ratio());
     out << line;
   }

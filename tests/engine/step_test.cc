@@ -10,6 +10,7 @@
 #include <random>
 
 #include "chute_packing.h"
+#include "contact_laws.h"
 #include "neighbor_search.h"
 #include "size_distribution.h"
 #include "test_scenes.h"
@@ -481,6 +482,35 @@ TEST(Step, HealthCheckStopsAnExplodingRun) {
   EXPECT_EQ(error->code, "overlap");
   EXPECT_EQ(error->quantity, "overlap");
   EXPECT_GT(error->step, 0);
+}
+
+TEST(Step, AnImpactPastTheHertzRangeIsKeptAndMeasured) {
+  // a sphere (d = 1 cm) thrown at a floor at the speed whose undamped Hertz
+  // peak overlap is 35 % of its diameter, with a time step for that speed:
+  // past the Hertz range, short of the stop, so the run goes on and keeps
+  // the peak it reached
+  constexpr double kRatio = 0.35, d = 0.01, youngs = 1e6, nu = 0.25;  // -, m, Pa, -
+  v1::Scene scene = TwoMaterialScene(youngs, 0.99, 0.0, 0.0);
+  auto* floor = scene.add_walls();
+  floor->set_material("wall");
+  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  const double r = 0.5 * d, mass = 2500 * std::numbers::pi / 6 * d * d * d;  // m, kg
+  const double e_star = youngs / (2 * (1 - nu * nu));                        // Pa, like on like
+  // HertzPeakOverlap solved for the speed: delta^(5/2) = 15 m v^2 / (16 E* sqrt(R))
+  const double speed =
+      std::sqrt(std::pow(kRatio * d, 2.5) * 16 * e_star * std::sqrt(r) / (15 * mass));
+  ASSERT_NEAR(contact::HertzPeakOverlap(mass, e_star, r, speed), kRatio * d, 1e-12);
+  AddParticle(&scene, 0, 0, 1.0001 * r, d)->mutable_velocity()->set_z(-speed);
+  scene.mutable_numerics()->set_max_impact_speed(speed);
+  Simulation sim(CompileOrDie(scene));
+  for (int i = 0; i < 20000 && sim.state.v[0].z() < 0.0; ++i) {
+    ASSERT_FALSE(Step(sim.model, &sim.state, &sim.ws).has_value()) << "step " << i;
+  }
+  ASSERT_GT(sim.state.v[0].z(), 0.0) << "the sphere turned back";
+  EXPECT_GT(sim.state.max_overlap_ratio, kHertzRangeRatio);
+  EXPECT_LT(sim.state.max_overlap_ratio, kOverlapAbortRatio);
+  // the sampled peak, a little short of the undamped one (e = 0.99)
+  EXPECT_NEAR(sim.state.max_overlap_ratio, kRatio, 0.02 * kRatio);
 }
 
 }  // namespace
