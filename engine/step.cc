@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <type_traits>
@@ -992,6 +993,17 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
     }
   }
   return std::nullopt;
+}
+
+std::string OverlapWarning(double max_overlap_ratio) {
+  if (!(max_overlap_ratio > kHertzRangeRatio)) return "";
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "warning: an overlap reached %.1f %% of the smaller diameter, past the %.0f %% "
+                "beyond which the Hertz law is far outside its range: the stiffness is too low "
+                "for this scene's impacts (numerics.stiffness_scale, docs/accuracy-cost.md)",
+                100.0 * max_overlap_ratio, 100.0 * kHertzRangeRatio);
+  return text;
 }
 
 EnergyAccounts ClosedEnergyAccounts(const Model& model, const State& s, const Workspace& ws) {

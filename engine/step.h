@@ -93,11 +93,15 @@ inline constexpr double kOverlapAbortRatio = 0.5;
 
 // Beyond this fraction of the smaller diameter a contact is far outside the
 // Hertz law's range. A run that went there is kept, and says so
-// (RunSummary.max_overlap_ratio; segfilld run warns). At the draft preset a
+// (RunSummary.max_overlap_ratio; OverlapWarning). At the draft preset a
 // small sphere pinched between the floor and a large one reaches it: with
 // the stop here, 2 of 10 seeds of the paper's draft glass filling stopped
 // within 1.5 s (bench/RESULTS.md, "Thirteenth session").
 inline constexpr double kHertzRangeRatio = 0.25;
+
+// What a report of a run says of its largest overlap (a fraction of the
+// smaller diameter): a warning past kHertzRangeRatio, else nothing.
+std::string OverlapWarning(double max_overlap_ratio);
 
 // How far past the chute's exit, in d_min, the column may carry a particle
 // before it is released (engine/step.cc, feed): it waits there for the next

@@ -228,13 +228,8 @@ int RunMain(int argc, char** argv) {
     std::printf("energy balance not kept (output.energy_balance false), ");
   }
   std::printf("largest overlap %.2f %% of the smaller diameter\n", 100.0 * sum.max_overlap_ratio());
-  if (sum.max_overlap_ratio() > segfill::kHertzRangeRatio) {
-    std::printf(
-        "warning: an overlap passed %.0f %% of the smaller diameter, far outside the Hertz "
-        "law's range: the stiffness is too low for this scene's impacts "
-        "(numerics.stiffness_scale; docs/accuracy-cost.md)\n",
-        100.0 * segfill::kHertzRangeRatio);
-  }
+  if (const std::string warning = OverlapWarning(sum.max_overlap_ratio()); !warning.empty())
+    std::printf("%s\n", warning.c_str());
   for (int c = 0; c < outcome.segregation.classes_size(); ++c) {
     const auto& cls = outcome.segregation.classes(c);
     if (cls.has_segregation_index()) {

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "engine/step.h"
 #include "service/commands.h"
 #include "service/connection.h"
 #include "service/present.h"
@@ -73,9 +74,10 @@ void PrintEstimate(const v1::JobEstimate& e, std::ostream& out) {
   if (e.impact_overlap_ratio() > 0) {
     std::snprintf(line, sizeof line,
                   "  design impact: the smallest sphere at %.2g m/s overlaps %.1f %% of its "
-                  "diameter (undamped Hertz); beyond 25 %% a contact is out of the Hertz "
-                  "range (the run goes on and says so), beyond 50 %% the run stops\n",
-                  e.max_impact_speed(), 100 * e.impact_overlap_ratio());
+                  "diameter (undamped Hertz); beyond %.0f %% a contact is out of the Hertz "
+                  "range (the run goes on and says so), beyond %.0f %% the run stops\n",
+                  e.max_impact_speed(), 100 * e.impact_overlap_ratio(), 100 * kHertzRangeRatio,
+                  100 * kOverlapAbortRatio);
     out << line;
   }
 }

@@ -10,6 +10,8 @@
 #include <iomanip>
 #include <sstream>
 
+#include "engine/step.h"
+
 namespace segfill::cli {
 namespace {
 
@@ -103,6 +105,10 @@ void PrintResult(const v1::Result& result, std::ostream& out) {
   out << "job " << result.job_id() << ": " << s.particles() << " particles, " << s.steps()
       << " steps of " << s.time_step() << " s, " << Fixed(s.simulated_time(), 4)
       << " s simulated in " << Fixed(s.wall_time(), 1) << " s (" << s.end_reason() << ")\n";
+  out << "largest overlap " << Fixed(100.0 * s.max_overlap_ratio(), 2)
+      << " % of the smaller diameter\n";
+  if (const std::string warning = OverlapWarning(s.max_overlap_ratio()); !warning.empty())
+    out << warning << "\n";
   out << "bed: " << result.bed_file() << " (" << result.bed_particles() << " particles)\n\n";
   out << "class  d [mm]          count    I_seg [%]\n";
   for (int c = 0; c < g.classes_size(); ++c) {

@@ -4,6 +4,7 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -111,6 +112,13 @@ TEST_F(CliTest, SubmitWaitStatusListResult) {
   EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "quantity,i,j,first,last,d_low,d_high,count,value");
   r = Run({"result", std::to_string(id)});
   EXPECT_NE(r.out.find("Dp1"), std::string::npos) << r.out;
+  // the largest overlap the job's summary holds, and no warning within the Hertz range
+  char overlap[64];
+  std::snprintf(overlap, sizeof overlap, "largest overlap %.2f %%",
+                100.0 * result.summary().max_overlap_ratio());
+  EXPECT_NE(r.out.find(overlap), std::string::npos) << r.out;
+  EXPECT_LT(result.summary().max_overlap_ratio(), 0.25);
+  EXPECT_EQ(r.out.find("warning"), std::string::npos) << r.out;
 }
 
 TEST_F(CliTest, WatchPrintsPlainLinesOffATerminal) {

@@ -513,5 +513,13 @@ TEST(Step, AnImpactPastTheHertzRangeIsKeptAndMeasured) {
   EXPECT_NEAR(sim.state.max_overlap_ratio, kRatio, 0.02 * kRatio);
 }
 
+TEST(Step, TheOverlapWarningNamesAnOverlapPastTheHertzRangeOnly) {
+  EXPECT_EQ(OverlapWarning(0.0), "");
+  EXPECT_EQ(OverlapWarning(kHertzRangeRatio), "");
+  const std::string warning = OverlapWarning(0.326);
+  EXPECT_NE(warning.find("32.6 % of the smaller diameter"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("stiffness_scale"), std::string::npos) << warning;
+}
+
 }  // namespace
 }  // namespace segfill
