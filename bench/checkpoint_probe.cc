@@ -5,9 +5,9 @@
 //
 //   checkpoint_probe SCENE.json CHECKPOINT [--steps N] [--threads T]
 //                    [--scene-skins 1] [--skin S]
-// --skin S sets the scene's neighbour skin, m (the resting particles' skin)
-// from the first rebuild on; --scene-skins 1 gives every particle half the scene's skin (no skins
-// of their own: Workspace::particle_skins false) from the first rebuild on.
+// From the first rebuild on, --skin S sets the scene's neighbour skin, m (the
+// resting particles' skin), and --scene-skins 1 gives every particle half
+// the scene's skin (no skins of their own: Workspace::particle_skins false).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
