@@ -46,9 +46,12 @@ std::vector<std::string> SlurmFlags(std::vector<std::string> more = {}) {
   return flags;
 }
 
-// The glass-beads demo with 200 particles and a fixed 25 us time step (40,000
-// steps per simulated second, whatever the automatic step would be), stopped
-// at max_time s.
+// The glass-beads demo with 200 particles and a fixed 10 us time step
+// (100,000 steps per simulated second, whatever the automatic step would
+// be), stopped at max_time s. The step sets how long a job runs, and the
+// tests need seconds of it, many status and checkpoint intervals: with 25 us
+// the 3 s job ran in about 1 s on the Zen 5 host, and a WatchJob saw one
+// progress update in it.
 v1::Scene SmallDemo(double max_time) {
   v1::Scene scene;
   std::string error;
@@ -57,7 +60,7 @@ v1::Scene SmallDemo(double max_time) {
   }
   scene.mutable_chute()->set_particle_count(200);
   scene.mutable_numerics()->mutable_end()->set_max_time(max_time);
-  scene.mutable_numerics()->set_time_step(25e-6);
+  scene.mutable_numerics()->set_time_step(10e-6);
   return scene;
 }
 
