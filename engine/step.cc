@@ -237,17 +237,22 @@ inline void BookPending(const PairRecord<kFriction, kRolling>& rec, const Relati
   if constexpr (kRolling != RollingKind::kNone) lost->rolling -= weight * rec.rolling.dot(m.w_rel);
 }
 
-// A candidate out of contact: nothing acts (its record, when it keeps one,
-// holds zeros), the history springs relax.
+// A record of a candidate out of contact: zeros, so that nothing acts
+// (and, with the ledger, a record that does not act is known to be zeros).
+template <bool kFriction, RollingKind kRolling>
+void ClearRecord(PairRecord<kFriction, kRolling>* rec) {
+  rec->normal.setZero();
+  rec->signed_normal = 0.0;
+  rec->damping = 0.0;
+  if constexpr (kFriction) rec->tangential.setZero();
+  if constexpr (kRolling != RollingKind::kNone) rec->rolling.setZero();
+}
+
+// A candidate out of contact: nothing acts (its record, when given, is
+// cleared), the history springs relax.
 template <bool kFriction, RollingKind kRolling>
 void ClearContact(PairRecord<kFriction, kRolling>* rec, Vec3* spring, Vec3* rolling_spring) {
-  if (rec != nullptr) {
-    rec->normal.setZero();
-    rec->signed_normal = 0.0;
-    rec->damping = 0.0;
-    if constexpr (kFriction) rec->tangential.setZero();
-    if constexpr (kRolling != RollingKind::kNone) rec->rolling.setZero();
-  }
+  if (rec != nullptr) ClearRecord(rec);
   if constexpr (kFriction) spring->setZero();
   if constexpr (kRolling == RollingKind::kEpsd) rolling_spring->setZero();
 }
@@ -369,6 +374,11 @@ struct BlockStage {
   size_t end;            // the block's: a pair whose second particle lies beyond keeps its record
   double pending;        // s, the weight of the last step's pending halves
   bool prefetch;         // ask for the partners kPrefetchAhead candidates ahead
+  // the ledger's records are last step's: a pair's springs are zeros unless
+  // its record acts (so only the parted need clearing); false on a fresh
+  // list, whose springs came from the old list
+  bool springs_follow_records;
+  uint8_t* touched;           // per pair candidate, the ledger's (Workspace::touched)
   Dissipation* pending_lost;  // takes the pending halves booked
 };
 
@@ -410,24 +420,32 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     apart_count += touching ? 0 : 1;
     if constexpr (kLedger) {
       parted_k[parted_count] = static_cast<int32_t>(k);
-      const bool acting = stage.records[k].acting();
+      const bool acting = stage.touched[k] != 0;  // as records[k].acting()
+      stage.touched[k] = static_cast<uint8_t>(touching);
       parted_count += static_cast<size_t>(static_cast<int>(acting) & static_cast<int>(!touching));
     }
   }
-  // the last step's second half, at this half step's velocities (a
-  // record of a pair apart in both steps is zeros and is skipped)
+  // the last step's second half, at this half step's velocities, and the
+  // record cleared (a record of a pair apart in both steps is zeros already
+  // and is skipped)
   for (size_t q = 0; q < parted_count; ++q) {
     const auto k = static_cast<size_t>(parted_k[q]);
     BookPending(stage.records[k],
                 PairMotion<kFriction, kRolling>(s, static_cast<size_t>(cl.owner[k]),
                                                 static_cast<size_t>(cl.partner[k])),
                 stage.pending, stage.pending_lost);
+    ClearRecord(&stage.records[k]);
+    if (stage.springs_follow_records) {
+      if constexpr (kFriction) cl.tangential[k].setZero();
+      if constexpr (kEpsd) cl.rolling[k].setZero();
+    }
   }
-  for (size_t q = 0; q < apart_count; ++q) {
+  for (size_t q = 0; q < (stage.springs_follow_records ? 0 : apart_count); ++q) {
     const auto k = static_cast<size_t>(apart_k[q]);
     const auto j = static_cast<size_t>(cl.partner[k]);
-    // without the ledger only a later block's particle reads the record
-    ClearContact(kLedger || j >= stage.end ? &stage.records[k] : nullptr,
+    // the springs relax; with the ledger the records of the parted are
+    // cleared above, and without it only a later block's particle reads one
+    ClearContact(!kLedger && j >= stage.end ? &stage.records[k] : nullptr,
                  kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
   }
   for (size_t q = 0; q < touching_count; ++q) {
@@ -535,8 +553,14 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   const double pending = cl.pending_booking_dt;
   const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
   using Record = PairRecord<kFriction, kRolling>;
+  const bool fresh_records = cl.pair_records.size() != cl.partner.size() * sizeof(Record);
   Record* const records = RecordsIn<Record>(&cl.pair_records, cl.partner.size());
   const size_t partners = cl.partner.size();
+  if (kLedger && (!ws.touched_valid || ws.touched.size() != partners)) {
+    ResizeForRefill(&ws.touched, partners);
+    for (size_t k = 0; k < partners; ++k) ws.touched[k] = records[k].acting() ? 1 : 0;
+  }
+  ws.touched_valid = kLedger;
   const bool prefetch =
       ForceStageBytes<kFriction, kRolling, kLedger>(n, partners) >= ws.prefetch_min_bytes;
   // (a wall's record is the ledger's only)
@@ -577,8 +601,17 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       std::vector<int32_t>& sorted =
           ws.sorted_candidates[static_cast<size_t>(omp_get_thread_num())];
       ResizeForRefill(&sorted, (kLedger ? 3 : 2) * static_cast<size_t>(fullest));
-      const BlockStage<kFriction, kRolling, kLedger> stage{
-          model, s, batcher, records, wall_records, end, pending, prefetch, &pending_lost};
+      const BlockStage<kFriction, kRolling, kLedger> stage{model,
+                                                           s,
+                                                           batcher,
+                                                           records,
+                                                           wall_records,
+                                                           end,
+                                                           pending,
+                                                           prefetch,
+                                                           kLedger && !fresh_records,
+                                                           ws.touched.data(),
+                                                           &pending_lost};
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock) {
         const size_t rows_end = std::min(end, rows_begin + kBlock);
         QueuePairContacts(stage, rows_begin, rows_end, sorted.data());
@@ -831,6 +864,7 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   PendingDissipation(model, *s, ws).BookInto(&s->energy);
   s->contacts.pair_records.clear();
   s->contacts.wall_records.clear();
+  ws.touched_valid = false;
   if (s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles)) {
     ReorderSpatially(s, &ws);
   } else {

@@ -413,6 +413,44 @@ TEST_P(Determinism, WithoutTheEnergyLedgerThePileMovesTheSame) {
   EXPECT_EQ(none.dissipated_rolling, 0.0);
 }
 
+// With the energy ledger the contact stage clears only the springs of the
+// pairs that parted in the step (their record acted), on the invariant that
+// a pair out of contact holds no spring. Two spheres sheared against each
+// other load their springs; pulled apart between two steps, by far less than
+// their skin (the list stays), the pair parts, and its springs are let go.
+TEST_P(Determinism, APairThatPartsWithItsSpringsLoadedLetsThemGo) {
+  v1::Scene scene = TwoMaterialScene(5e6, 0.9, 0.5, 4e-5);
+  scene.mutable_rolling()->set_model(GetParam());
+  for (auto& m : *scene.mutable_materials()) m.set_epsd_rolling_friction(0.1);
+  const double d = 0.004, overlap = 1e-5;  // m
+  AddParticle(&scene, 0.0, 0.0, 0.0, d);
+  v1::Particle* sheared = AddParticle(&scene, d - overlap, 0.0, 0.0, d);
+  sheared->mutable_velocity()->set_x(-0.02);  // m/s, pressing on
+  sheared->mutable_velocity()->set_y(0.05);
+  sheared->mutable_angular_velocity()->set_z(10.0);  // rad/s
+  Simulation sim(CompileOrDie(scene));
+  ASSERT_TRUE(sim.model.effects.energy_ledger);
+  sim.Run(10);
+  State& s = sim.state;
+  ASSERT_EQ(s.contacts.partner.size(), 1u);
+  ASSERT_LT((s.x[1] - s.x[0]).norm(), d) << "still touching";
+  const bool epsd = GetParam() == v1::ROLLING_EPSD;
+  ASSERT_GT(s.contacts.tangential[0].norm(), 0.0);
+  if (epsd) {
+    ASSERT_GT(s.contacts.rolling[0].norm(), 0.0);
+  }
+  const int64_t rebuilds = s.neighbor_rebuilds;
+  const Vec3 normal = (s.x[1] - s.x[0]).normalized();
+  s.x[1] += (d - (s.x[1] - s.x[0]).norm() + 1e-6) * normal;  // 1 um apart
+  sim.Run(1);
+  ASSERT_EQ(s.neighbor_rebuilds, rebuilds) << "the pair parted on the same list";
+  ASSERT_GT((s.x[1] - s.x[0]).norm(), d);
+  EXPECT_EQ(s.contacts.tangential[0], Vec3::Zero());
+  if (epsd) {
+    EXPECT_EQ(s.contacts.rolling[0], Vec3::Zero());
+  }
+}
+
 // Large beds prefetch the candidates' partners ahead (kPrefetchMinBytes); a
 // prefetch is only a hint, so the pile, made to take that path, moves the
 // same as without it.
