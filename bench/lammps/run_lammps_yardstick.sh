@@ -17,6 +17,12 @@
 # as one "ratio" line per placement pair:
 #   paired VARIANT rep R segfill_cpu C segfill X lammps Y ratio X/Y
 #   ratio VARIANT rep R geometric_mean G
+# PINNED=1 runs the one-thread bar with each engine alone on vCPU 1, segfill
+# then LAMMPS granular_sds, REPS times: on a quiet host the better reading,
+# since paired runs share the last-level cache and memory, which favours
+# the engine with the smaller footprint (bench/RESULTS.md, "Fourteenth
+# session"). One line per repetition:
+#   pinned VARIANT rep R segfill X lammps Y ratio X/Y
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUILD=${BUILD:-build}
@@ -65,6 +71,20 @@ lammps() {  # MODEL PROCS
         printf "lammps %s threads %d particle_steps_per_s %.4g\n", model, procs, $9 * $12 / $4 }' "$log"
   rm -f "$log"
 }
+
+if [[ ${PINNED:-0} == 1 ]]; then
+  for ((rep = 1; rep <= REPS; ++rep)); do
+    for variant in paper-rolling paper-rolling-no-ledger; do
+      flags=()
+      [[ $variant == paper-rolling ]] || flags=(--energy-balance 0)
+      x=$(CPU=1 ours "$variant" 1 "${flags[@]}" | rate_of)
+      y=$(CPU=1 lammps granular_sds 1 | rate_of)
+      awk -v v="$variant" -v r="$rep" -v x="$x" -v y="$y" \
+        'BEGIN { printf "pinned %s rep %d segfill %s lammps %s ratio %.3f\n", v, r, x, y, x / y }'
+    done
+  done
+  exit 0
+fi
 
 if [[ ${PAIRED:-0} == 1 ]]; then
   out_ours=$(mktemp) out_lammps=$(mktemp)

@@ -138,13 +138,13 @@ if ratio:
         polyline(pts, col)
         for (x, y), r in zip(pts, ratio):
             marker(k, x, y, 4, col)
-            text(x + 8, y + 4, f"{f(r, key):.0f}", 10, fill=col)
+            text(x, y - 9, f"{f(r, key):.0f}", 10, "middle", fill=col)  # above the point, as on the left
     for i, r in enumerate(ratio):
         text(fr.X(i + 1), fr.t + fr.h - 6, f'{f(r, "contacts_per_particle"):.2f} c/p', 9, "middle", fill=grey)
-    # legend
+    # legend, in the frame's top left corner (above the factor-2 band, clear of the points)
     for i, (col, k, lab) in enumerate([(blue, 0, "ns per particle-step"), (red, 1, "ns per touching contact-step")]):
-        marker(k, fr.l + 14, fr.t + fr.h - 50 + 16 * i, 4, col)
-        text(fr.l + 24, fr.t + fr.h - 46 + 16 * i, lab, 11)
+        marker(k, fr.l + 14, fr.t + 14 + 16 * i, 4, col)
+        text(fr.l + 24, fr.t + 18 + 16 * i, lab, 11)
 commit = (size or ratio)[0]["commit"]
 text(20, H - 28, f"bench/scaling/run_scaling.sh, commit {commit}; each point the faster of its repeats;", 10, fill=grey)
 text(20, H - 14, "one thread, nice -20; c/p = touching contacts per particle (half list)", 10, fill=grey)
