@@ -154,6 +154,13 @@ struct PairRecord {
 // again (bench/RESULTS.md).
 constexpr size_t kPrefetchAhead = 8;
 
+// Candidates ahead whose record the sort loop prefetches with the energy
+// ledger (the records are 88 B, so about every line of them is asked for):
+// 16 ran the 20k yardstick about 1.02-1.03x and the 200k bed 1.02x faster
+// than none when each ran alone, 32 no faster than 16 (bench/RESULTS.md,
+// "Fourteenth session").
+constexpr size_t kRecordPrefetchAhead = 16;
+
 // Asks for particle j's position, velocity, spin and radius.
 inline void PrefetchParticle(const State& s, int32_t j) {
   const auto p = static_cast<size_t>(j);
@@ -412,6 +419,10 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     const auto j = static_cast<size_t>(cl.partner[k]);
     if (stage.prefetch && k + kPrefetchAhead < partners)
       PrefetchParticle(s, cl.partner[k + kPrefetchAhead]);
+    // the ledger reads the touching pairs' records after the sort (the
+    // pending half): ask for them while the sort runs
+    if (kLedger && stage.prefetch && k + kRecordPrefetchAhead < last_pair)
+      __builtin_prefetch(&stage.records[k + kRecordPrefetchAhead]);
     const double reach = s.radius[i] + s.radius[j];
     const bool touching = (s.x[j] - s.x[i]).squaredNorm() < reach * reach;
     touching_k[touching_count] = static_cast<int32_t>(k);
