@@ -564,7 +564,10 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   const double pending = cl.pending_booking_dt;
   const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
   using Record = PairRecord<kFriction, kRolling>;
-  const bool fresh_records = cl.pair_records.size() != cl.partner.size() * sizeof(Record);
+  // with the ledger, a pair's springs are zeros unless its record acts,
+  // except on a fresh list (BlockStage::springs_follow_records)
+  const bool springs_follow =
+      kLedger && cl.pair_records.size() == cl.partner.size() * sizeof(Record);
   Record* const records = RecordsIn<Record>(&cl.pair_records, cl.partner.size());
   const size_t partners = cl.partner.size();
   if (kLedger && (!ws.touched_valid || ws.touched.size() != partners)) {
@@ -612,17 +615,9 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       std::vector<int32_t>& sorted =
           ws.sorted_candidates[static_cast<size_t>(omp_get_thread_num())];
       ResizeForRefill(&sorted, (kLedger ? 3 : 2) * static_cast<size_t>(fullest));
-      const BlockStage<kFriction, kRolling, kLedger> stage{model,
-                                                           s,
-                                                           batcher,
-                                                           records,
-                                                           wall_records,
-                                                           end,
-                                                           pending,
-                                                           prefetch,
-                                                           kLedger && !fresh_records,
-                                                           ws.touched.data(),
-                                                           &pending_lost};
+      const BlockStage<kFriction, kRolling, kLedger> stage{
+          model,   s,        batcher,        records,           wall_records, end,
+          pending, prefetch, springs_follow, ws.touched.data(), &pending_lost};
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock) {
         const size_t rows_end = std::min(end, rows_begin + kBlock);
         QueuePairContacts(stage, rows_begin, rows_end, sorted.data());
