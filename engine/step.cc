@@ -451,11 +451,14 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
       if constexpr (kEpsd) cl.rolling[k].setZero();
     }
   }
-  for (size_t q = 0; q < (stage.springs_follow_records ? 0 : apart_count); ++q) {
+  // the springs relax (but where they follow the records: those of the
+  // parted were cleared above, and the others are zeros); with the ledger
+  // the records of the parted were cleared above, and without it only a
+  // later block's particle reads one
+  const size_t apart_to_clear = stage.springs_follow_records ? 0 : apart_count;
+  for (size_t q = 0; q < apart_to_clear; ++q) {
     const auto k = static_cast<size_t>(apart_k[q]);
     const auto j = static_cast<size_t>(cl.partner[k]);
-    // the springs relax; with the ledger the records of the parted are
-    // cleared above, and without it only a later block's particle reads one
     ClearContact(!kLedger && j >= stage.end ? &stage.records[k] : nullptr,
                  kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
   }
@@ -570,11 +573,12 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       kLedger && cl.pair_records.size() == cl.partner.size() * sizeof(Record);
   Record* const records = RecordsIn<Record>(&cl.pair_records, cl.partner.size());
   const size_t partners = cl.partner.size();
-  if (kLedger && (!ws.touched_valid || ws.touched.size() != partners)) {
+  // a fresh list (its records zeros) or a resumed run (its records read
+  // back): the flags follow the records
+  if (kLedger && (!springs_follow || ws.touched.size() != partners)) {
     ResizeForRefill(&ws.touched, partners);
     for (size_t k = 0; k < partners; ++k) ws.touched[k] = records[k].acting() ? 1 : 0;
   }
-  ws.touched_valid = kLedger;
   const bool prefetch =
       ForceStageBytes<kFriction, kRolling, kLedger>(n, partners) >= ws.prefetch_min_bytes;
   // (a wall's record is the ledger's only)
@@ -870,7 +874,6 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   PendingDissipation(model, *s, ws).BookInto(&s->energy);
   s->contacts.pair_records.clear();
   s->contacts.wall_records.clear();
-  ws.touched_valid = false;
   if (s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles)) {
     ReorderSpatially(s, &ws);
   } else {

@@ -71,9 +71,8 @@ struct Workspace {
   // with the energy ledger, per pair candidate: 1 while its record acts
   // (the pair touched in the last force stage), so that the contact stage
   // finds the pairs that parted without reading every record; filled from
-  // the records when it is not valid (a new list, or a new run)
+  // the records for a fresh list and for a run resumed from a checkpoint
   std::vector<uint8_t> touched;
-  bool touched_valid = false;
   // per thread, the force stage's scratch: the touching pair candidates of
   // the kBlock rows it works on, then the apart ones, then (with the energy
   // ledger) the ones that parted in this step; sized for a block's fullest
