@@ -573,9 +573,11 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       kLedger && cl.pair_records.size() == cl.partner.size() * sizeof(Record);
   Record* const records = RecordsIn<Record>(&cl.pair_records, cl.partner.size());
   const size_t partners = cl.partner.size();
-  // a fresh list (its records zeros) or a resumed run (its records read
-  // back): the flags follow the records
-  if (kLedger && (!springs_follow || ws.touched.size() != partners)) {
+  // the flags follow the records: on a fresh list none acts; a resumed run
+  // has its records read back, and the flags are taken from them
+  if (kLedger && !springs_follow) {
+    AssignForRefill(&ws.touched, partners, uint8_t{0});
+  } else if (kLedger && ws.touched.size() != partners) {
     ResizeForRefill(&ws.touched, partners);
     for (size_t k = 0; k < partners; ++k) ws.touched[k] = records[k].acting() ? 1 : 0;
   }

@@ -70,8 +70,8 @@ struct Workspace {
   std::vector<size_t> thread_begin;
   // with the energy ledger, per pair candidate: 1 while its record acts
   // (the pair touched in the last force stage), so that the contact stage
-  // finds the pairs that parted without reading every record; filled from
-  // the records for a fresh list and for a run resumed from a checkpoint
+  // finds the pairs that parted without reading every record; zeros for a
+  // fresh list, taken from the records for a run resumed from a checkpoint
   std::vector<uint8_t> touched;
   // per thread, the force stage's scratch: the touching pair candidates of
   // the kBlock rows it works on, then the apart ones, then (with the energy
