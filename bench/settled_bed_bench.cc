@@ -358,6 +358,7 @@ int main(int argc, char** argv) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - rebuild_start).count();
   // the peak of the run itself, not of reading the bed's CSV
   ResetPeakRss();
+  const int64_t taken_before = ws.blocks_taken_from_others;
   const auto start = std::chrono::steady_clock::now();
   for (int step = 0; step < steps; ++step) {
     if (auto error = segfill::Step(model, &state, &ws)) {
@@ -389,7 +390,7 @@ int main(int argc, char** argv) {
       "loading) candidate_pairs_per_particle %.2f "
       "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g wall_contacts_per_particle %.3f "
       "ns_per_particle_step %.2f ns_per_contact_step %.2f box %.4f %.4f d_mm %.2f %.2f skin_m %.4g "
-      "rebuild_ms %.3f kernel %s energy_balance %d label %s\n",
+      "rebuild_ms %.3f kernel %s energy_balance %d blocks_taken_per_step %.2f label %s\n",
       rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall,
       1024.0 * static_cast<double>(rss) / n, 1024.0 * static_cast<double>(rss - rss_before) / n,
       static_cast<double>(state.contacts.partner.size()) / n, static_cast<double>(contacts) / n,
@@ -397,7 +398,7 @@ int main(int argc, char** argv) {
       static_cast<double>(wall_contacts) / n, 1e9 * wall / (n * steps),
       1e9 * wall / (static_cast<double>(contacts) * steps), width_x, width_y, d_lo * 1e3,
       d_hi * 1e3, model.numerics.neighbor_skin, rebuild_ms, kernel_used, energy_balance ? 1 : 0,
-      label.c_str());
+      static_cast<double>(ws.blocks_taken_from_others - taken_before) / steps, label.c_str());
   if (!write_bed.empty())
     std::ofstream(write_bed) << segfill::BedCsv(segfill::BedRecords(model, state));
   PrintMemoryBreakdown(model, state);

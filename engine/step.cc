@@ -9,6 +9,7 @@
 #include <numbers>
 #include <type_traits>
 
+#include "block_queues.h"
 #include "contact_batch.h"
 #include "contact_laws.h"
 #include "neighbor_search.h"
@@ -52,10 +53,11 @@ std::vector<double> CostBefore(const ContactList& cl, const std::vector<double>&
   return cost_before;
 }
 
-// The blocks [first, last) that thread t of threads runs in the force stage:
+// The blocks [first, last) that thread t of threads owns in the force stage:
 // contiguous runs of about equal cost, so that none waits long for the
 // others and each keeps the same particles (in its cache) from step to step
-// and from stage to stage. Which thread runs a block changes none of the
+// and from stage to stage; a thread done early takes blocks from the back of
+// another's run (BlockQueues). Which thread runs a block changes none of the
 // block's sums, so the results do not depend on it.
 std::pair<size_t, size_t> ThreadBlocks(const std::vector<double>& cost_before, int t, int threads) {
   const size_t blocks = cost_before.size() - 1;
@@ -594,14 +596,26 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   int64_t bad = std::numeric_limits<int64_t>::max();
   int team = 1;
   ws.sorted_candidates.resize(static_cast<size_t>(std::max(ws.threads, 1)));
+  // each thread's own blocks (ThreadBlocks), which the others may take from
+  std::vector<std::pair<size_t, size_t>> runs(static_cast<size_t>(std::max(ws.threads, 1)));
+  for (size_t t = 0; t < runs.size(); ++t)
+    runs[t] = ThreadBlocks(cost_before, static_cast<int>(t), static_cast<int>(runs.size()));
+  BlockQueues queues(runs);
+  std::vector<int> ran_by(blocks, -1);  // the thread that ran each block's contacts
+  int64_t taken_from_others = 0;
 
-#pragma omp parallel num_threads(ws.threads) reduction(max : max_ratio) reduction(min : bad)
+#pragma omp parallel num_threads(ws.threads) reduction(max : max_ratio) reduction(min : bad) \
+    reduction(+ : taken_from_others)
   {
-    // contacts: a block writes only its own particles and records
-    if (omp_get_thread_num() == 0) team = omp_get_num_threads();
-    const auto [first_block, last_block] =
-        ThreadBlocks(cost_before, omp_get_thread_num(), omp_get_num_threads());
-    for (size_t b = first_block; b < last_block; ++b) {
+    // contacts: a block writes only its own particles and records (a
+    // thread whose own blocks are done takes another's: BlockQueues)
+    const int thread = omp_get_thread_num();
+    if (thread == 0) team = omp_get_num_threads();
+    const auto queue = static_cast<size_t>(thread);
+    for (int64_t next = queues.Next(queue, &taken_from_others); next >= 0;
+         next = queues.Next(queue, &taken_from_others)) {
+      const auto b = static_cast<size_t>(next);
+      ran_by[b] = thread;
       const double started = omp_get_wtime();
       // the batcher's bookings, and the pending halves' (a sum of its own,
       // which the batcher cannot touch, so it stays in registers)
@@ -641,7 +655,8 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
 
     // the second particle's share of pairs listed in earlier blocks, then
     // the closing kick, by the thread that ran the block's contacts
-    for (size_t b = first_block; b < last_block; ++b) {
+    for (size_t b = 0; b < blocks; ++b) {
+      if (ran_by[b] != thread) continue;
       const size_t begin = b * block, end = std::min(n, (b + 1) * block);
       // pairs from this block's first row on were added by the contact stage
       const int32_t own_pairs = cl.row[begin];
@@ -675,6 +690,7 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   for (int t = 0; t <= team; ++t)
     ws.thread_begin[static_cast<size_t>(t)] =
         std::min(n, ThreadBlocks(cost_before, t, team).first * block);
+  ws.blocks_taken_from_others += taken_from_others;
   s.max_overlap_ratio = std::max(s.max_overlap_ratio, max_ratio);
   Dissipation total;
   for (const Dissipation& lost : lost_by_block) total += lost;

@@ -65,6 +65,9 @@ struct Workspace {
   // how its blocks are shared among the threads (none of the results
   // depends on it)
   std::vector<double> block_seconds;
+  // blocks of the force stage a thread took from another's share, since the
+  // workspace was made (BlockQueues): how often the team rebalanced
+  int64_t blocks_taken_from_others = 0;
   // thread t's particles in the last force stage, [thread_begin[t],
   // thread_begin[t + 1]): the next kick and drift gives it the same ones
   std::vector<size_t> thread_begin;

@@ -1,6 +1,7 @@
 # Engine tests, one file per engine source; small scenes are inline JSON.
 set(SEGFILL_ENGINE_TESTS
     accuracy_preset_test.cc
+    block_queues_test.cc
     chute_packing_test.cc
     contact_batch_test.cc
     checkpoint_test.cc

@@ -202,6 +202,28 @@ TEST_P(Determinism, SameResultForAnyThreadCountWithTheParticlesReordered) {
   ExpectSameOnOneAndTwoThreads(GetParam(), 0);
 }
 
+// A thread whose own blocks of the force stage are done takes another's
+// (BlockQueues). The blocks' measured costs are set before each step so that
+// thread 1 owns one block of four and thread 0 three; thread 1 then takes
+// thread 0's last block in most steps, and the pile still moves bitwise as
+// on one thread.
+TEST_P(Determinism, SameResultWhenAThreadTakesAnothersBlocks) {
+  const v1::Scene scene = Pile(1024, 0.4, 4e-5, GetParam());
+  Simulation one(CompileOrDie(scene), 1);
+  Simulation two(CompileOrDie(scene), 2);
+  ASSERT_EQ(two.state.size(), 1024u);  // blocks of 256 particles: four
+  for (int step = 0; step < 600; ++step) {
+    two.ws.block_seconds.assign(4, 1e-9);  // s
+    two.ws.block_seconds[3] = 1.0;
+    two.Run(1);
+  }
+  one.Run(600);
+  EXPECT_GT(two.ws.blocks_taken_from_others, 0);
+  EXPECT_GT(TouchingPairs(one.state), 0);
+  ExpectSameState(one.state, two.state);
+  EXPECT_EQ(one.state.energy.dissipated_damping, two.state.energy.dissipated_damping);
+}
+
 // Reordering renumbers the particles but must not change the motion: the
 // same pile with and without it agrees particle by particle (by id) to
 // rounding (the sums run in another order), and the history carried over
