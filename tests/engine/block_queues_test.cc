@@ -39,7 +39,8 @@ TEST(BlockQueues, AnEmptyRunStealsAtOnceAndAThreadWithoutARunStillHelps) {
 }
 
 // Four threads at once, over runs of very unequal length: every block is
-// handed out exactly once, and the short runs' threads take from the long.
+// handed out exactly once, and each thread counts the blocks it took from
+// the others' runs.
 TEST(BlockQueues, ThreadsAtOnceTakeEveryBlockExactlyOnce) {
   constexpr size_t kBlocks = 20000;
   for (int trial = 0; trial < 20; ++trial) {
