@@ -594,7 +594,6 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   const std::vector<double> cost_before = CostBefore(cl, ws.block_seconds, n, block, blocks);
   if (ws.block_seconds.size() != blocks) ws.block_seconds.assign(blocks, 0.0);
   int64_t bad = std::numeric_limits<int64_t>::max();
-  int team = 1;
   ws.sorted_candidates.resize(static_cast<size_t>(std::max(ws.threads, 1)));
   // each thread's own blocks (ThreadBlocks), which the others may take from
   std::vector<std::pair<size_t, size_t>> runs(static_cast<size_t>(std::max(ws.threads, 1)));
@@ -610,7 +609,6 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
     // contacts: a block writes only its own particles and records (a
     // thread whose own blocks are done takes another's: BlockQueues)
     const int thread = omp_get_thread_num();
-    if (thread == 0) team = omp_get_num_threads();
     const auto queue = static_cast<size_t>(thread);
     for (int64_t next = queues.Next(queue, &taken_from_others); next >= 0;
          next = queues.Next(queue, &taken_from_others)) {
@@ -685,11 +683,10 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       }
     }
   }
-  // the next kick and drift gives each thread the particles of its blocks
-  ws.thread_begin.resize(static_cast<size_t>(team) + 1);
-  for (int t = 0; t <= team; ++t)
-    ws.thread_begin[static_cast<size_t>(t)] =
-        std::min(n, ThreadBlocks(cost_before, t, team).first * block);
+  // the next kick and drift gives each thread the particles of its own run
+  ws.thread_begin.resize(runs.size() + 1);
+  for (size_t t = 0; t < runs.size(); ++t) ws.thread_begin[t] = std::min(n, runs[t].first * block);
+  ws.thread_begin.back() = n;
   ws.blocks_taken_from_others += taken_from_others;
   s.max_overlap_ratio = std::max(s.max_overlap_ratio, max_ratio);
   Dissipation total;

@@ -179,6 +179,16 @@ TEST(Step, FrictionWithoutRollingEqualsPaperRollingWithZeroAlpha) {
 
 class Determinism : public ::testing::TestWithParam<v1::RollingModel> {};
 
+// Two runs of one pile that touched end bitwise equal, their dissipation
+// accounts too.
+void ExpectSameEnd(const State& one, const State& two) {
+  EXPECT_GT(TouchingPairs(one), 0);
+  ExpectSameState(one, two);
+  EXPECT_EQ(one.energy.dissipated_damping, two.energy.dissipated_damping);
+  EXPECT_EQ(one.energy.dissipated_friction, two.energy.dissipated_friction);
+  EXPECT_EQ(one.energy.dissipated_rolling, two.energy.dissipated_rolling);
+}
+
 // A pile run on 1 and on 2 threads ends bitwise equal.
 void ExpectSameOnOneAndTwoThreads(v1::RollingModel rolling, size_t spatial_sort_min_particles) {
   const v1::Scene scene = Pile(400, 0.4, 4e-5, rolling);
@@ -187,9 +197,7 @@ void ExpectSameOnOneAndTwoThreads(v1::RollingModel rolling, size_t spatial_sort_
   one.Run(2000);
   two.Run(2000);
   EXPECT_GT(one.state.neighbor_rebuilds, 0);
-  EXPECT_GT(TouchingPairs(one.state), 0);
-  ExpectSameState(one.state, two.state);
-  EXPECT_EQ(one.state.energy.dissipated_friction, two.state.energy.dissipated_friction);
+  ExpectSameEnd(one.state, two.state);
 }
 
 TEST_P(Determinism, SameResultForAnyThreadCount) {
@@ -219,9 +227,7 @@ TEST_P(Determinism, SameResultWhenAThreadTakesAnothersBlocks) {
   }
   one.Run(600);
   EXPECT_GT(two.ws.blocks_taken_from_others, 0);
-  EXPECT_GT(TouchingPairs(one.state), 0);
-  ExpectSameState(one.state, two.state);
-  EXPECT_EQ(one.state.energy.dissipated_damping, two.state.energy.dissipated_damping);
+  ExpectSameEnd(one.state, two.state);
 }
 
 // Reordering renumbers the particles but must not change the motion: the
