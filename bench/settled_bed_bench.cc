@@ -268,7 +268,7 @@ int main(int argc, char** argv) {
   std::string bed = "", rolling = "paper", write_bed = "", label = "-", kernel = "";
   double friction = 0.3, crop = 1.0, d_max = 0.008, width = kBaseWidth, skin = 0.0;
   double prefetch_min_mib = static_cast<double>(segfill::kPrefetchMinBytes) / (1 << 20);
-  bool derived = false, energy_balance = true;
+  bool derived = false, energy_balance = true, drift_in_force_stage = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--threads") threads = std::stoi(argv[i + 1]);
@@ -291,6 +291,8 @@ int main(int argc, char** argv) {
     if (flag == "--kernel") kernel = argv[i + 1];
     if (flag == "--energy-balance") energy_balance = std::string(argv[i + 1]) != "0";
     if (flag == "--prefetch-min-mib") prefetch_min_mib = std::stod(argv[i + 1]);
+    // 0: the kick and drift always in a pass of their own (Workspace::fuse_drift)
+    if (flag == "--drift-in-force-stage") drift_in_force_stage = std::string(argv[i + 1]) != "0";
   }
   const std::pair<std::string, segfill::KernelIsa> kernels[] = {
       {"baseline", segfill::KernelIsa::kBaseline},
@@ -346,6 +348,7 @@ int main(int argc, char** argv) {
   segfill::Workspace ws;
   ws.threads = threads;
   ws.prefetch_min_bytes = static_cast<size_t>(prefetch_min_mib * (1 << 20));
+  ws.fuse_drift = drift_in_force_stage;
   segfill::InitializeState(model, &state, &ws);
   // what one rebuild of the contact list costs (search, history carried,
   // renumbering), ms: a filling's falling stream triggers one every few steps
@@ -359,6 +362,7 @@ int main(int argc, char** argv) {
   // the peak of the run itself, not of reading the bed's CSV
   ResetPeakRss();
   const int64_t taken_before = ws.blocks_taken_from_others;
+  const int64_t fused_before = ws.drifts_in_force_stage;
   const auto start = std::chrono::steady_clock::now();
   for (int step = 0; step < steps; ++step) {
     if (auto error = segfill::Step(model, &state, &ws)) {
@@ -390,7 +394,8 @@ int main(int argc, char** argv) {
       "loading) candidate_pairs_per_particle %.2f "
       "contacts_per_particle %.2f rebuilds %lld mean_ke %.3g wall_contacts_per_particle %.3f "
       "ns_per_particle_step %.2f ns_per_contact_step %.2f box %.4f %.4f d_mm %.2f %.2f skin_m %.4g "
-      "rebuild_ms %.3f kernel %s energy_balance %d blocks_taken_per_step %.2f label %s\n",
+      "rebuild_ms %.3f kernel %s energy_balance %d blocks_taken_per_step %.2f "
+      "drift_in_force_stage_share %.3f label %s\n",
       rolling.c_str(), friction, n, threads, steps, wall, n * steps / wall,
       1024.0 * static_cast<double>(rss) / n, 1024.0 * static_cast<double>(rss - rss_before) / n,
       static_cast<double>(state.contacts.partner.size()) / n, static_cast<double>(contacts) / n,
@@ -398,7 +403,8 @@ int main(int argc, char** argv) {
       static_cast<double>(wall_contacts) / n, 1e9 * wall / (n * steps),
       1e9 * wall / (static_cast<double>(contacts) * steps), width_x, width_y, d_lo * 1e3,
       d_hi * 1e3, model.numerics.neighbor_skin, rebuild_ms, kernel_used, energy_balance ? 1 : 0,
-      static_cast<double>(ws.blocks_taken_from_others - taken_before) / steps, label.c_str());
+      static_cast<double>(ws.blocks_taken_from_others - taken_before) / steps,
+      static_cast<double>(ws.drifts_in_force_stage - fused_before) / steps, label.c_str());
   if (!write_bed.empty())
     std::ofstream(write_bed) << segfill::BedCsv(segfill::BedRecords(model, state));
   PrintMemoryBreakdown(model, state);

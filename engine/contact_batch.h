@@ -202,7 +202,7 @@ struct ContactBatch {
   }
 
  public:
-  ContactOutput Output(int l) const {
+  [[gnu::always_inline]] ContactOutput Output(int l) const {
     ContactOutput out;
     out.normal_force = normal_force[l];
     out.damping = damping[l];

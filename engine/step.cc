@@ -3,9 +3,11 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <type_traits>
 
@@ -87,17 +89,99 @@ std::pair<size_t, size_t> ThreadParticles(const Workspace& ws, size_t n, int t, 
 
 // True when every component of a and b is finite (x - x is 0 unless x is
 // infinite or NaN), inline: Eigen's allFinite is a call in the large loops.
-inline bool BothFinite(const Vec3& a, const Vec3& b) {
+[[gnu::always_inline]] inline bool BothFinite(const Vec3& a, const Vec3& b) {
   const Vec3 zero = (a - a) + (b - b);
   return zero.x() + zero.y() + zero.z() == 0.0;
 }
 
 // *to += c from, component by component, inline (Eigen's += of a scaled
 // vector is a call in the large loops).
-inline void AddScaled(double c, const Vec3& from, Vec3* to) {
+[[gnu::always_inline]] inline void AddScaled(double c, const Vec3& from, Vec3* to) {
   to->x() += c * from.x();
   to->y() += c * from.y();
   to->z() += c * from.z();
+}
+
+// *first = i when i comes before it (-1: none yet).
+inline void KeepFirst(size_t i, int64_t* first) {
+  if (*first < 0 || static_cast<int64_t>(i) < *first) *first = static_cast<int64_t>(i);
+}
+
+// The opening kick of velocity Verlet and the drift of particle i:
+// v += dt/2 F/m (w += dt/2 T/I with rotation), x += dt v.
+[[gnu::always_inline]] inline void KickAndDrift(State& s, size_t i, double dt, bool rotation) {
+  AddScaled(0.5 * dt * s.inv_mass[i], s.force[i], &s.v[i]);
+  if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &s.w[i]);
+  AddScaled(dt, s.v[i], &s.x[i]);
+}
+
+// What the drift of a step found of the particles' half skins: whether one
+// lies farther than its half skin from where the contact list was built
+// (the list may miss its contacts: rebuild before the forces), and whether
+// one will after the next step's drift, taken as this step's again (then the
+// next step drifts before its force stage, and rebuilds if one did).
+struct DriftSkin {
+  bool beyond = false;
+  bool beyond_ahead = false;
+  [[gnu::always_inline]] void Check(const State& s, size_t i, double dt) {
+    const double half_skin2 = s.half_skin[i] * s.half_skin[i];  // m^2
+    const Vec3 moved = s.x[i] - s.x_at_build[i];
+    Vec3 ahead = moved;
+    AddScaled(dt, s.v[i], &ahead);
+    beyond = beyond || moved.squaredNorm() > half_skin2;
+    beyond_ahead = beyond_ahead || ahead.squaredNorm() > half_skin2;
+  }
+  void operator|=(const DriftSkin& o) {
+    beyond = beyond || o.beyond;
+    beyond_ahead = beyond_ahead || o.beyond_ahead;
+  }
+};
+
+// What the force stage does besides the forces (ComputeForces).
+struct ForceStageOptions {
+  bool drift = false;        // the opening kick and drift first, chunk by chunk
+  bool closing_kick = true;  // the closing kick (not for the initial forces)
+};
+
+// What it found: the first particle whose position (in its drift) or
+// velocity (after its closing kick) is not finite, or -1; and, with the
+// drift, what DriftSkin found.
+struct ForceStageOutcome {
+  int64_t bad_position = -1;
+  int64_t bad_velocity = -1;
+  DriftSkin skin;
+};
+
+// The chunks of kBlock particles the force stage runs in, for the contact
+// list (Workspace::chunk_plan): through which chunk its rows' partners reach,
+// and from which chunk on rows list pairs with its particles.
+const ChunkPlan& PlanChunks(const State& s, Workspace* ws) {
+  const ContactList& cl = s.contacts;
+  const size_t n = s.size(), chunks = BlockCount(n);
+  ChunkPlan& plan = ws->chunk_plan;
+  if (plan.list == cl.partner.data() && plan.pairs == cl.partner.size() &&
+      plan.rebuilds == s.neighbor_rebuilds && plan.drift_through.size() == chunks)
+    return plan;
+  plan.drift_through.resize(chunks);
+  plan.gather_after.resize(chunks);
+  for (size_t c = 0; c < chunks; ++c) {
+    const size_t begin = c * kBlock, end = std::min(n, (c + 1) * kBlock);
+    size_t last = end - 1, first = begin;
+    // a row's partners come after it, a particle's pairs' first bodies before it
+    for (int32_t k = cl.row[begin]; k < cl.row[end]; ++k)
+      last = std::max(last, static_cast<size_t>(cl.partner[static_cast<size_t>(k)]));
+    for (size_t j = begin; j < end; ++j) {
+      if (cl.partner_row[j] == cl.partner_row[j + 1]) continue;
+      const int32_t k = cl.partner_pair[static_cast<size_t>(cl.partner_row[j])];
+      first = std::min(first, static_cast<size_t>(cl.owner[static_cast<size_t>(k)]));
+    }
+    plan.drift_through[c] = last / kBlock;
+    plan.gather_after[c] = first / kBlock;
+  }
+  plan.list = cl.partner.data();
+  plan.pairs = cl.partner.size();
+  plan.rebuilds = s.neighbor_rebuilds;
+  return plan;
 }
 
 // Dissipation of one step, J, by mechanism; summed per block.
@@ -292,8 +376,8 @@ class ContactBatcher {
   // the record (-1, and for walls), whose results go to rec (none: nullptr)
   // and whose history springs are spring (friction) and rolling_spring (EPSD).
   template <typename Input>
-  void Add(const Input& in, const PairCoefficients& c, size_t i, int64_t second, Record* rec,
-           Vec3* spring, Vec3* rolling_spring) {
+  [[gnu::always_inline]] void Add(const Input& in, const PairCoefficients& c, size_t i,
+                                  int64_t second, Record* rec, Vec3* spring, Vec3* rolling_spring) {
     const Vec3 zero = Vec3::Zero();
     const Vec3& spring_in = kFriction ? *spring : zero;
     const Vec3& rolling_in = kRolling == RollingKind::kEpsd ? *rolling_spring : zero;
@@ -308,7 +392,7 @@ class ContactBatcher {
     if (batch_.count == kContactLanes) Flush();
   }
 
-  void Flush() {
+  [[gnu::always_inline]] void Flush() {
     if (batch_.count == 0) return;
     EvaluateContacts<kFriction, kRolling, kLedger>(constants_, batch_);
     // the sums in locals over the lanes (registers; the members are pointers)
@@ -557,9 +641,20 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
 // measured energy. Without the kick (the initial forces act over half a
 // step) each half weighs dt/4. Without kLedger nothing is booked, and only
 // the pairs whose second particle lies in a later block keep their records.
-// Returns the first particle whose velocity is not finite, or -1.
+//
+// The stage runs as one sweep over the particles in chunks of kBlock, so
+// that a chunk's arrays are read from memory once per step, not once per
+// pass (on beds larger than the last-level cache each pass streams them):
+// with stage.drift, a chunk takes the opening kick and drift just before the
+// first rows whose pairs reach it (ChunkPlan::drift_through), and a chunk's
+// gather and closing kick run as soon as every row listing one of its
+// particles is done (ChunkPlan::gather_after), else after the barrier.
+// Neither changes an operation or its order, so the results are those of
+// the passes one after the other.
 template <bool kFriction, RollingKind kRolling, bool kLedger>
-int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
+ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
+                                const ForceStageOptions& stage_options) {
+  const bool closing_kick = stage_options.closing_kick;
   constexpr bool kRotation = kFriction || kRolling != RollingKind::kNone;
   constexpr bool kRollingOn = kRolling != RollingKind::kNone;
   ContactList& cl = s.contacts;
@@ -593,35 +688,110 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   double max_ratio = 0.0;
   const std::vector<double> cost_before = CostBefore(cl, ws.block_seconds, n, block, blocks);
   if (ws.block_seconds.size() != blocks) ws.block_seconds.assign(blocks, 0.0);
-  int64_t bad = std::numeric_limits<int64_t>::max();
   ws.sorted_candidates.resize(static_cast<size_t>(std::max(ws.threads, 1)));
   // each thread's own blocks (ThreadBlocks), which the others may take from
   std::vector<std::pair<size_t, size_t>> runs(static_cast<size_t>(std::max(ws.threads, 1)));
   for (size_t t = 0; t < runs.size(); ++t)
     runs[t] = ThreadBlocks(cost_before, static_cast<int>(t), static_cast<int>(runs.size()));
   BlockQueues queues(runs);
-  std::vector<int> ran_by(blocks, -1);  // the thread that ran each block's contacts
   int64_t taken_from_others = 0;
+  const ChunkPlan& plan = PlanChunks(s, &ws);
+  const size_t chunks = BlockCount(n);
+  // per chunk: its drift (0 to do, 1 under way, 2 done), and whether its
+  // rows' contacts are done (flushed: their forces and records written)
+  const std::unique_ptr<std::atomic<uint8_t>[]> drifted(new std::atomic<uint8_t>[chunks]);
+  const std::unique_ptr<std::atomic<uint8_t>[]> rows_done(new std::atomic<uint8_t>[chunks]);
+  for (size_t c = 0; c < chunks; ++c) {
+    drifted[c].store(stage_options.drift ? 0 : 2, std::memory_order_relaxed);
+    rows_done[c].store(0, std::memory_order_relaxed);
+  }
+  const double half_dt = 0.5 * dt;  // s
+  // the opening kick and drift of chunk c, and its forces set to gravity
+  // (the same operations as Step's pass without the drift fused)
+  const auto drift_chunk = [&](size_t c, ForceStageOutcome* out) [[gnu::noinline]] {
+    for (size_t i = c * kBlock; i < std::min(n, (c + 1) * kBlock); ++i) {
+      KickAndDrift(s, i, dt, kRotation);
+      if (!BothFinite(s.x[i], s.w[i])) KeepFirst(i, &out->bad_position);
+      out->skin.Check(s, i, dt);
+      s.force[i] = s.mass[i] * model.gravity;
+      if constexpr (kRotation) s.torque[i].setZero();
+    }
+  };
+  // chunks [first, last] drifted: each by the first thread to need it, the
+  // others wait for it
+  const auto drift_chunks = [&](size_t first, size_t last, ForceStageOutcome* out) {
+    for (size_t c = first; c <= last; ++c) {
+      uint8_t state = drifted[c].load(std::memory_order_acquire);
+      if (state == 2) continue;
+      if (state == 0 && drifted[c].compare_exchange_strong(state, 1, std::memory_order_acq_rel)) {
+        drift_chunk(c, out);
+        drifted[c].store(2, std::memory_order_release);
+        continue;
+      }
+      while (drifted[c].load(std::memory_order_acquire) != 2) {
+      }
+    }
+  };
+  // the shares of chunk c's particles in pairs listed in earlier blocks'
+  // rows, then the closing kick
+  const auto gather_chunk = [&](size_t c, ForceStageOutcome* out) [[gnu::noinline]] {
+    const size_t begin = c * kBlock, end = std::min(n, (c + 1) * kBlock);
+    // pairs from the block's first row on were added by the contact stage
+    const int32_t own_pairs = cl.row[begin / block * block];
+    for (size_t j = begin; j < end; ++j) {
+      Vec3 f = s.force[j];
+      Vec3 t = kRotation ? s.torque[j] : Vec3::Zero();
+      // partner_pair is ascending: the pairs of earlier rows come first
+      for (int32_t q = cl.partner_row[j]; q < cl.partner_row[j + 1]; ++q) {
+        const int32_t k = cl.partner_pair[static_cast<size_t>(q)];
+        if (k >= own_pairs) break;
+        const Record& rec = records[static_cast<size_t>(k)];
+        AddScaled(rec.normal_force(), rec.normal, &f);
+        if constexpr (kFriction) {
+          AddScaled(-1.0, rec.tangential, &f);
+          AddScaled(s.radius[j], rec.normal.cross(rec.tangential), &t);
+        }
+        if constexpr (kRollingOn) AddScaled(-1.0, rec.rolling, &t);
+      }
+      s.force[j] = f;
+      if constexpr (kRotation) s.torque[j] = t;
+      if (!closing_kick) continue;
+      AddScaled(half_dt * s.inv_mass[j], f, &s.v[j]);
+      if constexpr (kRotation) AddScaled(half_dt * s.inv_inertia[j], t, &s.w[j]);
+      if (!BothFinite(s.v[j], s.w[j])) KeepFirst(j, &out->bad_velocity);
+    }
+  };
+  // true when every row listing a particle of chunk c is done
+  const auto gather_ready = [&](size_t c) {
+    for (size_t d = plan.gather_after[c]; d <= c; ++d)
+      if (rows_done[d].load(std::memory_order_acquire) == 0) return false;
+    return true;
+  };
+  std::vector<ForceStageOutcome> outcomes(runs.size());
 
-#pragma omp parallel num_threads(ws.threads) reduction(max : max_ratio) reduction(min : bad) \
+#pragma omp parallel num_threads(ws.threads) reduction(max : max_ratio) \
     reduction(+ : taken_from_others)
   {
     // contacts: a block writes only its own particles and records (a
     // thread whose own blocks are done takes another's: BlockQueues)
-    const int thread = omp_get_thread_num();
-    const auto queue = static_cast<size_t>(thread);
+    const auto queue = static_cast<size_t>(omp_get_thread_num());
+    ForceStageOutcome& out = outcomes[queue];
+    // chunks whose rows this thread ran and whose gather waits for rows of
+    // another thread's blocks
+    std::vector<size_t> waiting;
     for (int64_t next = queues.Next(queue, &taken_from_others); next >= 0;
          next = queues.Next(queue, &taken_from_others)) {
       const auto b = static_cast<size_t>(next);
-      ran_by[b] = thread;
       const double started = omp_get_wtime();
       // the batcher's bookings, and the pending halves' (a sum of its own,
       // which the batcher cannot touch, so it stays in registers)
       Dissipation lost, pending_lost;
       const size_t begin = b * block, end = std::min(n, (b + 1) * block);
-      for (size_t i = begin; i < end; ++i) {
-        s.force[i] = s.mass[i] * model.gravity;
-        if constexpr (kRotation) s.torque[i].setZero();
+      if (!stage_options.drift) {
+        for (size_t i = begin; i < end; ++i) {
+          s.force[i] = s.mass[i] * model.gravity;
+          if constexpr (kRotation) s.torque[i].setZero();
+        }
       }
       ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, booked, &lost,
                                                            &max_ratio);
@@ -638,10 +808,19 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
           pending, prefetch, springs_follow, ws.touched.data(), &pending_lost};
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock) {
         const size_t rows_end = std::min(end, rows_begin + kBlock);
+        const size_t chunk = rows_begin / kBlock;
+        drift_chunks(chunk, plan.drift_through[chunk], &out);
         QueuePairContacts(stage, rows_begin, rows_end, sorted.data());
         QueueWallContacts(stage, rows_begin, rows_end);
+        batcher.Flush();
+        rows_done[chunk].store(1, std::memory_order_release);
+        waiting.push_back(chunk);
+        std::erase_if(waiting, [&](size_t c) {
+          if (!gather_ready(c)) return false;
+          gather_chunk(c, &out);
+          return true;
+        });
       }
-      batcher.Flush();
       lost += pending_lost;
       lost_by_block[b] = lost;
       // smoothed over steps, so that one slow step hardly moves the split
@@ -650,38 +829,8 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
       seconds = seconds > 0.0 ? 0.9 * seconds + 0.1 * took : took;
     }
 #pragma omp barrier
-
-    // the second particle's share of pairs listed in earlier blocks, then
-    // the closing kick, by the thread that ran the block's contacts
-    for (size_t b = 0; b < blocks; ++b) {
-      if (ran_by[b] != thread) continue;
-      const size_t begin = b * block, end = std::min(n, (b + 1) * block);
-      // pairs from this block's first row on were added by the contact stage
-      const int32_t own_pairs = cl.row[begin];
-      for (size_t j = begin; j < end; ++j) {
-        Vec3 f = s.force[j];
-        Vec3 t = kRotation ? s.torque[j] : Vec3::Zero();
-        // partner_pair is ascending: the pairs of earlier rows come first
-        for (int32_t q = cl.partner_row[j]; q < cl.partner_row[j + 1]; ++q) {
-          const int32_t k = cl.partner_pair[static_cast<size_t>(q)];
-          if (k >= own_pairs) break;
-          const Record& rec = records[static_cast<size_t>(k)];
-          AddScaled(rec.normal_force(), rec.normal, &f);
-          if constexpr (kFriction) {
-            AddScaled(-1.0, rec.tangential, &f);
-            AddScaled(s.radius[j], rec.normal.cross(rec.tangential), &t);
-          }
-          if constexpr (kRollingOn) AddScaled(-1.0, rec.rolling, &t);
-        }
-        s.force[j] = f;
-        if constexpr (kRotation) s.torque[j] = t;
-        if (closing_kick) {
-          AddScaled(0.5 * dt * s.inv_mass[j], f, &s.v[j]);
-          if constexpr (kRotation) AddScaled(0.5 * dt * s.inv_inertia[j], t, &s.w[j]);
-          if (!BothFinite(s.v[j], s.w[j])) bad = std::min(bad, static_cast<int64_t>(j));
-        }
-      }
-    }
+    // the chunks whose rows listing them were still running
+    for (const size_t c : waiting) gather_chunk(c, &out);
   }
   // the next kick and drift gives each thread the particles of its own run
   ws.thread_begin.resize(runs.size() + 1);
@@ -693,7 +842,14 @@ int64_t ComputeForces(const Model& model, State& s, Workspace& ws, bool closing_
   for (const Dissipation& lost : lost_by_block) total += lost;
   total.BookInto(&s.energy);
   cl.pending_booking_dt = booked;
-  return bad == std::numeric_limits<int64_t>::max() ? -1 : bad;
+  // the first bad particle of any thread; what the drifts found
+  ForceStageOutcome outcome;
+  for (const ForceStageOutcome& o : outcomes) {
+    if (o.bad_velocity >= 0) KeepFirst(static_cast<size_t>(o.bad_velocity), &outcome.bad_velocity);
+    if (o.bad_position >= 0) KeepFirst(static_cast<size_t>(o.bad_position), &outcome.bad_position);
+    outcome.skin |= o.skin;
+  }
+  return outcome;
 }
 
 // The dissipation still pending in the records of the contact list, booked
@@ -758,11 +914,12 @@ Effects EffectiveEffects(const Model& model, const Workspace& ws) {
   return all;
 }
 
-int64_t ComputeAllForces(const Model& model, State& s, Workspace& ws, bool closing_kick) {
-  return WithEffects(
-      EffectiveEffects(model, ws), [&]<bool kFriction, RollingKind kRolling, bool kLedger>() {
-        return ComputeForces<kFriction, kRolling, kLedger>(model, s, ws, closing_kick);
-      });
+ForceStageOutcome ComputeAllForces(const Model& model, State& s, Workspace& ws,
+                                   const ForceStageOptions& options) {
+  return WithEffects(EffectiveEffects(model, ws),
+                     [&]<bool kFriction, RollingKind kRolling, bool kLedger>() {
+                       return ComputeForces<kFriction, kRolling, kLedger>(model, s, ws, options);
+                     });
 }
 
 Dissipation PendingDissipation(const Model& model, const State& s, const Workspace& ws) {
@@ -810,6 +967,23 @@ bool OutletBlocked(const InitialParticle& p, double d_max, const State& s) {
     if ((s.x[j] - p.position).squaredNorm() < reach * reach) return true;
   }
   return false;
+}
+
+// s, how long a chute particle due for release may wait in the column
+// (kReleaseLag d_min at the feed velocity).
+double ReleaseLagTime(const Model& model) {
+  const double u = model.feeder.feed_velocity;  // m/s
+  return u > 0.0 ? kReleaseLag * model.d_min / u : 0.0;
+}
+
+// True when the feed of a step that ends on clock (s) may release a chute
+// particle although no particle passed its half skin: one is due and has
+// waited its lag time (Step, feed).
+bool ChuteMayRelease(const Model& model, const State& s, double clock) {
+  const Feeder& feeder = model.feeder;
+  if (s.next_feed >= static_cast<int64_t>(feeder.column.size())) return false;
+  const double due = feeder.release_time[static_cast<size_t>(s.next_feed)];  // s
+  return due <= clock && clock - due >= ReleaseLagTime(model);
 }
 
 // Reorders the particles by cell, over cells of the smallest diameter, in
@@ -913,6 +1087,8 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   RestoreHistory(ws.saved_history, &s->contacts);
   s->x_at_build = s->x;
   ++s->neighbor_rebuilds;
+  ws.next_drift_within_skin = -1;  // the skins changed: the next drift checks
+  ws.chunk_plan.rebuilds = -1;     // a new list
 }
 
 double DeterministicSum(const std::vector<double>& values) {
@@ -939,7 +1115,7 @@ void InitializeState(const Model& model, State* state, Workspace* ws) {
   RebuildContacts(model, state, *ws);
   state->neighbor_rebuilds = 0;
   // the first kick applies these forces over half a step only
-  ComputeAllForces(model, *state, *ws, /*closing_kick=*/false);
+  ComputeAllForces(model, *state, *ws, {.closing_kick = false});
 }
 
 std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws) {
@@ -948,27 +1124,42 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   const bool rotation = EffectiveEffects(model, *ws).rotation();
   const size_t n = s.size();
 
-  // kick and drift
-  bool beyond_skin = false;  // a particle moved farther than its half skin since the list was built
-  int64_t bad = std::numeric_limits<int64_t>::max();
-#pragma omp parallel num_threads(ws->threads) reduction(|| : beyond_skin) reduction(min : bad)
-  {
-    const auto [begin, end] = ThreadParticles(*ws, n, omp_get_thread_num(), omp_get_num_threads());
-    for (size_t i = begin; i < end; ++i) {
-      AddScaled(0.5 * dt * s.inv_mass[i], s.force[i], &s.v[i]);
-      if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &s.w[i]);
-      AddScaled(dt, s.v[i], &s.x[i]);
-      if (!BothFinite(s.x[i], s.w[i])) bad = std::min(bad, static_cast<int64_t>(i));
-      const double moved2 = (s.x[i] - s.x_at_build[i]).squaredNorm();
-      beyond_skin = beyond_skin || moved2 > s.half_skin[i] * s.half_skin[i];
+  // kick and drift: in the force stage, chunk by chunk, when the last
+  // step's drift found that none will take a particle past its half skin
+  // (DriftSkin) and no chute particle can be released (neither calls for a
+  // rebuild before the forces), else here
+  const bool fused = ws->fuse_drift && ws->next_drift_within_skin == s.step &&
+                     ws->next_drift_state == &s && !ChuteMayRelease(model, s, s.feed_clock + dt);
+  DriftSkin skin;
+  int64_t bad = -1;
+  if (!fused) {
+#pragma omp parallel num_threads(ws->threads)
+    {
+      DriftSkin skin_here;
+      int64_t bad_here = -1;
+      const auto [begin, end] =
+          ThreadParticles(*ws, n, omp_get_thread_num(), omp_get_num_threads());
+      for (size_t i = begin; i < end; ++i) {
+        KickAndDrift(s, i, dt, rotation);
+        if (!BothFinite(s.x[i], s.w[i])) KeepFirst(i, &bad_here);
+        skin_here.Check(s, i, dt);
+      }
+#pragma omp critical
+      {
+        skin |= skin_here;
+        if (bad_here >= 0) KeepFirst(static_cast<size_t>(bad_here), &bad);
+      }
     }
   }
-  s.time = static_cast<double>(s.step + 1) * dt;
-  if (bad != std::numeric_limits<int64_t>::max()) {
-    const auto i = static_cast<size_t>(bad);
-    return HealthError{"diverged", "particle position or spin is not finite", s.step + 1, s.id[i],
-                       s.x[i].allFinite() ? "angular_velocity" : "position"};
-  }
+  const bool beyond_skin = skin.beyond;
+  const int64_t this_step = s.step + 1;
+  s.time = static_cast<double>(this_step) * dt;
+  const auto bad_position = [&](int64_t i) {
+    return HealthError{"diverged", "particle position or spin is not finite", this_step,
+                       s.id[static_cast<size_t>(i)],
+                       s.x[static_cast<size_t>(i)].allFinite() ? "angular_velocity" : "position"};
+  };
+  if (bad >= 0) return bad_position(bad);
 
   // feed: the column moves down at the feed velocity while its outlet is
   // free; a heap grown up to the exit blocks it (the column waits, as a real
@@ -981,8 +1172,7 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   const Feeder& feeder = model.feeder;
   if (s.next_feed < static_cast<int64_t>(feeder.column.size())) {
     const double clock = s.feed_clock + dt;
-    const double lag_time =
-        feeder.feed_velocity > 0.0 ? kReleaseLag * model.d_min / feeder.feed_velocity : 0.0;  // s
+    const double lag_time = ReleaseLagTime(model);
     bool blocked = false;
     while (s.next_feed < static_cast<int64_t>(feeder.column.size()) &&
            feeder.release_time[static_cast<size_t>(s.next_feed)] <= clock) {
@@ -1007,13 +1197,29 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   }
 
   // neighbours
-  if (released || beyond_skin) RebuildContacts(model, &s, *ws);
+  const bool rebuild = released || beyond_skin;
+  if (rebuild) RebuildContacts(model, &s, *ws);
 
   // forces and the closing kick
-  const int64_t bad_velocity = ComputeAllForces(model, s, *ws, /*closing_kick=*/true);
+  const ForceStageOutcome outcome =
+      ComputeAllForces(model, s, *ws, {.drift = fused, .closing_kick = true});
   const size_t m = s.size();
   ++s.step;
   s.particle_steps += static_cast<double>(m);
+  // the next step drifts in its force stage unless this step's drift finds
+  // that it may take a particle past its half skin, or the list is new (its
+  // skins are); a drift in the force stage that took one past (the step
+  // ran on a list a step too old: DriftSkin's look ahead missed, or the
+  // state was changed between steps) leaves the next step to rebuild
+  if (fused) {
+    skin = outcome.skin;
+    ++ws->drifts_in_force_stage;
+  }
+  if (fused && skin.beyond) ++ws->late_rebuilds;
+  ws->next_drift_within_skin = rebuild || skin.beyond || skin.beyond_ahead ? -1 : s.step;
+  ws->next_drift_state = &s;
+  if (outcome.bad_position >= 0) return bad_position(outcome.bad_position);
+  const int64_t bad_velocity = outcome.bad_velocity;
   if (bad_velocity >= 0) {
     const auto i = static_cast<size_t>(bad_velocity);
     return HealthError{"diverged", "particle velocity is not finite", s.step, s.id[i],

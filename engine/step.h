@@ -6,9 +6,15 @@
 //   kick        -> v += dt/2 a, w += dt/2 alpha
 //   health      -> NaN/Inf and excessive overlap stop the run as data
 // The force stage is specialised at compile time on the scene's Effects.
+// While no particle is about to pass its half skin and the chute releases
+// none, the first kick and drift run inside the force stage, chunk by chunk
+// just ahead of the contacts that read them, and each chunk's closing kick
+// right after the last contact that writes it: the same operations in the
+// same order as the stages one after the other, in one sweep over memory.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
@@ -43,6 +49,19 @@ constexpr size_t kSpatialSortMinParticles = 4096;
 // (that bed with the ledger, about 12 MiB; 40k-200k beds) by 3-28 %
 // (bench/RESULTS.md).
 constexpr size_t kPrefetchMinBytes = size_t{8} << 20;
+
+// The force stage's chunks of 256 particles (engine/step.cc, kBlock) for one
+// contact list: per chunk, the last chunk its rows' pairs reach (the chunks
+// to drift before its rows run) and the first chunk whose rows list a pair
+// with one of its particles (the rows to wait for before its gather). Made
+// at the list's first force stage; list, pairs and rebuilds say which list.
+struct ChunkPlan {
+  std::vector<uint32_t> drift_through;
+  std::vector<uint32_t> gather_after;
+  const int32_t* list = nullptr;
+  size_t pairs = 0;
+  int64_t rebuilds = -1;
+};
 
 // What the stages need besides the State: the rebuild's scratch, which keeps
 // its storage from one rebuild to the next, as the contact list does
@@ -81,6 +100,24 @@ struct Workspace {
   // ledger) the ones that parted in this step; sized for a block's fullest
   // kBlock rows
   std::vector<std::vector<int32_t>> sorted_candidates;
+  ChunkPlan chunk_plan;
+  // the opening kick and drift run in the force stage, chunk by chunk, when
+  // the last step found that none of them takes a particle past its half
+  // skin (a particle's arrays then come from memory once a step, not twice,
+  // on beds larger than the cache); false: always in a pass of their own
+  // (tests compare the two)
+  bool fuse_drift = true;
+  // the step (State::step) whose drift the last step's drift found to keep
+  // every particle within its half skin (DriftSkin in engine/step.cc), and
+  // the state it was (-1: none)
+  int64_t next_drift_within_skin = -1;
+  const State* next_drift_state = nullptr;
+  // steps whose kick and drift ran in the force stage
+  int64_t drifts_in_force_stage = 0;
+  // drifts in the force stage that took a particle past its half skin
+  // after all (the state was changed between steps); each time the next
+  // step rebuilds the list
+  int64_t late_rebuilds = 0;
 };
 
 // Puts the explicit particles into a fresh state at t = 0 and computes the

@@ -230,6 +230,74 @@ TEST_P(Determinism, SameResultWhenAThreadTakesAnothersBlocks) {
   ExpectSameEnd(one.state, two.state);
 }
 
+// The opening kick and drift run in the force stage, chunk by chunk, while
+// no particle is about to pass its half skin, else in a pass of their own
+// before it: the same operations in the same order, so the pile moves bitwise
+// the same either way. Its four blocks make the chunks wait for each other
+// on two threads.
+TEST_P(Determinism, TheDriftInTheForceStageMovesThePileAsItsOwnPass) {
+  const v1::Scene scene = Pile(1024, 0.4, 4e-5, GetParam());
+  Simulation own_pass(CompileOrDie(scene), 1);
+  own_pass.ws.fuse_drift = false;
+  own_pass.Run(600);
+  EXPECT_EQ(own_pass.ws.drifts_in_force_stage, 0);
+  for (const int threads : {1, 2}) {
+    Simulation fused(CompileOrDie(scene), threads);
+    fused.Run(600);
+    EXPECT_GT(fused.ws.drifts_in_force_stage, 500) << threads << " threads";
+    EXPECT_EQ(fused.ws.late_rebuilds, 0);
+    EXPECT_GT(fused.state.neighbor_rebuilds, 2);
+    EXPECT_EQ(fused.state.neighbor_rebuilds, own_pass.state.neighbor_rebuilds);
+    ExpectSameEnd(own_pass.state, fused.state);
+  }
+}
+
+// While the chute feeds, a step whose feed may release a particle drifts in
+// its own pass (the outlet check reads the drifted bed); the others drift
+// in the force stage. The filling releases the same particles at the same
+// steps either way.
+TEST(Step, TheDriftInTheForceStageFillsAsItsOwnPass) {
+  Simulation own_pass(CompileOrDie(testing::TinyFilling()));
+  Simulation fused(CompileOrDie(testing::TinyFilling()));
+  own_pass.ws.fuse_drift = false;
+  int step = 0;
+  for (; step < 20000 && fused.state.next_feed <= 20; ++step) {
+    own_pass.Run(1);
+    fused.Run(1);
+    ASSERT_EQ(own_pass.state.next_feed, fused.state.next_feed) << "step " << step;
+  }
+  EXPECT_GT(fused.state.next_feed, 20);
+  EXPECT_GT(fused.ws.drifts_in_force_stage, step / 2);
+  EXPECT_EQ(fused.ws.late_rebuilds, 0);
+  EXPECT_EQ(own_pass.state.neighbor_rebuilds, fused.state.neighbor_rebuilds);
+  ExpectSameState(own_pass.state, fused.state);
+}
+
+// A particle moved past its half skin between two steps (the state edited,
+// as a tool may) is found by the next drift; when that drift runs in the
+// force stage, the list it used was a step too old, and the step after it
+// rebuilds.
+TEST(Step, AParticleMovedPastItsSkinBetweenStepsRebuildsTheListAStepLater) {
+  Simulation sim(CompileOrDie(Pile(400, 0.4, 4e-5, v1::ROLLING_PAPER)));
+  State& s = sim.state;
+  sim.Run(20);
+  for (int step = 0; step < 500 && sim.ws.next_drift_within_skin != s.step; ++step) sim.Run(1);
+  ASSERT_EQ(sim.ws.next_drift_within_skin, s.step);  // the next drift runs in the force stage
+  // the highest particle, lifted into the free space above the pile
+  const auto top = static_cast<size_t>(
+      std::max_element(s.x.begin(), s.x.end(),
+                       [](const Vec3& a, const Vec3& b) { return a.z() < b.z(); }) -
+      s.x.begin());
+  s.x[top].z() += 2.0 * s.half_skin[top];  // m
+  const int64_t rebuilds = s.neighbor_rebuilds;
+  sim.Run(1);
+  EXPECT_EQ(sim.ws.late_rebuilds, 1);
+  EXPECT_EQ(s.neighbor_rebuilds, rebuilds);
+  sim.Run(1);
+  EXPECT_EQ(s.neighbor_rebuilds, rebuilds + 1);
+  EXPECT_EQ(sim.ws.late_rebuilds, 1);
+}
+
 // Reordering renumbers the particles but must not change the motion: the
 // same pile with and without it agrees particle by particle (by id) to
 // rounding (the sums run in another order), and the history carried over
