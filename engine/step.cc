@@ -708,14 +708,19 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
   const double half_dt = 0.5 * dt;  // s
   // the opening kick and drift of chunk c, and its forces set to gravity
   // (the same operations as Step's pass without the drift fused)
+  // (found in locals: the threads' outcomes share a cache line)
   const auto drift_chunk = [&](size_t c, ForceStageOutcome* out) [[gnu::noinline]] {
+    DriftSkin skin;
+    int64_t bad_position = -1;
     for (size_t i = c * kBlock; i < std::min(n, (c + 1) * kBlock); ++i) {
       KickAndDrift(s, i, dt, kRotation);
-      if (!BothFinite(s.x[i], s.w[i])) KeepFirst(i, &out->bad_position);
-      out->skin.Check(s, i, dt);
+      if (!BothFinite(s.x[i], s.w[i])) KeepFirst(i, &bad_position);
+      skin.Check(s, i, dt);
       s.force[i] = s.mass[i] * model.gravity;
       if constexpr (kRotation) s.torque[i].setZero();
     }
+    out->skin |= skin;
+    if (bad_position >= 0) KeepFirst(static_cast<size_t>(bad_position), &out->bad_position);
   };
   // chunks [first, last] drifted: each by the first thread to need it, the
   // others wait for it
@@ -768,6 +773,7 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
     return true;
   };
   std::vector<ForceStageOutcome> outcomes(runs.size());
+  std::vector<size_t> left_waiting;  // the chunks still to gather at the barrier
 
 #pragma omp parallel num_threads(ws.threads) reduction(max : max_ratio) \
     reduction(+ : taken_from_others)
@@ -828,9 +834,12 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
       const double took = omp_get_wtime() - started;
       seconds = seconds > 0.0 ? 0.9 * seconds + 0.1 * took : took;
     }
+    // the chunks whose rows listing them were still running, shared out
+#pragma omp critical
+    left_waiting.insert(left_waiting.end(), waiting.begin(), waiting.end());
 #pragma omp barrier
-    // the chunks whose rows listing them were still running
-    for (const size_t c : waiting) gather_chunk(c, &out);
+#pragma omp for schedule(static)
+    for (size_t q = 0; q < left_waiting.size(); ++q) gather_chunk(left_waiting[q], &out);
   }
   // the next kick and drift gives each thread the particles of its own run
   ws.thread_begin.resize(runs.size() + 1);
