@@ -202,6 +202,7 @@ struct ContactBatch {
   }
 
  public:
+  // lane l's results (always inlined: the force stage is past GCC's budget)
   [[gnu::always_inline]] ContactOutput Output(int l) const {
     ContactOutput out;
     out.normal_force = normal_force[l];

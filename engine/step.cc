@@ -392,6 +392,11 @@ class ContactBatcher {
     if (batch_.count == kContactLanes) Flush();
   }
 
+  // Evaluates the queued contacts and hands out their results. Add and
+  // Flush are always inlined: the force stage is past GCC's inlining
+  // budget, and with Flush called at each chunk's end GCC made both calls,
+  // which ran the 20k yardstick 1.04-1.13x slower (bench/RESULTS.md,
+  // "Sixteenth session").
   [[gnu::always_inline]] void Flush() {
     if (batch_.count == 0) return;
     EvaluateContacts<kFriction, kRolling, kLedger>(constants_, batch_);

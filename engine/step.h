@@ -46,9 +46,11 @@ constexpr size_t kSpatialSortMinParticles = 4096;
 // candidates ahead: there the partners' cache lines mostly come from memory.
 // On the Zen 5 host, prefetching slowed the 20k yardstick bed without the
 // energy ledger (about 5 MiB) by 1-12 % and sped up the larger footprints
-// (that bed with the ledger, about 12 MiB; 40k-200k beds) by 3-28 %
-// (bench/RESULTS.md).
-constexpr size_t kPrefetchMinBytes = size_t{8} << 20;
+// by 3-28 %. Since the drift runs in the force stage (the partners' lines
+// mostly drifted a moment before), it slows that bed with the ledger (about
+// 12 MiB) by 1.3-1.9 % and still speeds up the 40k bed (24 MiB) by 1.2-1.6 %
+// and the 200k bed by 3-5 % (bench/RESULTS.md, "Sixteenth session").
+constexpr size_t kPrefetchMinBytes = size_t{16} << 20;
 
 // The force stage's chunks of 256 particles (engine/step.cc, kBlock) for one
 // contact list: per chunk, the last chunk its rows' pairs reach (the chunks

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Scaling of the engine's cost per particle-step (issue 6, "Scaling"):
-#   [BUILD=build] [STEPS=2000] [REPS=2] [GROUPS_RUN="size ratio"] bench/scaling/run_scaling.sh
+#   [BUILD=build] [STEPS=2000] [REPS=2] [GROUPS_RUN="size ratio"] [COMMIT=label] bench/scaling/run_scaling.sh
 # 1. particle count: beds of 5k-200k spheres (4-8 mm) made from the cached
 #    20,000-sphere settled bed (0.1 x 0.1 m): larger ones by mirrored tiling
 #    (bench_settled_bed --tiles NX NY; a mirrored seam is the wall it
@@ -61,7 +61,8 @@ cases=(
   "ratio r10 --particles 10000 --dmax 0.040 --width 0.88"
 )
 steal() { awk '/^cpu /{print $9}' /proc/stat; }
-commit=$(git -C "$root" rev-parse --short HEAD)$(git -C "$root" diff --quiet HEAD -- engine || echo "+engine-dirty")
+# COMMIT: the label of a binary built elsewhere (BUILD holding another commit's)
+commit=${COMMIT:-$(git -C "$root" rev-parse --short HEAD)$(git -C "$root" diff --quiet HEAD -- engine || echo "+engine-dirty")}
 [ -f "$OUT" ] || echo "group,label,rep,particles,d_min_mm,d_max_mm,box_x_m,box_y_m,steps,wall_s,ns_per_particle_step,ns_per_contact_step,candidate_pairs_per_particle,contacts_per_particle,wall_contacts_per_particle,rebuilds,mean_ke_J,steal_cs,load1_before,load1_after,commit" >"$OUT"
 for rep in $(seq 1 "$REPS"); do
   for c in "${cases[@]}"; do
