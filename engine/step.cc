@@ -102,6 +102,14 @@ std::pair<size_t, size_t> ThreadParticles(const Workspace& ws, size_t n, int t, 
   to->z() += c * from.z();
 }
 
+// One turn of a wait for another thread (a few dozen cycles: the core's
+// pipeline and its sibling hyperthread are left to the others).
+inline void SpinPause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
 // *first = i when i comes before it (-1: none yet).
 inline void KeepFirst(size_t i, int64_t* first) {
   if (*first < 0 || static_cast<int64_t>(i) < *first) *first = static_cast<int64_t>(i);
@@ -738,8 +746,7 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
         drifted[c].store(2, std::memory_order_release);
         continue;
       }
-      while (drifted[c].load(std::memory_order_acquire) != 2) {
-      }
+      while (drifted[c].load(std::memory_order_acquire) != 2) SpinPause();
     }
   };
   // the shares of chunk c's particles in pairs listed in earlier blocks'
