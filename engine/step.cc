@@ -115,14 +115,6 @@ inline void KeepFirst(size_t i, int64_t* first) {
   if (*first < 0 || static_cast<int64_t>(i) < *first) *first = static_cast<int64_t>(i);
 }
 
-// The opening kick of velocity Verlet and the drift of particle i:
-// v += dt/2 F/m (w += dt/2 T/I with rotation), x += dt v.
-[[gnu::always_inline]] inline void KickAndDrift(State& s, size_t i, double dt, bool rotation) {
-  AddScaled(0.5 * dt * s.inv_mass[i], s.force[i], &s.v[i]);
-  if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &s.w[i]);
-  AddScaled(dt, s.v[i], &s.x[i]);
-}
-
 // What the drift of a step found of the particles' half skins: whether one
 // lies farther than its half skin from where the contact list was built
 // (the list may miss its contacts: rebuild before the forces), and whether
@@ -144,6 +136,19 @@ struct DriftSkin {
     beyond_ahead = beyond_ahead || o.beyond_ahead;
   }
 };
+
+// The opening kick of velocity Verlet and the drift of particle i:
+// v += dt/2 F/m (w += dt/2 T/I with rotation), x += dt v; a position or spin
+// not finite keeps the first such particle in *bad, and skin what the half
+// skins say.
+[[gnu::always_inline]] inline void KickAndDrift(State& s, size_t i, double dt, bool rotation,
+                                                DriftSkin* skin, int64_t* bad) {
+  AddScaled(0.5 * dt * s.inv_mass[i], s.force[i], &s.v[i]);
+  if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &s.w[i]);
+  AddScaled(dt, s.v[i], &s.x[i]);
+  if (!BothFinite(s.x[i], s.w[i])) KeepFirst(i, bad);
+  skin->Check(s, i, dt);
+}
 
 // What the force stage does besides the forces (ComputeForces).
 struct ForceStageOptions {
@@ -719,16 +724,14 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
     rows_done[c].store(0, std::memory_order_relaxed);
   }
   const double half_dt = 0.5 * dt;  // s
-  // the opening kick and drift of chunk c, and its forces set to gravity
-  // (the same operations as Step's pass without the drift fused)
-  // (found in locals: the threads' outcomes share a cache line)
+  // the opening kick and drift of chunk c (the operations of Step's own
+  // pass), and its forces set to gravity; what it finds is kept in locals
+  // first (the threads' outcomes share a cache line)
   const auto drift_chunk = [&](size_t c, ForceStageOutcome* out) [[gnu::noinline]] {
     DriftSkin skin;
     int64_t bad_position = -1;
     for (size_t i = c * kBlock; i < std::min(n, (c + 1) * kBlock); ++i) {
-      KickAndDrift(s, i, dt, kRotation);
-      if (!BothFinite(s.x[i], s.w[i])) KeepFirst(i, &bad_position);
-      skin.Check(s, i, dt);
+      KickAndDrift(s, i, dt, kRotation, &skin, &bad_position);
       s.force[i] = s.mass[i] * model.gravity;
       if constexpr (kRotation) s.torque[i].setZero();
     }
@@ -1161,9 +1164,7 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
       const auto [begin, end] =
           ThreadParticles(*ws, n, omp_get_thread_num(), omp_get_num_threads());
       for (size_t i = begin; i < end; ++i) {
-        KickAndDrift(s, i, dt, rotation);
-        if (!BothFinite(s.x[i], s.w[i])) KeepFirst(i, &bad_here);
-        skin_here.Check(s, i, dt);
+        KickAndDrift(s, i, dt, rotation, &skin_here, &bad_here);
       }
 #pragma omp critical
       {
