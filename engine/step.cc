@@ -663,7 +663,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
 // The stage runs as one sweep over the particles in chunks of kBlock, so
 // that a chunk's arrays are read from memory once per step, not once per
 // pass (on beds larger than the last-level cache each pass streams them):
-// with stage.drift, a chunk takes the opening kick and drift just before the
+// with stage_options.drift, a chunk takes the opening kick and drift just before the
 // first rows whose pairs reach it (ChunkPlan::drift_through), and a chunk's
 // gather and closing kick run as soon as every row listing one of its
 // particles is done (ChunkPlan::gather_after), else after the barrier.
