@@ -117,23 +117,28 @@ inline void KeepFirst(size_t i, int64_t* first) {
 
 // What the drift of a step found of the particles' half skins: whether one
 // lies farther than its half skin from where the contact list was built
-// (the list may miss its contacts: rebuild before the forces), and whether
-// one will after the next step's drift, taken as this step's again (then the
-// next step drifts before its force stage, and rebuilds if one did).
+// (the list may miss its contacts: rebuild before the forces), and the
+// least slack, m, any particle would have left after a second drift of the
+// same length. The next drift differs from this one by dt^2 F/m (F the
+// force the step computes, NextDriftStaysWithinSkin), so a slack larger
+// than that for every particle means no particle passes its half skin in
+// the next drift: it can run in the force stage.
 struct DriftSkin {
   bool beyond = false;
-  bool beyond_ahead = false;
+  double slack = std::numeric_limits<double>::infinity();  // m
   [[gnu::always_inline]] void Check(const State& s, size_t i, double dt) {
-    const double half_skin2 = s.half_skin[i] * s.half_skin[i];  // m^2
     const Vec3 moved = s.x[i] - s.x_at_build[i];
     Vec3 ahead = moved;
     AddScaled(dt, s.v[i], &ahead);
-    beyond = beyond || moved.squaredNorm() > half_skin2;
-    beyond_ahead = beyond_ahead || ahead.squaredNorm() > half_skin2;
+    beyond = beyond || moved.squaredNorm() > s.half_skin[i] * s.half_skin[i];
+    // h - a = (h^2 - a^2) / (h + a) >= (h^2 - a^2) / (2 h): a lower bound
+    // without a square root
+    const double h = s.half_skin[i];  // m
+    slack = std::min(slack, (h * h - ahead.squaredNorm()) * (0.5 / h));
   }
   void operator|=(const DriftSkin& o) {
     beyond = beyond || o.beyond;
-    beyond_ahead = beyond_ahead || o.beyond_ahead;
+    slack = std::min(slack, o.slack);
   }
 };
 
@@ -163,7 +168,16 @@ struct ForceStageOutcome {
   int64_t bad_position = -1;
   int64_t bad_velocity = -1;
   DriftSkin skin;
+  double max_acceleration2 = 0.0;  // m^2/s^4, the largest |F/m|^2 of the closing kick
 };
+
+// True when a drift whose DriftSkin is skin, followed by a force stage whose
+// largest |F/m|^2 is max_acceleration2, leaves every particle within its
+// half skin after the next drift (whose displacements differ from this
+// one's by dt^2 F/m; 1 pm covers the rounding).
+bool NextDriftStaysWithinSkin(const DriftSkin& skin, double max_acceleration2, double dt) {
+  return !skin.beyond && skin.slack > dt * dt * std::sqrt(max_acceleration2) + 1e-12;
+}
 
 // The chunks of kBlock particles the force stage runs in, for the contact
 // list (Workspace::chunk_plan): through which chunk its rows' partners reach,
@@ -756,6 +770,7 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
   // rows, then the closing kick
   const auto gather_chunk = [&](size_t c, ForceStageOutcome* out) [[gnu::noinline]] {
     const size_t begin = c * kBlock, end = std::min(n, (c + 1) * kBlock);
+    double max_acceleration2 = 0.0;  // m^2/s^4 (a local: see drift_chunk)
     // pairs from the block's first row on were added by the contact stage
     const int32_t own_pairs = cl.row[begin / block * block];
     for (size_t j = begin; j < end; ++j) {
@@ -779,7 +794,10 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
       AddScaled(half_dt * s.inv_mass[j], f, &s.v[j]);
       if constexpr (kRotation) AddScaled(half_dt * s.inv_inertia[j], t, &s.w[j]);
       if (!BothFinite(s.v[j], s.w[j])) KeepFirst(j, &out->bad_velocity);
+      max_acceleration2 =
+          std::max(max_acceleration2, f.squaredNorm() * s.inv_mass[j] * s.inv_mass[j]);
     }
+    out->max_acceleration2 = std::max(out->max_acceleration2, max_acceleration2);
   };
   // true when every row listing a particle of chunk c is done
   const auto gather_ready = [&](size_t c) {
@@ -872,6 +890,7 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
     if (o.bad_velocity >= 0) KeepFirst(static_cast<size_t>(o.bad_velocity), &outcome.bad_velocity);
     if (o.bad_position >= 0) KeepFirst(static_cast<size_t>(o.bad_position), &outcome.bad_position);
     outcome.skin |= o.skin;
+    outcome.max_acceleration2 = std::max(outcome.max_acceleration2, o.max_acceleration2);
   }
   return outcome;
 }
@@ -1228,17 +1247,18 @@ std::optional<HealthError> Step(const Model& model, State* state, Workspace* ws)
   const size_t m = s.size();
   ++s.step;
   s.particle_steps += static_cast<double>(m);
-  // the next step drifts in its force stage unless this step's drift finds
-  // that it may take a particle past its half skin, or the list is new (its
-  // skins are); a drift in the force stage that took one past (the step
-  // ran on a list a step too old: DriftSkin's look ahead missed, or the
-  // state was changed between steps) leaves the next step to rebuild
+  // the next step drifts in its force stage when no particle can pass its
+  // half skin in it (NextDriftStaysWithinSkin) and the list is not new (its
+  // skins are); a drift in the force stage that took one past (the state
+  // was changed between steps: the step ran on a list a step too old)
+  // leaves the next step to rebuild
   if (fused) {
     skin = outcome.skin;
     ++ws->drifts_in_force_stage;
   }
   if (fused && skin.beyond) ++ws->late_rebuilds;
-  ws->next_drift_within_skin = rebuild || skin.beyond || skin.beyond_ahead ? -1 : s.step;
+  ws->next_drift_within_skin =
+      !rebuild && NextDriftStaysWithinSkin(skin, outcome.max_acceleration2, dt) ? s.step : -1;
   ws->next_drift_state = &s;
   if (outcome.bad_position >= 0) return bad_position(outcome.bad_position);
   const int64_t bad_velocity = outcome.bad_velocity;

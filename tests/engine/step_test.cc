@@ -273,6 +273,35 @@ TEST(Step, TheDriftInTheForceStageFillsAsItsOwnPass) {
   ExpectSameState(own_pass.state, fused.state);
 }
 
+// A sphere falls from rest: after k steps it has moved g dt^2 k^2 / 2
+// (velocity Verlet is exact for a constant force). Its half skin is set
+// between the look-ahead of step 100 (this step's displacement again,
+// g dt^2 (n^2 + 2n - 1) / 2 with n = 100) and where step 101 takes it
+// (g dt^2 (n + 1)^2 / 2). A look-ahead blind to the acceleration would drift
+// step 101 in the force stage and find the sphere past its skin a step too
+// late; the slack must cover dt^2 g, so step 101 drifts in its own pass and
+// rebuilds the list, as the separate passes do.
+TEST(Step, AFallingSphereRebuildsOnTheStepItPassesItsSkin) {
+  const double g = 9.81, dt = 1e-4, n = 100;                     // m/s^2, s, steps
+  const double half_skin = 0.5 * g * dt * dt * (n * n + 2 * n);  // m
+  v1::Scene scene = TwoMaterialScene(1e7, 0.5, 0.0, 0.0);
+  scene.mutable_gravity()->set_z(-g);
+  AddParticle(&scene, 0, 0, 10.0, 0.01);
+  scene.mutable_numerics()->set_time_step(dt);
+  scene.mutable_numerics()->set_neighbor_skin(2.0 * half_skin);
+  Simulation sim(CompileOrDie(scene));
+  ASSERT_EQ(sim.state.half_skin[0], half_skin);
+  sim.Run(100);
+  EXPECT_EQ(sim.state.neighbor_rebuilds, 0);
+  EXPECT_GT(sim.ws.drifts_in_force_stage, 90);
+  const int64_t fused = sim.ws.drifts_in_force_stage;
+  sim.Run(1);
+  EXPECT_EQ(sim.state.neighbor_rebuilds, 1);
+  EXPECT_EQ(sim.ws.drifts_in_force_stage, fused);  // its own pass
+  sim.Run(1000);
+  EXPECT_EQ(sim.ws.late_rebuilds, 0);
+}
+
 // A particle moved past its half skin between two steps (the state edited,
 // as a tool may) is found by the next drift; when that drift runs in the
 // force stage, the list it used was a step too old, and the step after it
