@@ -104,21 +104,22 @@ struct Workspace {
   std::vector<std::vector<int32_t>> sorted_candidates;
   ChunkPlan chunk_plan;
   // the opening kick and drift run in the force stage, chunk by chunk, when
-  // the last step's drift found that the next will take no particle past
-  // its half skin (on beds larger than the cache a particle's arrays then
+  // the last step found that the next drift can take no particle past its
+  // half skin (on beds larger than the cache a particle's arrays then
   // come from memory once a step, not once per pass); false: always in a
   // pass of their own (tests compare the two)
   bool fuse_drift = true;
-  // the step (State::step) whose drift the last step's drift found to keep
-  // every particle within its half skin (DriftSkin in engine/step.cc), and
+  // the step (State::step) whose drift the last step found to keep every
+  // particle within its half skin (its drift's slack against its force
+  // stage's accelerations: NextDriftStaysWithinSkin in engine/step.cc), and
   // the state it was (-1: none)
   int64_t next_drift_within_skin = -1;
   const State* next_drift_state = nullptr;
   // steps whose kick and drift ran in the force stage
   int64_t drifts_in_force_stage = 0;
   // drifts in the force stage that took a particle past its half skin
-  // after all (the look-ahead missed, or the state was changed between
-  // steps); each time the next step rebuilds the list
+  // after all (the state was changed between steps); each time the next
+  // step rebuilds the list
   int64_t late_rebuilds = 0;
 };
 
