@@ -127,7 +127,8 @@ void PrintMemoryBreakdown(const segfill::Model& model, segfill::State& state) {
   const segfill::ContactList& c = state.contacts;
   double contacts = 0;
   segfill::ForEachListArray(c, [&](const auto& array) { contacts += Bytes(array); });
-  const double records = Bytes(c.pair_records) + Bytes(c.wall_records);
+  const double records =
+      Bytes(c.ledger_records) + Bytes(c.wall_ledger_records) + Bytes(c.share_records);
   const double scene = Bytes(model.particles) + Bytes(model.feeder.column);
   std::printf(
       "memory_bytes_per_particle particles %.0f contact_list %.0f pair_results %.0f "

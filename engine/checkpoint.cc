@@ -17,7 +17,7 @@ namespace {
 // 02: wall_time; 03: the force stage's records, whose dissipation is half
 // booked; 04: the row owner of each pair candidate; 05: the engine version
 // on its own, before the scene's fingerprint; 06: each particle's half skin
-constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '6'};
+constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '7'};
 
 class Writer {
  public:
@@ -91,7 +91,7 @@ void VisitState(State& s, Visitor&& v) {
   v(s.x), v(s.v), v(s.w), v(s.force), v(s.torque), v(s.radius), v(s.mass), v(s.inv_mass);
   v(s.inv_inertia), v(s.material), v(s.id), v(s.x_at_build), v(s.half_skin);
   ForEachListArray(s.contacts, v);
-  v(s.contacts.pair_records), v(s.contacts.wall_records);
+  v(s.contacts.ledger_records), v(s.contacts.wall_ledger_records);
 }
 
 }  // namespace

@@ -35,14 +35,19 @@ struct ContactList {
   // candidates per particle (pairs as either side, and walls): the rolling
   // limiter shares one step's stopping moment among them
   std::vector<int32_t> degree;
-  // The force stage's result per pair and per wall candidate (engine/step.cc,
-  // PairRecord, laid out for the effects of the stage that wrote it; empty
-  // after a rebuild). The second particle of a pair reads its share from it
-  // when the first lies in another block, and the next step books from it
-  // the second half of the contact's dissipation (at the velocities of the
-  // next half step), so it is state: a checkpoint keeps it.
-  std::vector<std::byte> pair_records;
-  std::vector<std::byte> wall_records;
+  // The energy ledger's record of the force stage's result per pair and per
+  // wall candidate (engine/step.cc, LedgerRecord, in single precision, laid
+  // out for the effects of the stage that wrote it; empty without the
+  // ledger and after a rebuild): the next step books from it the second
+  // half of the contact's dissipation (at the velocities of the next half
+  // step), so it is state: a checkpoint keeps it.
+  std::vector<std::byte> ledger_records;
+  std::vector<std::byte> wall_ledger_records;
+  // The force stage's record of each pair whose second particle lies in a
+  // later block (engine/step.cc, ShareRecord; numbered by
+  // Workspace::chunk_plan): that particle adds its share of the contact's
+  // forces from it at the end of the same stage. Scratch, not state.
+  std::vector<std::byte> share_records;
   double pending_booking_dt = 0.0;  // s, the weight of the half still to book
 };
 

@@ -191,6 +191,18 @@ const ChunkPlan& PlanChunks(const State& s, Workspace* ws) {
     return plan;
   plan.drift_through.resize(chunks);
   plan.gather_after.resize(chunks);
+  // the share records, block by block in pair order
+  const size_t block = ForceBlockSize(n);
+  ResizeForRefill(&plan.record_slot, cl.partner.size());
+  int32_t shares = 0;
+  for (size_t begin = 0; begin < n; begin += block) {
+    const size_t end = std::min(n, begin + block);
+    for (int32_t k = cl.row[begin]; k < cl.row[end]; ++k) {
+      const bool later = static_cast<size_t>(cl.partner[static_cast<size_t>(k)]) >= end;
+      plan.record_slot[static_cast<size_t>(k)] = later ? shares++ : -1;
+    }
+  }
+  plan.share_records = static_cast<size_t>(shares);
   for (size_t c = 0; c < chunks; ++c) {
     const size_t begin = c * kBlock, end = std::min(n, (c + 1) * kBlock);
     size_t last = end - 1, first = begin;
@@ -238,26 +250,54 @@ inline void BookStored(const ContactOutput& out, Dissipation* lost) {
 
 struct Absent {};
 
-// What the force stage keeps of one contact, from the first particle's side
-// (a wall's particle), with only the fields the effects need. The Coulomb
-// sliding flag rides on the sign of the normal force (f_n >= 0). A candidate
-// out of contact holds zeros.
+// What the force stage keeps of a pair whose second particle lies in a later
+// block: that particle's share of the contact's forces, from the first
+// particle's side, with only the fields the effects need. A candidate out of
+// contact holds zeros.
 template <bool kFriction, RollingKind kRolling>
-struct PairRecord {
-  Vec3 normal;           // unit, first particle towards the second
-  double signed_normal;  // f_n, N; negative (or -0) when F_t sat on the Coulomb limit
-  double damping;        // f_n - f_elastic, N
+struct ShareRecord {
+  Vec3 normal;          // unit, first particle towards the second
+  double normal_force;  // f_n >= 0, N
   [[no_unique_address]] std::conditional_t<kFriction, Vec3, Absent> tangential;  // F_t, N
   [[no_unique_address]] std::conditional_t<kRolling != RollingKind::kNone, Vec3, Absent>
       rolling;  // rolling moment, N m
 
-  double normal_force() const { return std::abs(signed_normal); }
-  bool sliding() const { return std::signbit(signed_normal); }
+  void Clear() {
+    normal.setZero();
+    normal_force = 0.0;
+    if constexpr (kFriction) tangential.setZero();
+    if constexpr (kRolling != RollingKind::kNone) rolling.setZero();
+  }
+};
+
+// What the energy ledger keeps of one contact (a pair's, from the first
+// particle's side, or a wall's) for the second half of its dissipation
+// (BookPending), with only the fields the effects need, in single precision:
+// 44 B instead of 88 B for Hertz-Mindlin with rolling, which the 200k bed
+// streams from memory each step. The booking's relative rounding, about
+// 6e-8, is far below the ledger's other errors (docs/validation.md). A
+// candidate out of contact holds zeros.
+template <bool kFriction, RollingKind kRolling>
+struct LedgerRecord {
+  using Vec3f = Eigen::Vector3f;
+  Vec3f normal;   // unit, first particle towards the second
+  float damping;  // f_n - f_elastic, N
+  float slide;    // 1 when F_t sat on the Coulomb limit, else 0
+  [[no_unique_address]] std::conditional_t<kFriction, Vec3f, Absent> tangential;  // F_t, N
+  [[no_unique_address]] std::conditional_t<kRolling != RollingKind::kNone, Vec3f, Absent>
+      rolling;  // rolling moment, N m
+
   // (no short cut: a branch here mispredicts in the force stage's sorting)
   bool acting() const {
-    return static_cast<bool>(static_cast<int>(normal.x() != 0.0) |
-                             static_cast<int>(normal.y() != 0.0) |
-                             static_cast<int>(normal.z() != 0.0));
+    return static_cast<bool>(static_cast<int>(normal.x() != 0.0f) |
+                             static_cast<int>(normal.y() != 0.0f) |
+                             static_cast<int>(normal.z() != 0.0f));
+  }
+  void Clear() {
+    normal.setZero();
+    damping = 0.0f, slide = 0.0f;
+    if constexpr (kFriction) tangential.setZero();
+    if constexpr (kRolling != RollingKind::kNone) rolling.setZero();
   }
 };
 
@@ -268,7 +308,7 @@ struct PairRecord {
 constexpr size_t kPrefetchAhead = 8;
 
 // Candidates ahead whose record the sort loop prefetches with the energy
-// ledger (the records are 88 B, so about every line of them is asked for):
+// ledger (the records were 88 B, so about every line of them was asked for):
 // 16 ran the 20k yardstick about 1.02-1.03x and the 200k bed 1.02x faster
 // than none when each ran alone, 32 no faster than 16 (bench/RESULTS.md,
 // "Fourteenth session").
@@ -286,19 +326,20 @@ inline void PrefetchParticle(const State& s, int32_t j) {
 // Bytes of the arrays the force stage reads and writes for n particles and
 // the given number of pair candidates.
 template <bool kFriction, RollingKind kRolling, bool kLedger>
-size_t ForceStageBytes(size_t n, size_t candidates) {
+size_t ForceStageBytes(size_t n, size_t candidates, size_t share_records) {
   // x, v, w, force, torque; radius, mass, inverse mass and inertia; material, degree
   constexpr size_t kParticle = 5 * sizeof(Vec3) + 4 * sizeof(double) + 2 * sizeof(int32_t);
-  // partner and owner, the springs, the record
-  constexpr size_t kCandidate = 2 * sizeof(int32_t) + (kFriction ? sizeof(Vec3) : 0) +
+  // partner, owner and record slot, the springs, the ledger's record
+  constexpr size_t kCandidate = 3 * sizeof(int32_t) + (kFriction ? sizeof(Vec3) : 0) +
                                 (kRolling == RollingKind::kEpsd ? sizeof(Vec3) : 0) +
-                                (kLedger ? sizeof(PairRecord<kFriction, kRolling>) : 0);
-  return n * kParticle + candidates * kCandidate;
+                                (kLedger ? sizeof(LedgerRecord<kFriction, kRolling>) : 0);
+  return n * kParticle + candidates * kCandidate +
+         share_records * sizeof(ShareRecord<kFriction, kRolling>);
 }
 
 // The records of a buffer of the contact list, count of them: as they are
-// when it holds count (the last step's, with their second halves of
-// dissipation pending), else zeros (nothing pending: a fresh list).
+// when it holds count (the ledger's: the last step's, with their second
+// halves of dissipation pending), else zeros (nothing pending: a fresh list).
 template <typename Record>
 Record* RecordsIn(std::vector<std::byte>* buffer, size_t count) {
   const size_t bytes = count * sizeof(Record);
@@ -344,35 +385,29 @@ template <bool kFriction, RollingKind kRolling>
 // to the record. This books the second: weight (s) times the power of rec's
 // dissipative forces at the bodies' motion now.
 template <bool kFriction, RollingKind kRolling>
-inline void BookPending(const PairRecord<kFriction, kRolling>& rec, const RelativeMotion& m,
+inline void BookPending(const LedgerRecord<kFriction, kRolling>& rec, const RelativeMotion& m,
                         double weight, Dissipation* lost) {
-  lost->damping += weight * rec.damping * rec.normal.dot(m.v_rel);
+  const Vec3 normal = rec.normal.template cast<double>();
+  lost->damping += weight * static_cast<double>(rec.damping) * normal.dot(m.v_rel);
   if constexpr (kFriction) {
-    const double power = rec.tangential.dot(m.v_rel + m.spin_arms.cross(rec.normal));
-    // a select, not a branch: sliding is irregular in a dense bed
-    const double slide = rec.sliding() ? 1.0 : 0.0;
+    const Vec3 tangential = rec.tangential.template cast<double>();
+    const double power = tangential.dot(m.v_rel + m.spin_arms.cross(normal));
+    const auto slide = static_cast<double>(rec.slide);
     lost->friction -= slide * weight * power;
     lost->damping -= (1.0 - slide) * weight * power;
   }
-  if constexpr (kRolling != RollingKind::kNone) lost->rolling -= weight * rec.rolling.dot(m.w_rel);
+  if constexpr (kRolling != RollingKind::kNone)
+    lost->rolling -= weight * rec.rolling.template cast<double>().dot(m.w_rel);
 }
 
-// A record of a candidate out of contact: zeros, so that nothing acts
-// (and, with the ledger, a record that does not act is known to be zeros).
+// A candidate out of contact: nothing acts (its records, when given, are
+// cleared: a record that does not act is known to be zeros), the history
+// springs relax.
 template <bool kFriction, RollingKind kRolling>
-void ClearRecord(PairRecord<kFriction, kRolling>* rec) {
-  rec->normal.setZero();
-  rec->signed_normal = 0.0;
-  rec->damping = 0.0;
-  if constexpr (kFriction) rec->tangential.setZero();
-  if constexpr (kRolling != RollingKind::kNone) rec->rolling.setZero();
-}
-
-// A candidate out of contact: nothing acts (its record, when given, is
-// cleared), the history springs relax.
-template <bool kFriction, RollingKind kRolling>
-void ClearContact(PairRecord<kFriction, kRolling>* rec, Vec3* spring, Vec3* rolling_spring) {
-  if (rec != nullptr) ClearRecord(rec);
+void ClearContact(ShareRecord<kFriction, kRolling>* share,
+                  LedgerRecord<kFriction, kRolling>* ledger, Vec3* spring, Vec3* rolling_spring) {
+  if (share != nullptr) share->Clear();
+  if (ledger != nullptr) ledger->Clear();
   if constexpr (kFriction) spring->setZero();
   if constexpr (kRolling == RollingKind::kEpsd) rolling_spring->setZero();
 }
@@ -381,30 +416,44 @@ void ClearContact(PairRecord<kFriction, kRolling>* rec, Vec3* spring, Vec3* roll
 // law: each lane remembers its bodies and where its record and history
 // springs live; a full batch is evaluated, its forces and torques added to
 // the bodies (both, by Newton's third law, when the second particle is in
-// the block; else its share stays in the record) and its records written.
-// kLedger: the contacts' dissipation is booked (output.energy_balance).
+// the block; else its share goes to its share record) and its records
+// written. kLedger: the contacts' dissipation is booked
+// (output.energy_balance), the first half at once, the second from the
+// ledger's records at the next step.
 template <bool kFriction, RollingKind kRolling, bool kLedger>
 class ContactBatcher {
  public:
-  using Record = PairRecord<kFriction, kRolling>;
+  using Share = ShareRecord<kFriction, kRolling>;
+  using Ledger = LedgerRecord<kFriction, kRolling>;
 
   // s: the particles, whose force and torque arrays take the sums; booked:
   // the weight (s) of the first half of the dissipation; lost gets it and
   // what the springs stored; max_ratio the largest overlap over the smaller
   // diameter
+  // shares: the block's share records, share_slot per pair candidate
+  // (ChunkPlan::record_slot)
   ContactBatcher(const StepConstants& constants, State* s, double booked, Dissipation* lost,
-                 double* max_ratio)
-      : constants_(constants), s_(*s), booked_(booked), lost_(lost), max_ratio_(max_ratio) {}
+                 double* max_ratio, Share* shares, const int32_t* share_slot)
+      : constants_(constants),
+        s_(*s),
+        booked_(booked),
+        lost_(lost),
+        max_ratio_(max_ratio),
+        shares_(shares),
+        share_slot_(share_slot) {}
   ~ContactBatcher() { Flush(); }
 
   // Queues a touching contact of particle i (a wall's with its inputs,
   // ContactInput; a pair's with its geometry, PairInput) whose second body
-  // takes its share now (second >= 0, a particle of the block) or later from
-  // the record (-1, and for walls), whose results go to rec (none: nullptr)
-  // and whose history springs are spring (friction) and rolling_spring (EPSD).
+  // takes its share now (second >= 0, a particle of the block), or later
+  // from the share record of pair candidate k (second = -2 - k: a slot
+  // looked up only for these), or is a wall (-1), whose ledger record is
+  // ledger (kLedger) and whose history springs are spring (friction) and
+  // rolling_spring (EPSD).
   template <typename Input>
   [[gnu::always_inline]] void Add(const Input& in, const PairCoefficients& c, size_t i,
-                                  int64_t second, Record* rec, Vec3* spring, Vec3* rolling_spring) {
+                                  int64_t second, Ledger* ledger, Vec3* spring,
+                                  Vec3* rolling_spring) {
     const Vec3 zero = Vec3::Zero();
     const Vec3& spring_in = kFriction ? *spring : zero;
     const Vec3& rolling_in = kRolling == RollingKind::kEpsd ? *rolling_spring : zero;
@@ -415,7 +464,8 @@ class ContactBatcher {
       l = batch_.Add<kFriction, kRolling>(in, c, spring_in, rolling_in);
     }
     first_[l] = i, second_[l] = second;
-    record_[l] = rec, spring_[l] = spring, rolling_spring_[l] = rolling_spring;
+    ledger_[l] = ledger;
+    spring_[l] = spring, rolling_spring_[l] = rolling_spring;
     if (batch_.count == kContactLanes) Flush();
   }
 
@@ -443,12 +493,14 @@ class ContactBatcher {
         if constexpr (kFriction) lost.friction -= booked_ * out.friction_power;
         if constexpr (kRolling != RollingKind::kNone) lost.rolling -= booked_ * out.rolling_power;
       }
-      if (Record* rec = record_[l]; rec != nullptr) {
-        rec->normal = batch_.normal.Get(l);
-        rec->signed_normal = out.sliding ? -out.normal_force : out.normal_force;
-        rec->damping = out.damping;
-        if constexpr (kFriction) rec->tangential = out.tangential;
-        if constexpr (kRolling != RollingKind::kNone) rec->rolling = out.rolling;
+      const Vec3 normal = batch_.normal.Get(l);
+      if constexpr (kLedger) {
+        Ledger* const rec = ledger_[l];
+        rec->normal = normal.cast<float>();
+        rec->damping = static_cast<float>(out.damping);
+        rec->slide = out.sliding ? 1.0f : 0.0f;
+        if constexpr (kFriction) rec->tangential = out.tangential.cast<float>();
+        if constexpr (kRolling != RollingKind::kNone) rec->rolling = out.rolling.cast<float>();
       }
       if constexpr (kFriction) *spring_[l] = batch_.spring.Get(l);
       if constexpr (kRolling == RollingKind::kEpsd)
@@ -464,6 +516,13 @@ class ContactBatcher {
         AddScaled(-1.0, out.force, &s_.force[j]);
         if constexpr (kFriction) AddScaled(s_.radius[j], out.arm, &s_.torque[j]);
         if constexpr (kRolling != RollingKind::kNone) AddScaled(-1.0, out.rolling, &s_.torque[j]);
+      } else if (second_[l] <= -2) {
+        const auto k = static_cast<size_t>(-2 - second_[l]);
+        Share* const rec = &shares_[static_cast<size_t>(share_slot_[k])];
+        rec->normal = normal;
+        rec->normal_force = out.normal_force;
+        if constexpr (kFriction) rec->tangential = out.tangential;
+        if constexpr (kRolling != RollingKind::kNone) rec->rolling = out.rolling;
       }
     }
     *lost_ = lost;
@@ -477,10 +536,12 @@ class ContactBatcher {
   const double booked_;
   Dissipation* const lost_;
   double* const max_ratio_;
+  Share* const shares_;
+  const int32_t* const share_slot_;
   ContactBatch batch_{};
   size_t first_[kContactLanes];
   int64_t second_[kContactLanes];
-  Record* record_[kContactLanes];
+  Ledger* ledger_[kContactLanes];
   Vec3* spring_[kContactLanes];
   Vec3* rolling_spring_[kContactLanes];
 };
@@ -490,21 +551,33 @@ class ContactBatcher {
 // halves of the dissipation go.
 template <bool kFriction, RollingKind kRolling, bool kLedger>
 struct BlockStage {
-  using Record = PairRecord<kFriction, kRolling>;
+  using Share = ShareRecord<kFriction, kRolling>;
+  using Ledger = LedgerRecord<kFriction, kRolling>;
   const Model& model;
   State& s;
   ContactBatcher<kFriction, kRolling, kLedger>& batcher;
-  Record* records;       // per pair candidate
-  Record* wall_records;  // per wall candidate (the ledger's only)
-  size_t end;            // the block's: a pair whose second particle lies beyond keeps its record
-  double pending;        // s, the weight of the last step's pending halves
-  bool prefetch;         // ask for the partners kPrefetchAhead candidates ahead
+  Share* shares;              // of the pairs whose second particle lies beyond the block
+  const int32_t* share_slot;  // per pair candidate (ChunkPlan::record_slot)
+  Ledger* ledger;             // per pair candidate (the ledger's)
+  Ledger* wall_ledger;        // per wall candidate (the ledger's)
+  size_t end;      // the block's: a pair whose second particle lies beyond has a share record
+  double pending;  // s, the weight of the last step's pending halves
+  bool prefetch;   // ask for the partners kPrefetchAhead candidates ahead
   // the ledger's records are last step's: a pair's springs are zeros unless
   // its record acts (so only the parted need clearing); false on a fresh
   // list, whose springs came from the old list
   bool springs_follow_records;
   uint8_t* touched;           // per pair candidate, the ledger's (Workspace::touched)
   Dissipation* pending_lost;  // takes the pending halves booked
+
+  // pair candidate k's share record (none: its second particle is in the
+  // block); a select, not a branch (near a block's end, rows mix partners
+  // within and beyond it)
+  [[gnu::always_inline]] Share* ShareOf(size_t k) const {
+    const int32_t slot = share_slot[k];
+    Share* const share = shares + std::max(slot, 0);
+    return slot >= 0 ? share : nullptr;
+  }
 };
 
 // Queues the touching pair contacts of rows [rows_begin, rows_end) of the
@@ -540,7 +613,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     // the ledger reads the touching pairs' records after the sort (the
     // pending half): ask for them while the sort runs
     if (kLedger && stage.prefetch && k + kRecordPrefetchAhead < last_pair)
-      __builtin_prefetch(&stage.records[k + kRecordPrefetchAhead]);
+      __builtin_prefetch(&stage.ledger[k + kRecordPrefetchAhead]);
     const double reach = s.radius[i] + s.radius[j];
     const bool touching = (s.x[j] - s.x[i]).squaredNorm() < reach * reach;
     touching_k[touching_count] = static_cast<int32_t>(k);
@@ -559,33 +632,33 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
   // and is skipped)
   for (size_t q = 0; q < parted_count; ++q) {
     const auto k = static_cast<size_t>(parted_k[q]);
-    BookPending(stage.records[k],
+    BookPending(stage.ledger[k],
                 PairMotion<kFriction, kRolling>(s, static_cast<size_t>(cl.owner[k]),
                                                 static_cast<size_t>(cl.partner[k])),
                 stage.pending, stage.pending_lost);
-    ClearRecord(&stage.records[k]);
+    stage.ledger[k].Clear();
+    if (auto* const share = stage.ShareOf(k); share != nullptr) share->Clear();
     if (stage.springs_follow_records) {
       if constexpr (kFriction) cl.tangential[k].setZero();
       if constexpr (kEpsd) cl.rolling[k].setZero();
     }
   }
-  // the springs relax (but where they follow the records: those of the
-  // parted were cleared above, and the others are zeros); with the ledger
-  // the records of the parted were cleared above, and without it only a
-  // later block's particle reads one
+  // the springs and share records relax (but where they follow the
+  // ledger's records: those of the parted were cleared above, and the
+  // others are zeros)
   const size_t apart_to_clear = stage.springs_follow_records ? 0 : apart_count;
   for (size_t q = 0; q < apart_to_clear; ++q) {
     const auto k = static_cast<size_t>(apart_k[q]);
-    const auto j = static_cast<size_t>(cl.partner[k]);
-    ClearContact(!kLedger && j >= stage.end ? &stage.records[k] : nullptr,
-                 kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
+    ClearContact<kFriction, kRolling>(stage.ShareOf(k), nullptr,
+                                      kFriction ? &cl.tangential[k] : nullptr,
+                                      kEpsd ? &cl.rolling[k] : nullptr);
   }
   for (size_t q = 0; q < touching_count; ++q) {
     const auto k = static_cast<size_t>(touching_k[q]);
     const auto i = static_cast<size_t>(cl.owner[k]);
     const auto j = static_cast<size_t>(cl.partner[k]);
     const RelativeMotion motion = PairMotion<kFriction, kRolling>(s, i, j);
-    if constexpr (kLedger) BookPending(stage.records[k], motion, stage.pending, stage.pending_lost);
+    if constexpr (kLedger) BookPending(stage.ledger[k], motion, stage.pending, stage.pending_lost);
     PairInput in;
     in.separation = s.x[j] - s.x[i];
     in.distance2 = in.separation.squaredNorm();
@@ -604,10 +677,10 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
       const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
       in.rolling_inertia = ri * rj / (ri + rj);
     }
-    const int64_t second = j < stage.end ? static_cast<int64_t>(j) : -1;
+    const int64_t second = j < stage.end ? static_cast<int64_t>(j) : -2 - static_cast<int64_t>(k);
     stage.batcher.Add(in, stage.model.Pair(s.material[i], s.material[j]), i, second,
-                      kLedger || j >= stage.end ? &stage.records[k] : nullptr,
-                      kFriction ? &cl.tangential[k] : nullptr, kEpsd ? &cl.rolling[k] : nullptr);
+                      kLedger ? &stage.ledger[k] : nullptr, kFriction ? &cl.tangential[k] : nullptr,
+                      kEpsd ? &cl.rolling[k] : nullptr);
   }
 }
 
@@ -618,7 +691,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     const BlockStage<kFriction, kRolling, kLedger>& stage, size_t rows_begin, size_t rows_end) {
   constexpr bool kRollingOn = kRolling != RollingKind::kNone;
   constexpr bool kEpsd = kRolling == RollingKind::kEpsd;
-  using Record = PairRecord<kFriction, kRolling>;
+  using Ledger = LedgerRecord<kFriction, kRolling>;
   State& s = stage.s;
   ContactList& cl = s.contacts;
   for (size_t i = rows_begin; i < rows_end; ++i) {
@@ -628,13 +701,13 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
       Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
       Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
       const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
-      if (kLedger && (overlap > 0.0 || stage.wall_records[k].acting()))
-        BookPending(stage.wall_records[k], WallMotion<kFriction, kRolling>(s, i), stage.pending,
+      if (kLedger && (overlap > 0.0 || stage.wall_ledger[k].acting()))
+        BookPending(stage.wall_ledger[k], WallMotion<kFriction, kRolling>(s, i), stage.pending,
                     stage.pending_lost);
-      // a wall's record is the ledger's only
-      Record* const rec = kLedger ? &stage.wall_records[k] : nullptr;
+      // (a wall has no share record)
+      Ledger* const rec = kLedger ? &stage.wall_ledger[k] : nullptr;
       if (overlap <= 0.0) {
-        ClearContact(rec, spring, rolling_spring);
+        ClearContact<kFriction, kRolling>(nullptr, rec, spring, rolling_spring);
         continue;
       }
       const RelativeMotion motion = WallMotion<kFriction, kRolling>(s, i);  // as booked
@@ -665,14 +738,13 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
 // and wall contacts are evaluated once each in batches of the contact law and
 // their forces added to both particles of a pair within the block (Newton's
 // third law). Then each particle adds the shares of its pairs listed in earlier
-// blocks' rows from their records and - with closing_kick - takes the second
+// blocks' rows from their share records and - with closing_kick - takes the second
 // half kick of velocity Verlet. A particle's sums thus run in a fixed order
 // whatever the thread count. The dissipation is booked from the dissipative
 // forces' power in two halves (BookPending), less what the tangential and
 // EPSD springs stored; the Hertz spring is a potential and left to the
 // measured energy. Without the kick (the initial forces act over half a
-// step) each half weighs dt/4. Without kLedger nothing is booked, and only
-// the pairs whose second particle lies in a later block keep their records.
+// step) each half weighs dt/4. Without kLedger nothing is booked.
 //
 // The stage runs as one sweep over the particles in chunks of kBlock, so
 // that a chunk's arrays are read from memory once per step, not once per
@@ -695,25 +767,31 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
   const double booked = closing_kick ? 0.5 * dt : 0.25 * dt;  // s, each half
   const double pending = cl.pending_booking_dt;
   const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
-  using Record = PairRecord<kFriction, kRolling>;
+  using Share = ShareRecord<kFriction, kRolling>;
+  using Ledger = LedgerRecord<kFriction, kRolling>;
+  const size_t partners = cl.partner.size();
   // with the ledger, a pair's springs are zeros unless its record acts,
   // except on a fresh list (BlockStage::springs_follow_records)
-  const bool springs_follow =
-      kLedger && cl.pair_records.size() == cl.partner.size() * sizeof(Record);
-  Record* const records = RecordsIn<Record>(&cl.pair_records, cl.partner.size());
-  const size_t partners = cl.partner.size();
+  const bool springs_follow = kLedger && cl.ledger_records.size() == partners * sizeof(Ledger);
+  Ledger* const ledger = RecordsIn<Ledger>(&cl.ledger_records, kLedger ? partners : 0);
+  Ledger* const wall_ledger =
+      RecordsIn<Ledger>(&cl.wall_ledger_records, kLedger ? cl.wall.size() : 0);
   // the flags follow the records: on a fresh list none acts; a resumed run
   // has its records read back, and the flags are taken from them
   if (kLedger && !springs_follow) {
     AssignForRefill(&ws.touched, partners, uint8_t{0});
   } else if (kLedger && ws.touched.size() != partners) {
     ResizeForRefill(&ws.touched, partners);
-    for (size_t k = 0; k < partners; ++k) ws.touched[k] = records[k].acting() ? 1 : 0;
+    for (size_t k = 0; k < partners; ++k) ws.touched[k] = ledger[k].acting() ? 1 : 0;
   }
-  const bool prefetch =
-      ForceStageBytes<kFriction, kRolling, kLedger>(n, partners) >= ws.prefetch_min_bytes;
-  // (a wall's record is the ledger's only)
-  Record* const wall_records = RecordsIn<Record>(&cl.wall_records, kLedger ? cl.wall.size() : 0);
+  const ChunkPlan& plan = PlanChunks(s, &ws);
+  Share* const shares = RecordsIn<Share>(&cl.share_records, plan.share_records);
+  // (with the ledger on a list that is not fresh, the share records of the
+  // pairs apart in the last stage are zeros, and those of the pairs that
+  // part in this one are cleared as they part; on a fresh list every apart
+  // pair's is cleared)
+  const bool prefetch = ForceStageBytes<kFriction, kRolling, kLedger>(
+                            n, partners, plan.share_records) >= ws.prefetch_min_bytes;
   const size_t block = ForceBlockSize(n);
   const size_t blocks = (n + block - 1) / block;
   std::vector<Dissipation> lost_by_block(blocks);
@@ -727,7 +805,6 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
     runs[t] = ThreadBlocks(cost_before, static_cast<int>(t), static_cast<int>(runs.size()));
   BlockQueues queues(runs);
   int64_t taken_from_others = 0;
-  const ChunkPlan& plan = PlanChunks(s, &ws);
   const size_t chunks = BlockCount(n);
   // per chunk: its drift (0 to do, 1 under way, 2 done), and whether its
   // rows' contacts are done (flushed: their forces and records written)
@@ -780,8 +857,8 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
       for (int32_t q = cl.partner_row[j]; q < cl.partner_row[j + 1]; ++q) {
         const int32_t k = cl.partner_pair[static_cast<size_t>(q)];
         if (k >= own_pairs) break;
-        const Record& rec = records[static_cast<size_t>(k)];
-        AddScaled(rec.normal_force(), rec.normal, &f);
+        const Share& rec = shares[static_cast<size_t>(plan.record_slot[static_cast<size_t>(k)])];
+        AddScaled(rec.normal_force, rec.normal, &f);
         if constexpr (kFriction) {
           AddScaled(-1.0, rec.tangential, &f);
           AddScaled(s.radius[j], rec.normal.cross(rec.tangential), &t);
@@ -832,8 +909,8 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
           if constexpr (kRotation) s.torque[i].setZero();
         }
       }
-      ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, booked, &lost,
-                                                           &max_ratio);
+      ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, booked, &lost, &max_ratio,
+                                                           shares, plan.record_slot.data());
       // the lists' room, for the pairs of the block's fullest kBlock rows
       int32_t fullest = 0;
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock)
@@ -843,8 +920,9 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
           ws.sorted_candidates[static_cast<size_t>(omp_get_thread_num())];
       ResizeForRefill(&sorted, (kLedger ? 3 : 2) * static_cast<size_t>(fullest));
       const BlockStage<kFriction, kRolling, kLedger> stage{
-          model,   s,        batcher,        records,           wall_records, end,
-          pending, prefetch, springs_follow, ws.touched.data(), &pending_lost};
+          model,        s,   batcher, shares,   plan.record_slot.data(), ledger,
+          wall_ledger,  end, pending, prefetch, springs_follow,          ws.touched.data(),
+          &pending_lost};
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock) {
         const size_t rows_end = std::min(end, rows_begin + kBlock);
         const size_t chunk = rows_begin / kBlock;
@@ -899,14 +977,14 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
 // at the current velocities (zero for a fresh list).
 template <bool kFriction, RollingKind kRolling, bool kLedger>
 Dissipation PendingDissipation(const State& s) {
-  using Record = PairRecord<kFriction, kRolling>;
+  using Ledger = LedgerRecord<kFriction, kRolling>;
   const ContactList& cl = s.contacts;
   Dissipation lost;
-  if (!kLedger || cl.pair_records.size() != cl.partner.size() * sizeof(Record) ||
-      cl.wall_records.size() != cl.wall.size() * sizeof(Record))
+  if (!kLedger || cl.ledger_records.size() != cl.partner.size() * sizeof(Ledger) ||
+      cl.wall_ledger_records.size() != cl.wall.size() * sizeof(Ledger))
     return lost;
-  const auto* records = reinterpret_cast<const Record*>(cl.pair_records.data());
-  const auto* wall_records = reinterpret_cast<const Record*>(cl.wall_records.data());
+  const auto* records = reinterpret_cast<const Ledger*>(cl.ledger_records.data());
+  const auto* wall_records = reinterpret_cast<const Ledger*>(cl.wall_ledger_records.data());
   const double weight = cl.pending_booking_dt;
   // the list's particles (one released since it was built has no candidates)
   const size_t listed = cl.row.empty() ? 0 : cl.row.size() - 1;
@@ -1104,8 +1182,8 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   // (as the next contact stage would have booked it); the new list's records
   // start at zero
   PendingDissipation(model, *s, ws).BookInto(&s->energy);
-  s->contacts.pair_records.clear();
-  s->contacts.wall_records.clear();
+  s->contacts.ledger_records.clear();
+  s->contacts.wall_ledger_records.clear();
   if (s->size() >= std::max<size_t>(1, ws.spatial_sort_min_particles)) {
     ReorderSpatially(s, &ws);
   } else {

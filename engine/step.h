@@ -60,6 +60,12 @@ constexpr size_t kPrefetchMinBytes = size_t{16} << 20;
 struct ChunkPlan {
   std::vector<uint32_t> drift_through;
   std::vector<uint32_t> gather_after;
+  // per pair candidate, the index of its share record
+  // (ContactList::share_records) when its second particle lies in a later
+  // block of the force stage (ForceBlockSize), else -1; share_records, how
+  // many have one
+  std::vector<int32_t> record_slot;
+  size_t share_records = 0;
   const int32_t* list = nullptr;
   size_t pairs = 0;
   int64_t rebuilds = -1;

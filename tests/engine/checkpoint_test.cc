@@ -40,7 +40,7 @@ TEST_P(CheckpointRoundTrip, RoundTripContinuesBitwiseIdentically) {
   Simulation a(CompileOrDie(Bouncing()), 1, false, GetParam());
   a.Run(4500);
   // the spheres have come to rest on the floor: their contacts' dissipation
-  // is half booked, the other half pending in the force stage's records,
+  // is half booked, the other half pending in the energy ledger's records,
   // which the checkpoint keeps
   ASSERT_NE(ClosedEnergyAccounts(a.model, a.state, a.ws).dissipated_damping,
             a.state.energy.dissipated_damping);
@@ -105,7 +105,7 @@ TEST(Checkpoint, AnOlderFormatIsRefusedByName) {
   CheckpointRefusal refusal = CheckpointRefusal::kNone;
   EXPECT_FALSE(ReadCheckpoint(path, model, &s, &error, &refusal));
   EXPECT_EQ(refusal, CheckpointRefusal::kOtherEngine);
-  EXPECT_NE(error.find("checkpoint format 04, this engine reads format 06"), std::string::npos)
+  EXPECT_NE(error.find("checkpoint format 04, this engine reads format 07"), std::string::npos)
       << error;
   std::filesystem::remove(path);
 }

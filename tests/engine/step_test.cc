@@ -302,6 +302,47 @@ TEST(Step, AFallingSphereRebuildsOnTheStepItPassesItsSkin) {
   EXPECT_EQ(sim.ws.late_rebuilds, 0);
 }
 
+// A pair whose first particle is the last of one force-stage block and
+// whose second is the first of the next (512 spheres: two blocks of 256)
+// hands the second its share through a share record. Once the pair has
+// parted, nothing acts on either sphere (no gravity): both forces are
+// exactly zero, and the pair's momentum is that before the impact, zero,
+// to rounding. A share record left over from the contact would push the
+// second sphere on. With and without the energy ledger (which clears the
+// records of the pairs that part, not of every pair apart).
+TEST(Step, APairAcrossTwoBlocksLeavesNoForceWhenItParts) {
+  for (const bool ledger : {true, false}) {
+    SCOPED_TRACE(ledger ? "with the energy ledger" : "without it");
+    // elastic (with a dashpot, the non-pulling normal force falls to zero
+    // before the spheres part, and so would a record left over)
+    v1::Scene scene = TwoMaterialScene(1e7, 1.0, 0.3, 0.0);
+    const double d = 0.01, speed = 0.05;  // m, m/s
+    for (int i = 0; i < 512; ++i) {
+      // 3 d apart, but spheres 255 and 256 a twentieth of d apart, closing
+      const double x = i < 256 ? 3.0 * d * i : 3.0 * d * 255 + 1.05 * d + 3.0 * d * (i - 256);
+      v1::Particle* p = AddParticle(&scene, x, 0.0, 0.0, d);
+      if (i == 255) p->mutable_velocity()->set_x(speed);
+      if (i == 256) p->mutable_velocity()->set_x(-speed);
+    }
+    scene.mutable_output()->set_energy_balance(ledger);
+    Simulation sim(CompileOrDie(scene), 1, false, size_t{1} << 20);  // (the order kept)
+    const State& s = sim.state;
+    const auto gap = [&] { return (s.x[256] - s.x[255]).norm() - d; };
+    int steps = 0;
+    for (; steps < 200000 && gap() > 0.0; ++steps) sim.Run(1);
+    ASSERT_LE(gap(), 0.0) << "no impact";
+    for (; steps < 400000 && gap() <= 0.0; ++steps) sim.Run(1);
+    ASSERT_GT(gap(), 0.0) << "the pair did not part";
+    ASSERT_GT(s.x[256].x() - s.x[255].x(), 0.0);
+    sim.Run(2);
+    EXPECT_EQ(s.force[255], Vec3::Zero());
+    EXPECT_EQ(s.force[256], Vec3::Zero());
+    const double p = s.mass[255] * s.v[255].x() + s.mass[256] * s.v[256].x();  // kg m/s
+    EXPECT_NEAR(p, 0.0, 1e-12 * s.mass[255] * speed);
+    EXPECT_LT(s.v[255].x(), 0.0);  // they rebound
+  }
+}
+
 // A particle moved past its half skin between two steps (the state edited,
 // as a tool may) is found by the next drift; when that drift runs in the
 // force stage, the list it used was a step too old, and the step after it
@@ -607,15 +648,12 @@ TEST(Step, ARebuildRefillsTheStorageItAlreadyHas) {
   ASSERT_FALSE(sim.ws.saved_history.tangential.empty());
   const ContactList& list = sim.state.contacts;
   auto storage = [&] {
-    return std::vector<const void*>{list.row.data(),
-                                    list.partner.data(),
-                                    list.tangential.data(),
-                                    list.partner_pair.data(),
-                                    list.wall.data(),
-                                    list.pair_records.data(),
-                                    sim.ws.saved_history.tangential.data(),
-                                    sim.state.x.data(),
-                                    sim.state.v.data()};
+    return std::vector<const void*>{
+        list.row.data(),           list.partner.data(),
+        list.tangential.data(),    list.partner_pair.data(),
+        list.wall.data(),          list.ledger_records.data(),
+        list.share_records.data(), sim.ws.saved_history.tangential.data(),
+        sim.state.x.data(),        sim.state.v.data()};
   };
   const std::vector<const void*> before = storage();
   const size_t pairs = list.partner.size();
