@@ -49,7 +49,10 @@ constexpr size_t kSpatialSortMinParticles = 4096;
 // by 3-28 %. Since the drift runs in the force stage (the partners' lines
 // mostly drifted a moment before), it slows that bed with the ledger (about
 // 12 MiB) by 1.3-1.9 % and still speeds up the 40k bed (24 MiB) by 1.2-1.6 %
-// and the 200k bed by 3-5 % (bench/RESULTS.md, "Sixteenth session").
+// and the 200k bed by 3-5 % (bench/RESULTS.md, "Sixteenth session"). Since
+// the ledger's records are single precision (about 9 MiB at 20k, 19 MiB at
+// 40k), prefetching or not moves either bed by less than 1 % ("Seventeenth
+// session").
 constexpr size_t kPrefetchMinBytes = size_t{16} << 20;
 
 // The force stage's chunks of 256 particles (engine/step.cc, kBlock) for one
