@@ -112,6 +112,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   const auto start = Clock::now();
   auto last_poll = start, last_progress = start, last_checkpoint = start;
   int64_t steps_at_progress = state.step;
+  const int64_t first_step = state.step;  // of this process's segment of the run
   // a resumed run goes on counting from the wall time its checkpoint carries
   const double wall_before = state.wall_time;
   const double dt = model.numerics.time_step;
@@ -236,6 +237,9 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   sum.set_rayleigh_time(model.numerics.rayleigh_time);
   sum.set_feed_blocked_time(state.feed_blocked_time);
   sum.set_particles_unreleased(static_cast<int64_t>(model.feeder.column.size()) - state.next_feed);
+  if (state.step > first_step)
+    sum.set_drift_in_force_stage_share(static_cast<double>(ws.drifts_in_force_stage) /
+                                       static_cast<double>(state.step - first_step));
   if (model.effects.energy_ledger) SummarizeEnergy(model, state, ws, &sum);
   if (!control.checkpoint_path.empty()) std::filesystem::remove(control.checkpoint_path);
   return out;

@@ -52,6 +52,10 @@ TEST(Runner, FillsTheContainerFromTheChute) {
   EXPECT_EQ(out.summary.particles(), static_cast<int64_t>(out.bed.size()));
   EXPECT_EQ(out.segregation.classes_size(), 3);
   EXPECT_GT(out.summary.particle_steps_per_second(), 0.0);
+  // the summary says how many steps ran in one sweep over memory: most of
+  // this filling's (Step.TheDriftInTheForceStageFillsAsItsOwnPass)
+  EXPECT_GT(out.summary.drift_in_force_stage_share(), 0.5);
+  EXPECT_LE(out.summary.drift_in_force_stage_share(), 1.0);
 }
 
 TEST(Runner, BitwiseIdenticalOnOneAndTwoThreads) {
