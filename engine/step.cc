@@ -307,11 +307,12 @@ struct LedgerRecord {
 // again (bench/RESULTS.md).
 constexpr size_t kPrefetchAhead = 8;
 
-// Candidates ahead whose record the sort loop prefetches with the energy
-// ledger (the records were 88 B, so about every line of them was asked for):
-// 16 ran the 20k yardstick about 1.02-1.03x and the 200k bed 1.02x faster
-// than none when each ran alone, 32 no faster than 16 (bench/RESULTS.md,
-// "Fourteenth session").
+// Candidates ahead whose ledger record the sort loop prefetches (every line
+// of them is asked for, twice for the 44 B records): with 88 B records 16 ran
+// the 20k yardstick about 1.02-1.03x and the 200k bed 1.02x faster than none
+// when each ran alone, 32 no faster than 16 (bench/RESULTS.md, "Fourteenth
+// session"); with 44 B records the 200k bed runs 1.03-1.04x faster than
+// without ("Seventeenth session").
 constexpr size_t kRecordPrefetchAhead = 16;
 
 // Asks for particle j's position, velocity, spin and radius.
