@@ -470,6 +470,15 @@ class ContactBatcher {
     if (batch_.count == kContactLanes) Flush();
   }
 
+  // Pair candidate k's share record (none: its second particle is in the
+  // block); a select, not a branch (near a block's end, rows mix partners
+  // within and beyond it).
+  [[gnu::always_inline]] Share* ShareOf(size_t k) const {
+    const int32_t slot = share_slot_[k];
+    Share* const share = shares_ + std::max(slot, 0);
+    return slot >= 0 ? share : nullptr;
+  }
+
   // Evaluates the queued contacts and hands out their results. Add and
   // Flush are always inlined: the force stage is past GCC's inlining
   // budget, and with Flush called at each chunk's end GCC made both calls,
@@ -518,8 +527,7 @@ class ContactBatcher {
         if constexpr (kFriction) AddScaled(s_.radius[j], out.arm, &s_.torque[j]);
         if constexpr (kRolling != RollingKind::kNone) AddScaled(-1.0, out.rolling, &s_.torque[j]);
       } else if (second_[l] <= -2) {
-        const auto k = static_cast<size_t>(-2 - second_[l]);
-        Share* const rec = &shares_[static_cast<size_t>(share_slot_[k])];
+        Share* const rec = ShareOf(static_cast<size_t>(-2 - second_[l]));
         rec->normal = normal;
         rec->normal_force = out.normal_force;
         if constexpr (kFriction) rec->tangential = out.tangential;
@@ -552,15 +560,12 @@ class ContactBatcher {
 // halves of the dissipation go.
 template <bool kFriction, RollingKind kRolling, bool kLedger>
 struct BlockStage {
-  using Share = ShareRecord<kFriction, kRolling>;
   using Ledger = LedgerRecord<kFriction, kRolling>;
   const Model& model;
   State& s;
-  ContactBatcher<kFriction, kRolling, kLedger>& batcher;
-  Share* shares;              // of the pairs whose second particle lies beyond the block
-  const int32_t* share_slot;  // per pair candidate (ChunkPlan::record_slot)
-  Ledger* ledger;             // per pair candidate (the ledger's)
-  Ledger* wall_ledger;        // per wall candidate (the ledger's)
+  ContactBatcher<kFriction, kRolling, kLedger>& batcher;  // (it has the share records)
+  Ledger* ledger;                                         // per pair candidate (the ledger's)
+  Ledger* wall_ledger;                                    // per wall candidate (the ledger's)
   size_t end;      // the block's: a pair whose second particle lies beyond has a share record
   double pending;  // s, the weight of the last step's pending halves
   bool prefetch;   // ask for the partners kPrefetchAhead candidates ahead
@@ -570,15 +575,6 @@ struct BlockStage {
   bool springs_follow_records;
   uint8_t* touched;           // per pair candidate, the ledger's (Workspace::touched)
   Dissipation* pending_lost;  // takes the pending halves booked
-
-  // pair candidate k's share record (none: its second particle is in the
-  // block); a select, not a branch (near a block's end, rows mix partners
-  // within and beyond it)
-  [[gnu::always_inline]] Share* ShareOf(size_t k) const {
-    const int32_t slot = share_slot[k];
-    Share* const share = shares + std::max(slot, 0);
-    return slot >= 0 ? share : nullptr;
-  }
 };
 
 // Queues the touching pair contacts of rows [rows_begin, rows_end) of the
@@ -638,7 +634,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
                                                 static_cast<size_t>(cl.partner[k])),
                 stage.pending, stage.pending_lost);
     stage.ledger[k].Clear();
-    if (auto* const share = stage.ShareOf(k); share != nullptr) share->Clear();
+    if (auto* const share = stage.batcher.ShareOf(k); share != nullptr) share->Clear();
     if (stage.springs_follow_records) {
       if constexpr (kFriction) cl.tangential[k].setZero();
       if constexpr (kEpsd) cl.rolling[k].setZero();
@@ -650,7 +646,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
   const size_t apart_to_clear = stage.springs_follow_records ? 0 : apart_count;
   for (size_t q = 0; q < apart_to_clear; ++q) {
     const auto k = static_cast<size_t>(apart_k[q]);
-    ClearContact<kFriction, kRolling>(stage.ShareOf(k), nullptr,
+    ClearContact<kFriction, kRolling>(stage.batcher.ShareOf(k), nullptr,
                                       kFriction ? &cl.tangential[k] : nullptr,
                                       kEpsd ? &cl.rolling[k] : nullptr);
   }
@@ -921,8 +917,8 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
           ws.sorted_candidates[static_cast<size_t>(omp_get_thread_num())];
       ResizeForRefill(&sorted, (kLedger ? 3 : 2) * static_cast<size_t>(fullest));
       const BlockStage<kFriction, kRolling, kLedger> stage{
-          model,        s,   batcher, shares,   plan.record_slot.data(), ledger,
-          wall_ledger,  end, pending, prefetch, springs_follow,          ws.touched.data(),
+          model,        s,       batcher,  ledger,         wall_ledger,
+          end,          pending, prefetch, springs_follow, ws.touched.data(),
           &pending_lost};
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock) {
         const size_t rows_end = std::min(end, rows_begin + kBlock);
