@@ -174,15 +174,38 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
       // against v_i - v_j, F_t against the contact point's velocity
       // v_rel + (r_i w_i + r_j w_j) x n, the moment against w_i - w_j
       b.damping_power[l] = -b.damping[l] * v_n;
+      b.tangential_stored[l] = tangential_stored;
+      b.rolling_stored[l] = rolling_stored;
+      // and the last step's forces at this step's velocities: the dashpot
+      // along the normal then, F_t against the contact point's velocity
+      // about that normal (a wall's normal does not turn: its v_spin)
+      const double weight = k.first_half_weight, last_weight = k.second_half_weight;
+      const V3 last_n = lane::Load(b.last_normal, l);
+      double lost_damping =
+          weight * b.damping[l] * v_n +
+          last_weight * static_cast<double>(b.last_damping[l]) * lane::Dot(last_n, v_rel);
       if constexpr (kFriction) {
         const double tangential_power = lane::Dot(f_t, v_rel + lane::Load(b.v_spin, l));
         b.damping_power[l] += (1.0 - sliding) * tangential_power;
         b.friction_power[l] = sliding * tangential_power;
+        const bool pair = b.is_pair[l] != 0.0;
+        const V3 last_v_spin = lane::Select(pair, lane::Cross(lane::Load(b.spin_arms, l), last_n),
+                                            lane::Load(b.v_spin, l));
+        const double last_power = lane::Dot(lane::Load(b.last_tangential, l), v_rel + last_v_spin);
+        const auto last_slide = static_cast<double>(b.last_slide[l]);
+        const double lost_tangential = weight * tangential_power + tangential_stored;
+        lost_damping -=
+            (1.0 - sliding) * lost_tangential + (1.0 - last_slide) * last_weight * last_power;
+        b.lost_friction[l] = -(sliding * lost_tangential + last_slide * last_weight * last_power);
       }
-      if constexpr (kRolling != RollingKind::kNone)
-        b.rolling_power[l] = lane::Dot(moment, lane::Load(b.w_rel, l));
-      b.tangential_stored[l] = tangential_stored;
-      b.rolling_stored[l] = rolling_stored;
+      b.lost_damping[l] = lost_damping;
+      if constexpr (kRolling != RollingKind::kNone) {
+        const V3 w_rel = lane::Load(b.w_rel, l);
+        b.rolling_power[l] = lane::Dot(moment, w_rel);
+        b.lost_rolling[l] =
+            -(weight * b.rolling_power[l] +
+              last_weight * lane::Dot(lane::Load(b.last_rolling, l), w_rel) + rolling_stored);
+      }
     }
   }
 }

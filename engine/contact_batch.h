@@ -40,11 +40,14 @@ bool UseKernelIsa(KernelIsa isa);
 // as fast with AVX2), and 32 no faster than 16 (bench/RESULTS.md).
 inline constexpr int kContactLanes = 16;
 
-// Step constants of the contact laws.
+// Step constants of the contact laws, and the energy ledger's weights (s) of
+// the two halves of a contact's dissipation (see ContactBatch::lost_damping).
 struct StepConstants {
-  double dt;            // s
-  double inv_dt;        // 1/s
-  double epsd_damping;  // EPSD rolling damping ratio
+  double dt;                        // s
+  double inv_dt;                    // 1/s
+  double epsd_damping;              // EPSD rolling damping ratio
+  double first_half_weight = 0.0;   // s, of this step's dissipative power
+  double second_half_weight = 0.0;  // s, of the last step's forces at this step's velocities
 };
 
 // The geometry and kinematics of one contact, from body i's side.
@@ -102,12 +105,19 @@ struct ContactOutput {
 };
 
 // One vector quantity over the lanes of a batch.
-struct LaneVectors {
-  alignas(64) double x[kContactLanes], y[kContactLanes], z[kContactLanes];
-  void Set(int lane, const Vec3& v) { x[lane] = v.x(), y[lane] = v.y(), z[lane] = v.z(); }
+template <typename Scalar>
+struct LaneVectorsOf {
+  alignas(64) Scalar x[kContactLanes], y[kContactLanes], z[kContactLanes];
+  template <typename Vector>
+  void Set(int lane, const Vector& v) {
+    x[lane] = v.x(), y[lane] = v.y(), z[lane] = v.z();
+  }
   Vec3 Get(int lane) const { return {x[lane], y[lane], z[lane]}; }
 };
+using LaneVectors = LaneVectorsOf<double>;
+using LaneFloatVectors = LaneVectorsOf<float>;  // (the energy ledger's records)
 using LaneScalars = double[kContactLanes];
+using LaneFloats = float[kContactLanes];
 
 // Up to kContactLanes contacts: their inputs, the history springs they carry
 // in and out, and the contact law's results. Value-initialise it
@@ -132,6 +142,17 @@ struct ContactBatch {
   LaneVectors tangential, rolling, force, arm;
   alignas(64) LaneScalars normal_force, damping, tangential_stored, rolling_stored, sliding,
       damping_power, friction_power, rolling_power;
+  // the energy ledger (EvaluateContacts with kLedger). In: the contact's
+  // dissipative forces of the last step, as its ledger record kept them
+  // (zeros for a new contact): the normal then, the dashpot force, 1 if F_t
+  // slid, F_t and the rolling moment. Out: what the contact dissipated into
+  // each account, J: the first half of this step's dissipative power
+  // (StepConstants::first_half_weight), the second half of the last step's
+  // (those forces at this step's velocities, second_half_weight), less what
+  // the tangential (into the account of its sliding) and EPSD springs stored.
+  LaneFloatVectors last_normal, last_tangential, last_rolling;
+  alignas(64) LaneFloats last_damping, last_slide;
+  alignas(64) LaneScalars lost_damping, lost_friction, lost_rolling;
 
   // Puts a contact into the next lane with its inputs; returns the lane.
   // Only the fields of the effects on are written (as the kernel reads).
@@ -236,6 +257,9 @@ inline V3 Cross(V3 a, V3 b) {
 }
 inline V3 Select(bool c, V3 a, V3 b) { return {c ? a.x : b.x, c ? a.y : b.y, c ? a.z : b.z}; }
 inline V3 Load(const LaneVectors& v, int l) { return {v.x[l], v.y[l], v.z[l]}; }
+inline V3 Load(const LaneFloatVectors& v, int l) {
+  return {static_cast<double>(v.x[l]), static_cast<double>(v.y[l]), static_cast<double>(v.z[l])};
+}
 inline void Store(LaneVectors& v, int l, V3 a) { v.x[l] = a.x, v.y[l] = a.y, v.z[l] = a.z; }
 
 // Keeps a history spring in the tangent plane of normal n, at its length.

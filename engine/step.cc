@@ -240,14 +240,6 @@ struct Dissipation {
   }
 };
 
-// The stored-energy part of one contact's dissipation, J (the rest is the
-// work of its dissipative forces, booked from their power).
-template <bool kFriction, RollingKind kRolling>
-inline void BookStored(const ContactOutput& out, Dissipation* lost) {
-  if constexpr (kFriction) (out.sliding ? lost->friction : lost->damping) -= out.tangential_stored;
-  if constexpr (kRolling != RollingKind::kNone) lost->rolling -= out.rolling_stored;
-}
-
 struct Absent {};
 
 // What the force stage keeps of a pair whose second particle lies in a later
@@ -383,7 +375,9 @@ template <bool kFriction, RollingKind kRolling>
 // v(t + dt/2). So a contact's dissipative forces are booked in two halves:
 // at the velocities the contact stage sees when it computes them, and at the
 // next half step's, when the next step's contact stage (or a rebuild) comes
-// to the record. This books the second: weight (s) times the power of rec's
+// to the record. For a contact that still touches the contact law books both
+// (ContactBatch::lost_damping); this books the second of one that parted (or
+// of every record, at a rebuild): weight (s) times the power of rec's
 // dissipative forces at the bodies' motion now.
 template <bool kFriction, RollingKind kRolling>
 inline void BookPending(const LedgerRecord<kFriction, kRolling>& rec, const RelativeMotion& m,
@@ -419,25 +413,23 @@ void ClearContact(ShareRecord<kFriction, kRolling>* share,
 // the bodies (both, by Newton's third law, when the second particle is in
 // the block; else its share goes to its share record) and its records
 // written. kLedger: the contacts' dissipation is booked
-// (output.energy_balance), the first half at once, the second from the
-// ledger's records at the next step.
+// (output.energy_balance) by the contact law, this step's first half and the
+// last step's second half from the ledger's records (ContactBatch::lost_damping).
 template <bool kFriction, RollingKind kRolling, bool kLedger>
 class ContactBatcher {
  public:
   using Share = ShareRecord<kFriction, kRolling>;
   using Ledger = LedgerRecord<kFriction, kRolling>;
 
-  // s: the particles, whose force and torque arrays take the sums; booked:
-  // the weight (s) of the first half of the dissipation; lost gets it and
-  // what the springs stored; max_ratio the largest overlap over the smaller
-  // diameter
+  // s: the particles, whose force and torque arrays take the sums; lost
+  // the contacts' dissipation (constants has the halves' weights); max_ratio
+  // the largest overlap over the smaller diameter
   // shares: the block's share records, share_slot per pair candidate
   // (ChunkPlan::record_slot)
-  ContactBatcher(const StepConstants& constants, State* s, double booked, Dissipation* lost,
-                 double* max_ratio, Share* shares, const int32_t* share_slot)
+  ContactBatcher(const StepConstants& constants, State* s, Dissipation* lost, double* max_ratio,
+                 Share* shares, const int32_t* share_slot)
       : constants_(constants),
         s_(*s),
-        booked_(booked),
         lost_(lost),
         max_ratio_(max_ratio),
         shares_(shares),
@@ -463,6 +455,12 @@ class ContactBatcher {
       l = batch_.AddPair<kFriction, kRolling>(in, c, spring_in, rolling_in);
     } else {
       l = batch_.Add<kFriction, kRolling>(in, c, spring_in, rolling_in);
+    }
+    if constexpr (kLedger) {
+      batch_.last_normal.Set(l, ledger->normal);
+      batch_.last_damping[l] = ledger->damping, batch_.last_slide[l] = ledger->slide;
+      if constexpr (kFriction) batch_.last_tangential.Set(l, ledger->tangential);
+      if constexpr (kRolling != RollingKind::kNone) batch_.last_rolling.Set(l, ledger->rolling);
     }
     first_[l] = i, second_[l] = second;
     ledger_[l] = ledger;
@@ -498,10 +496,9 @@ class ContactBatcher {
       if (batch_.overlap[l] > max_ratio * d_min) max_ratio = batch_.overlap[l] / d_min;
       const ContactOutput out = batch_.Output(l);
       if constexpr (kLedger) {
-        BookStored<kFriction, kRolling>(out, &lost);
-        lost.damping -= booked_ * out.damping_power;
-        if constexpr (kFriction) lost.friction -= booked_ * out.friction_power;
-        if constexpr (kRolling != RollingKind::kNone) lost.rolling -= booked_ * out.rolling_power;
+        lost.damping += batch_.lost_damping[l];
+        if constexpr (kFriction) lost.friction += batch_.lost_friction[l];
+        if constexpr (kRolling != RollingKind::kNone) lost.rolling += batch_.lost_rolling[l];
       }
       const Vec3 normal = batch_.normal.Get(l);
       if constexpr (kLedger) {
@@ -542,7 +539,6 @@ class ContactBatcher {
  private:
   const StepConstants constants_;
   State& s_;
-  const double booked_;
   Dissipation* const lost_;
   double* const max_ratio_;
   Share* const shares_;
@@ -567,14 +563,14 @@ struct BlockStage {
   Ledger* ledger;                                         // per pair candidate (the ledger's)
   Ledger* wall_ledger;                                    // per wall candidate (the ledger's)
   size_t end;      // the block's: a pair whose second particle lies beyond has a share record
-  double pending;  // s, the weight of the last step's pending halves
+  double pending;  // s, the weight of the last step's pending halves (of the parted)
   bool prefetch;   // ask for the partners kPrefetchAhead candidates ahead
   // the ledger's records are last step's: a pair's springs are zeros unless
   // its record acts (so only the parted need clearing); false on a fresh
   // list, whose springs came from the old list
   bool springs_follow_records;
   uint8_t* touched;           // per pair candidate, the ledger's (Workspace::touched)
-  Dissipation* pending_lost;  // takes the pending halves booked
+  Dissipation* pending_lost;  // takes the pending halves of the parted
 };
 
 // Queues the touching pair contacts of rows [rows_begin, rows_end) of the
@@ -655,7 +651,6 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     const auto i = static_cast<size_t>(cl.owner[k]);
     const auto j = static_cast<size_t>(cl.partner[k]);
     const RelativeMotion motion = PairMotion<kFriction, kRolling>(s, i, j);
-    if constexpr (kLedger) BookPending(stage.ledger[k], motion, stage.pending, stage.pending_lost);
     PairInput in;
     in.separation = s.x[j] - s.x[i];
     in.distance2 = in.separation.squaredNorm();
@@ -698,16 +693,17 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
       Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
       Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
       const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
-      if (kLedger && (overlap > 0.0 || stage.wall_ledger[k].acting()))
-        BookPending(stage.wall_ledger[k], WallMotion<kFriction, kRolling>(s, i), stage.pending,
-                    stage.pending_lost);
+      const RelativeMotion motion = WallMotion<kFriction, kRolling>(s, i);
       // (a wall has no share record)
       Ledger* const rec = kLedger ? &stage.wall_ledger[k] : nullptr;
       if (overlap <= 0.0) {
+        // parted: the last step's second half
+        if constexpr (kLedger) {
+          if (rec->acting()) BookPending(*rec, motion, stage.pending, stage.pending_lost);
+        }
         ClearContact<kFriction, kRolling>(nullptr, rec, spring, rolling_spring);
         continue;
       }
-      const RelativeMotion motion = WallMotion<kFriction, kRolling>(s, i);  // as booked
       ContactInput in;
       in.normal = -wall.normal;
       in.overlap = overlap;
@@ -763,7 +759,7 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
   const double dt = model.numerics.time_step;
   const double booked = closing_kick ? 0.5 * dt : 0.25 * dt;  // s, each half
   const double pending = cl.pending_booking_dt;
-  const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio};
+  const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio, booked, pending};
   using Share = ShareRecord<kFriction, kRolling>;
   using Ledger = LedgerRecord<kFriction, kRolling>;
   const size_t partners = cl.partner.size();
@@ -906,8 +902,8 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
           if constexpr (kRotation) s.torque[i].setZero();
         }
       }
-      ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, booked, &lost, &max_ratio,
-                                                           shares, plan.record_slot.data());
+      ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, &lost, &max_ratio, shares,
+                                                           plan.record_slot.data());
       // the lists' room, for the pairs of the block's fullest kBlock rows
       int32_t fullest = 0;
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock)

@@ -132,6 +132,68 @@ TEST(ContactBatch, TheDissipativePowerIsTheRateOfWorkOfTheDissipativeForces) {
   EXPECT_LT(tangential, 0.0);
 }
 
+// The energy ledger's bookings per lane: this step's dissipative power at
+// the first half's weight, the last step's forces (the lane's ledger record)
+// at this step's velocities at the second half's, less what the springs
+// stored; a pair's contact point spins about the normal of the last step, a
+// wall's (whose normal does not turn) about its own.
+TEST(ContactBatch, TheLedgerBooksThisStepsFirstHalfAndTheLastStepsSecondHalf) {
+  const PairCoefficients c = Glass();
+  StepConstants step = kStep;
+  step.first_half_weight = 2e-6, step.second_half_weight = 3e-6;  // s
+  ContactBatch b{};
+  PairInput pair;
+  pair.separation = Vec3(0.0024, 0.0, 0.0032);  // 4 mm apart, 1 um deep for two 2 mm radii
+  pair.distance2 = pair.separation.squaredNorm();
+  pair.radius_i = pair.radius_j = 0.5 * (0.004 + 1e-6);
+  pair.inv_mass_sum = 1.0 / 3e-5;
+  pair.spin_arms = Vec3(0.003, 0.001, -0.002);
+  pair.v_rel = Vec3(0.01, -0.02, 0.005);
+  pair.w_rel = Vec3(1.0, -2.0, 0.5);
+  pair.inv_inertia_sum = 2e8, pair.arm_inertia = 1e5;
+  b.AddPair<true, RollingKind::kPaper>(pair, c, Vec3::Zero(), Vec3::Zero());
+  const ContactInput wall = Touching(1e-6);
+  b.Add<true, RollingKind::kPaper>(wall, c, Vec3::Zero(), Vec3::Zero());
+  // the last step's records: the pair's normal turned from its present one
+  // (0.6, 0, 0.8), its F_t slid; the wall's stuck
+  const Eigen::Vector3f last_normal[2] = {Eigen::Vector3f(0.64f, 0.0f, 0.768f),
+                                          Eigen::Vector3f(0.6f, 0.0f, 0.8f)};
+  const Eigen::Vector3f last_tangential[2] = {Eigen::Vector3f(-1e-3f, 2e-3f, 0.8e-3f),
+                                              Eigen::Vector3f(2e-3f, -1e-3f, -1.5e-3f)};
+  const Eigen::Vector3f last_rolling[2] = {Eigen::Vector3f(1e-7f, -2e-7f, 0.0f),
+                                           Eigen::Vector3f(-3e-7f, 1e-7f, 2e-7f)};
+  const float last_damping[2] = {4e-3f, -2e-3f}, last_slide[2] = {1.0f, 0.0f};
+  for (int l = 0; l < 2; ++l) {
+    b.last_normal.Set(l, last_normal[l]);
+    b.last_tangential.Set(l, last_tangential[l]);
+    b.last_rolling.Set(l, last_rolling[l]);
+    b.last_damping[l] = last_damping[l], b.last_slide[l] = last_slide[l];
+  }
+  EvaluateContacts<true, RollingKind::kPaper>(step, b);
+  const Vec3 v_rel[2] = {pair.v_rel, wall.v_rel}, w_rel[2] = {pair.w_rel, wall.w_rel};
+  const Vec3 last_spin[2] = {pair.spin_arms.cross(last_normal[0].cast<double>()), wall.v_spin};
+  for (int l = 0; l < 2; ++l) {
+    const ContactOutput out = b.Output(l);
+    const double last_tangential_power =
+        last_tangential[l].cast<double>().dot(v_rel[l] + last_spin[l]);
+    const double last_damping_power =
+        -static_cast<double>(last_damping[l]) * last_normal[l].cast<double>().dot(v_rel[l]);
+    const double slid = last_slide[l], slides = out.sliding ? 1.0 : 0.0;
+    const double damping = -2e-6 * out.damping_power - (1.0 - slides) * out.tangential_stored -
+                           3e-6 * (last_damping_power + (1.0 - slid) * last_tangential_power);
+    const double friction = -2e-6 * out.friction_power - slides * out.tangential_stored -
+                            3e-6 * slid * last_tangential_power;
+    const double rolling = -2e-6 * out.rolling_power - out.rolling_stored -
+                           3e-6 * last_rolling[l].cast<double>().dot(w_rel[l]);
+    const double scale = 1e-12 * (std::abs(damping) + std::abs(friction) + std::abs(rolling));
+    EXPECT_NEAR(b.lost_damping[l], damping, scale) << "lane " << l;
+    EXPECT_NEAR(b.lost_friction[l], friction, scale) << "lane " << l;
+    EXPECT_NEAR(b.lost_rolling[l], rolling, scale) << "lane " << l;
+    // the second half is no rounding: each account's share differs from the first half's
+    EXPECT_GT(std::abs(b.lost_damping[l] + 2e-6 * out.damping_power), 1e3 * scale);
+  }
+}
+
 TEST(ContactBatch, ALanesResultDoesNotDependOnItsLaneOrNeighbours) {
   const PairCoefficients c = Glass();
   const ContactInput probe = Touching(2e-6);
@@ -240,6 +302,14 @@ ContactBatch VariedBatch() {
     raw.rolling_inertia = in.rolling_inertia;
     b.AddPair<kFriction, kRolling>(raw, Glass(), spring, rolling_spring);
   }
+  // the ledger's records of the last step, some slid
+  for (int l = 0; l < kContactLanes; ++l) {
+    b.last_normal.Set(l, Eigen::Vector3f(0.6f, 0.01f * l, 0.8f).normalized());
+    b.last_damping[l] = 1e-3f * (l % 5 - 2);
+    b.last_slide[l] = l % 3 == 0 ? 1.0f : 0.0f;
+    b.last_tangential.Set(l, Eigen::Vector3f(1e-3f * l, -2e-3f, 5e-4f));
+    b.last_rolling.Set(l, Eigen::Vector3f(-1e-7f, 2e-8f * l, 3e-7f));
+  }
   return b;
 }
 
@@ -258,6 +328,9 @@ ContactBatch VariedBatch() {
       {"damping_power", !l || same(a.damping_power, b.damping_power)},
       {"friction_power", !l || same(a.friction_power, b.friction_power)},
       {"rolling_power", !l || same(a.rolling_power, b.rolling_power)},
+      {"lost_damping", !l || same(a.lost_damping, b.lost_damping)},
+      {"lost_friction", !l || same(a.lost_friction, b.lost_friction)},
+      {"lost_rolling", !l || same(a.lost_rolling, b.lost_rolling)},
       {"tangential", same(a.tangential, b.tangential)},
       {"rolling", same(a.rolling, b.rolling)},
       {"force", same(a.force, b.force)},
@@ -277,13 +350,15 @@ template <bool kFriction, RollingKind kRolling>
 void ExpectEveryVariantComputesTheSameBits() {
   const KernelIsa chosen = ActiveKernelIsa();
   ASSERT_TRUE(UseKernelIsa(KernelIsa::kBaseline));
+  StepConstants step = kStep;
+  step.first_half_weight = 5e-6, step.second_half_weight = 5e-6;  // s
   ContactBatch baseline = VariedBatch<kFriction, kRolling>();
-  EvaluateContacts<kFriction, kRolling>(kStep, baseline);
+  EvaluateContacts<kFriction, kRolling>(step, baseline);
   int compared = 0;
   for (const KernelIsa isa : {KernelIsa::kAvx2, KernelIsa::kAvx512}) {
     if (!UseKernelIsa(isa)) continue;
     ContactBatch b = VariedBatch<kFriction, kRolling>();
-    EvaluateContacts<kFriction, kRolling>(kStep, b);
+    EvaluateContacts<kFriction, kRolling>(step, b);
     EXPECT_TRUE(SameResults(b, baseline)) << "variant " << static_cast<int>(isa);
     ++compared;
   }
@@ -322,6 +397,9 @@ void ExpectTheLedgerChangesNoForce() {
     EXPECT_EQ(without.rolling_power[l], 0.0) << "lane " << l;
     EXPECT_EQ(without.tangential_stored[l], 0.0) << "lane " << l;
     EXPECT_EQ(without.rolling_stored[l], 0.0) << "lane " << l;
+    EXPECT_EQ(without.lost_damping[l], 0.0) << "lane " << l;
+    EXPECT_EQ(without.lost_friction[l], 0.0) << "lane " << l;
+    EXPECT_EQ(without.lost_rolling[l], 0.0) << "lane " << l;
   }
   EXPECT_GT(with_power, 0.0);  // the dashpots work in this batch
 }
