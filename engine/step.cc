@@ -126,14 +126,16 @@ inline void KeepFirst(size_t i, int64_t* first) {
 struct DriftSkin {
   bool beyond = false;
   double slack = std::numeric_limits<double>::infinity();  // m
-  [[gnu::always_inline]] void Check(const State& s, size_t i, double dt) {
-    const Vec3 moved = s.x[i] - s.x_at_build[i];
+  // particle i, now at x with velocity v
+  [[gnu::always_inline]] void Check(const State& s, size_t i, const Vec3& x, const Vec3& v,
+                                    double dt) {
+    const Vec3 moved = x - s.x_at_build[i];
     Vec3 ahead = moved;
-    AddScaled(dt, s.v[i], &ahead);
-    beyond = beyond || moved.squaredNorm() > s.half_skin[i] * s.half_skin[i];
+    AddScaled(dt, v, &ahead);
+    const double h = s.half_skin[i];  // m
+    beyond = beyond || moved.squaredNorm() > h * h;
     // h - a = (h^2 - a^2) / (h + a) >= (h^2 - a^2) / (2 h): a lower bound
     // without a square root
-    const double h = s.half_skin[i];  // m
     slack = std::min(slack, (h * h - ahead.squaredNorm()) * (0.5 / h));
   }
   void operator|=(const DriftSkin& o) {
@@ -145,14 +147,19 @@ struct DriftSkin {
 // The opening kick of velocity Verlet and the drift of particle i:
 // v += dt/2 F/m (w += dt/2 T/I with rotation), x += dt v; a position or spin
 // not finite keeps the first such particle in *bad, and skin what the half
-// skins say.
+// skins say. The new values are kept in locals and stored once: read back
+// from the arrays just after their components were stored one by one, they
+// waited for the stores (a vector load is not forwarded from them).
 [[gnu::always_inline]] inline void KickAndDrift(State& s, size_t i, double dt, bool rotation,
                                                 DriftSkin* skin, int64_t* bad) {
-  AddScaled(0.5 * dt * s.inv_mass[i], s.force[i], &s.v[i]);
-  if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &s.w[i]);
-  AddScaled(dt, s.v[i], &s.x[i]);
-  if (!BothFinite(s.x[i], s.w[i])) KeepFirst(i, bad);
-  skin->Check(s, i, dt);
+  Vec3 v = s.v[i], w = s.w[i], x = s.x[i];
+  AddScaled(0.5 * dt * s.inv_mass[i], s.force[i], &v);
+  if (rotation) AddScaled(0.5 * dt * s.inv_inertia[i], s.torque[i], &w);
+  AddScaled(dt, v, &x);
+  s.v[i] = v, s.x[i] = x;
+  if (rotation) s.w[i] = w;
+  if (!BothFinite(x, w)) KeepFirst(i, bad);
+  skin->Check(s, i, x, v, dt);
 }
 
 // What the force stage does besides the forces (ComputeForces).
@@ -861,9 +868,15 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
       s.force[j] = f;
       if constexpr (kRotation) s.torque[j] = t;
       if (!closing_kick) continue;
-      AddScaled(half_dt * s.inv_mass[j], f, &s.v[j]);
-      if constexpr (kRotation) AddScaled(half_dt * s.inv_inertia[j], t, &s.w[j]);
-      if (!BothFinite(s.v[j], s.w[j])) KeepFirst(j, &out->bad_velocity);
+      // (in locals, as in KickAndDrift)
+      Vec3 v = s.v[j], w = s.w[j];
+      AddScaled(half_dt * s.inv_mass[j], f, &v);
+      s.v[j] = v;
+      if constexpr (kRotation) {
+        AddScaled(half_dt * s.inv_inertia[j], t, &w);
+        s.w[j] = w;
+      }
+      if (!BothFinite(v, w)) KeepFirst(j, &out->bad_velocity);
       max_acceleration2 =
           std::max(max_acceleration2, f.squaredNorm() * s.inv_mass[j] * s.inv_mass[j]);
     }
