@@ -314,14 +314,23 @@ constexpr size_t kPrefetchAhead = 8;
 // without ("Seventeenth session").
 constexpr size_t kRecordPrefetchAhead = 16;
 
-// Asks for particle j's position, velocity, spin and radius.
-inline void PrefetchParticle(const State& s, int32_t j) {
-  const auto p = static_cast<size_t>(j);
-  __builtin_prefetch(&s.x[p]);
-  __builtin_prefetch(&s.v[p]);
-  __builtin_prefetch(&s.w[p]);
-  __builtin_prefetch(&s.radius[p]);
-}
+// What the contact stage asks for of a particle ahead: its position,
+// velocity, spin and radius (the arrays' addresses, taken once).
+struct PrefetchedArrays {
+  const Vec3* x;
+  const Vec3* v;
+  const Vec3* w;
+  const double* radius;
+  explicit PrefetchedArrays(const State& s)
+      : x(s.x.data()), v(s.v.data()), w(s.w.data()), radius(s.radius.data()) {}
+  void Prefetch(int32_t j) const {
+    const auto p = static_cast<size_t>(j);
+    __builtin_prefetch(&x[p]);
+    __builtin_prefetch(&v[p]);
+    __builtin_prefetch(&w[p]);
+    __builtin_prefetch(&radius[p]);
+  }
+};
 
 // Bytes of the arrays the force stage reads and writes for n particles and
 // the given number of pair candidates.
@@ -605,25 +614,33 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
   int32_t* const apart_k = touching_k + listed;
   int32_t* const parted_k = apart_k + listed;  // (the ledger's)
   size_t touching_count = 0, apart_count = 0, parted_count = 0;
+  // the arrays in locals: the byte stores to touched may alias anything, and
+  // GCC read every array's address again after each
+  const int32_t* const owner = cl.owner.data();
+  const int32_t* const partner = cl.partner.data();
+  const PrefetchedArrays ahead(s);
+  const Vec3* const x = ahead.x;
+  const double* const radius = ahead.radius;
+  uint8_t* const touched = stage.touched;
+  const bool prefetch = stage.prefetch;
   for (size_t k = first_pair; k < last_pair; ++k) {
-    const auto i = static_cast<size_t>(cl.owner[k]);
-    const auto j = static_cast<size_t>(cl.partner[k]);
-    if (stage.prefetch && k + kPrefetchAhead < partners)
-      PrefetchParticle(s, cl.partner[k + kPrefetchAhead]);
+    const auto i = static_cast<size_t>(owner[k]);
+    const auto j = static_cast<size_t>(partner[k]);
+    if (prefetch && k + kPrefetchAhead < partners) ahead.Prefetch(partner[k + kPrefetchAhead]);
     // the ledger reads the touching pairs' records after the sort (the
     // pending half): ask for them while the sort runs
-    if (kLedger && stage.prefetch && k + kRecordPrefetchAhead < last_pair)
+    if (kLedger && prefetch && k + kRecordPrefetchAhead < last_pair)
       __builtin_prefetch(&stage.ledger[k + kRecordPrefetchAhead]);
-    const double reach = s.radius[i] + s.radius[j];
-    const bool touching = (s.x[j] - s.x[i]).squaredNorm() < reach * reach;
+    const double reach = radius[i] + radius[j];
+    const bool touching = (x[j] - x[i]).squaredNorm() < reach * reach;
     touching_k[touching_count] = static_cast<int32_t>(k);
     apart_k[apart_count] = static_cast<int32_t>(k);
     touching_count += touching ? 1 : 0;
     apart_count += touching ? 0 : 1;
     if constexpr (kLedger) {
       parted_k[parted_count] = static_cast<int32_t>(k);
-      const bool acting = stage.touched[k] != 0;  // as records[k].acting()
-      stage.touched[k] = static_cast<uint8_t>(touching);
+      const bool acting = touched[k] != 0;  // as records[k].acting()
+      touched[k] = static_cast<uint8_t>(touching);
       parted_count += static_cast<size_t>(static_cast<int>(acting) & static_cast<int>(!touching));
     }
   }
