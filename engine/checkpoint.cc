@@ -16,8 +16,10 @@ namespace {
 
 // 02: wall_time; 03: the force stage's records, whose dissipation is half
 // booked; 04: the row owner of each pair candidate; 05: the engine version
-// on its own, before the scene's fingerprint; 06: each particle's half skin
-constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '7'};
+// on its own, before the scene's fingerprint; 06: each particle's half skin;
+// 07: the ledger's records in single precision, the shares apart; 08: the
+// ledger's records padded to whole 16 B
+constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '8'};
 
 class Writer {
  public:

@@ -208,6 +208,18 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
       }
     }
   }
+  if constexpr (kLedger) {
+    // this step's records, in place of the last ones (a loop of its own: in
+    // the one above, GCC 12 vectorised none of it)
+    for (int l = 0; l < count; ++l) {
+      lane::Store(b.last_normal, l, lane::Load(b.normal, l));
+      b.last_damping[l] = static_cast<float>(b.damping[l]);
+      b.last_slide[l] = static_cast<float>(b.sliding[l]);
+      if constexpr (kFriction) lane::Store(b.last_tangential, l, lane::Load(b.tangential, l));
+      if constexpr (kRolling != RollingKind::kNone)
+        lane::Store(b.last_rolling, l, lane::Load(b.rolling, l));
+    }
+  }
 }
 
 template <bool kFriction, RollingKind kRolling, bool kLedger>

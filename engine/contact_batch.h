@@ -145,13 +145,14 @@ struct ContactBatch {
   // the energy ledger (EvaluateContacts with kLedger). In: the contact's
   // dissipative forces of the last step, as its ledger record kept them
   // (zeros for a new contact): the normal then, the dashpot force, 1 if F_t
-  // slid, F_t and the rolling moment. Out: what the contact dissipated into
+  // slid, F_t and the rolling moment; out, in their place, this step's, in
+  // single precision (the record to keep). Out too: what the contact dissipated into
   // each account, J: the first half of this step's dissipative power
   // (StepConstants::first_half_weight), the second half of the last step's
   // (those forces at this step's velocities, second_half_weight), less what
   // the tangential (into the account of its sliding) and EPSD springs stored.
   LaneFloatVectors last_normal, last_tangential, last_rolling;
-  alignas(64) LaneFloats last_damping, last_slide;
+  alignas(64) LaneFloats last_damping, last_slide, last_pad;  // (pad: a record's padding)
   alignas(64) LaneScalars lost_damping, lost_friction, lost_rolling;
 
   // Puts a contact into the next lane with its inputs; returns the lane.
@@ -261,6 +262,10 @@ inline V3 Load(const LaneFloatVectors& v, int l) {
   return {static_cast<double>(v.x[l]), static_cast<double>(v.y[l]), static_cast<double>(v.z[l])};
 }
 inline void Store(LaneVectors& v, int l, V3 a) { v.x[l] = a.x, v.y[l] = a.y, v.z[l] = a.z; }
+inline void Store(LaneFloatVectors& v, int l, V3 a) {
+  v.x[l] = static_cast<float>(a.x), v.y[l] = static_cast<float>(a.y),
+  v.z[l] = static_cast<float>(a.z);
+}
 
 // Keeps a history spring in the tangent plane of normal n, at its length.
 inline V3 ProjectToTangentPlane(V3 n, V3 spring) {

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -270,14 +271,16 @@ struct ShareRecord {
 };
 
 // What the energy ledger keeps of one contact (a pair's, from the first
-// particle's side, or a wall's) for the second half of its dissipation
-// (BookPending), with only the fields the effects need, in single precision:
-// 44 B instead of 88 B for Hertz-Mindlin with rolling, which the 200k bed
-// streams from memory each step. The booking's relative rounding, about
-// 6e-8, is far below the ledger's other errors (docs/validation.md). A
-// candidate out of contact holds zeros.
+// particle's side, or a wall's) for the second half of its dissipation, with
+// only the fields the effects need, in single precision and padded to whole
+// 16 B (48 B for Hertz-Mindlin with rolling, 88 B in double precision,
+// which the 200k bed streams from memory each step): the batcher moves four
+// lanes' records at a time in 16 B pieces, transposed, between the records
+// and the batch (ContactBatcher::LoadLedgerRecords). The booking's relative
+// rounding, about 6e-8, is far below the ledger's other errors
+// (docs/validation.md). A candidate out of contact holds zeros.
 template <bool kFriction, RollingKind kRolling>
-struct LedgerRecord {
+struct alignas(16) LedgerRecord {
   using Vec3f = Eigen::Vector3f;
   Vec3f normal;   // unit, first particle towards the second
   float damping;  // f_n - f_elastic, N
@@ -299,6 +302,11 @@ struct LedgerRecord {
     if constexpr (kRolling != RollingKind::kNone) rolling.setZero();
   }
 };
+// the floats in the order ContactBatcher::RecordFields names them, then the pad
+static_assert(sizeof(LedgerRecord<true, RollingKind::kPaper>) == 48);
+static_assert(sizeof(LedgerRecord<true, RollingKind::kNone>) == 32);
+static_assert(sizeof(LedgerRecord<false, RollingKind::kPaper>) == 32);
+static_assert(sizeof(LedgerRecord<false, RollingKind::kNone>) == 32);
 
 // Candidates ahead whose partner the contact stage prefetches
 // (Workspace::prefetch_min_bytes): 8 ran the 200k bed 1.08-1.28x faster
@@ -307,7 +315,7 @@ struct LedgerRecord {
 constexpr size_t kPrefetchAhead = 8;
 
 // Candidates ahead whose ledger record the sort loop prefetches (every line
-// of them is asked for, twice for the 44 B records): with 88 B records 16 ran
+// of them is asked for, some twice): with 88 B records 16 ran
 // the 20k yardstick about 1.02-1.03x and the 200k bed 1.02x faster than none
 // when each ran alone, 32 no faster than 16 (bench/RESULTS.md, "Fourteenth
 // session"); with 44 B records the 200k bed runs 1.03-1.04x faster than
@@ -472,12 +480,6 @@ class ContactBatcher {
     } else {
       l = batch_.Add<kFriction, kRolling>(in, c, spring_in, rolling_in);
     }
-    if constexpr (kLedger) {
-      batch_.last_normal.Set(l, ledger->normal);
-      batch_.last_damping[l] = ledger->damping, batch_.last_slide[l] = ledger->slide;
-      if constexpr (kFriction) batch_.last_tangential.Set(l, ledger->tangential);
-      if constexpr (kRolling != RollingKind::kNone) batch_.last_rolling.Set(l, ledger->rolling);
-    }
     first_[l] = i, second_[l] = second;
     ledger_[l] = ledger;
     spring_[l] = spring, rolling_spring_[l] = rolling_spring;
@@ -500,6 +502,7 @@ class ContactBatcher {
   // "Sixteenth session").
   [[gnu::always_inline]] void Flush() {
     if (batch_.count == 0) return;
+    if constexpr (kLedger) LoadLedgerRecords();
     EvaluateContacts<kFriction, kRolling, kLedger>(constants_, batch_);
     // the sums in locals over the lanes (registers; the members are pointers)
     Dissipation lost = *lost_;
@@ -517,14 +520,6 @@ class ContactBatcher {
         if constexpr (kRolling != RollingKind::kNone) lost.rolling += batch_.lost_rolling[l];
       }
       const Vec3 normal = batch_.normal.Get(l);
-      if constexpr (kLedger) {
-        Ledger* const rec = ledger_[l];
-        rec->normal = normal.cast<float>();
-        rec->damping = static_cast<float>(out.damping);
-        rec->slide = out.sliding ? 1.0f : 0.0f;
-        if constexpr (kFriction) rec->tangential = out.tangential.cast<float>();
-        if constexpr (kRolling != RollingKind::kNone) rec->rolling = out.rolling.cast<float>();
-      }
       if constexpr (kFriction) *spring_[l] = batch_.spring.Get(l);
       if constexpr (kRolling == RollingKind::kEpsd)
         *rolling_spring_[l] = batch_.rolling_spring.Get(l);
@@ -547,12 +542,88 @@ class ContactBatcher {
         if constexpr (kRolling != RollingKind::kNone) rec->rolling = out.rolling;
       }
     }
+    if constexpr (kLedger) StoreLedgerRecords();
     *lost_ = lost;
     *max_ratio_ = max_ratio;
     batch_.count = 0;
   }
 
  private:
+  using Floats4 = float __attribute__((vector_size(16)));
+  static constexpr int kRecordChunks = static_cast<int>(sizeof(Ledger) / sizeof(Floats4));
+
+  // The batch's arrays of the ledger records' floats, in LedgerRecord's
+  // order (its size asserted with it), a pad's to a scratch array.
+  void RecordFields(float* field[4 * kRecordChunks]) {
+    int f = 0;
+    field[f++] = batch_.last_normal.x, field[f++] = batch_.last_normal.y;
+    field[f++] = batch_.last_normal.z, field[f++] = batch_.last_damping;
+    field[f++] = batch_.last_slide;
+    if constexpr (kFriction) {
+      field[f++] = batch_.last_tangential.x, field[f++] = batch_.last_tangential.y;
+      field[f++] = batch_.last_tangential.z;
+    }
+    if constexpr (kRolling != RollingKind::kNone) {
+      field[f++] = batch_.last_rolling.x, field[f++] = batch_.last_rolling.y;
+      field[f++] = batch_.last_rolling.z;
+    }
+    while (f < 4 * kRecordChunks) field[f++] = batch_.last_pad;
+  }
+
+  // Four lanes' rows of four floats into four fields' columns.
+  [[gnu::always_inline]] static void Transpose(Floats4* r) {
+    using Index = int __attribute__((vector_size(16)));
+    const Floats4 t0 = __builtin_shuffle(r[0], r[1], Index{0, 4, 1, 5});
+    const Floats4 t1 = __builtin_shuffle(r[2], r[3], Index{0, 4, 1, 5});
+    const Floats4 t2 = __builtin_shuffle(r[0], r[1], Index{2, 6, 3, 7});
+    const Floats4 t3 = __builtin_shuffle(r[2], r[3], Index{2, 6, 3, 7});
+    r[0] = __builtin_shuffle(t0, t1, Index{0, 1, 4, 5});
+    r[1] = __builtin_shuffle(t0, t1, Index{2, 3, 6, 7});
+    r[2] = __builtin_shuffle(t2, t3, Index{0, 1, 4, 5});
+    r[3] = __builtin_shuffle(t2, t3, Index{2, 3, 6, 7});
+  }
+
+  // The lanes' ledger records into the batch, four lanes at a time: 16 B
+  // loads, transposed, and 16 B stores (copied float by float as each
+  // contact was queued, they cost the 20k yardstick 1.07x: bench/RESULTS.md,
+  // "Eighteenth session"). A batch's last lanes repeat its last record.
+  [[gnu::always_inline]] void LoadLedgerRecords() {
+    float* field[4 * kRecordChunks];
+    RecordFields(field);
+    const int count = batch_.count;
+    for (int g = 0; g < count; g += 4) {
+      const std::byte* rec[4];
+      for (int m = 0; m < 4; ++m)
+        rec[m] = reinterpret_cast<const std::byte*>(ledger_[std::min(g + m, count - 1)]);
+      for (int c = 0; c < kRecordChunks; ++c) {
+        Floats4 r[4];
+        for (int m = 0; m < 4; ++m) std::memcpy(&r[m], rec[m] + c * sizeof(Floats4), sizeof r[m]);
+        Transpose(r);
+        for (int f = 0; f < 4; ++f) std::memcpy(field[4 * c + f] + g, &r[f], sizeof r[f]);
+      }
+    }
+  }
+
+  // The batch's new ledger records (the contact law's, in the arrays it read
+  // the last ones from) to the lanes' records, four lanes at a time, as
+  // LoadLedgerRecords.
+  [[gnu::always_inline]] void StoreLedgerRecords() {
+    float* field[4 * kRecordChunks];
+    RecordFields(field);
+    const int count = batch_.count;
+    for (int g = 0; g < count; g += 4) {
+      const int lanes = std::min(4, count - g);
+      for (int c = 0; c < kRecordChunks; ++c) {
+        Floats4 r[4];
+        for (int f = 0; f < 4; ++f) std::memcpy(&r[f], field[4 * c + f] + g, sizeof r[f]);
+        Transpose(r);
+        for (int m = 0; m < lanes; ++m)
+          std::memcpy(reinterpret_cast<std::byte*>(ledger_[g + m]) + c * sizeof(Floats4), &r[m],
+                      sizeof r[m]);
+      }
+    }
+  }
+
   const StepConstants constants_;
   State& s_;
   Dissipation* const lost_;
