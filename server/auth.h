@@ -4,6 +4,7 @@
 // "authorization: Bearer TOKEN" naming a user and role in that file.
 #pragma once
 
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
@@ -17,8 +18,14 @@ struct Caller {
   bool admin = false;
 };
 
-// true for localhost, 127.0.0.0/8, ::1 and unix sockets.
+// True for unix sockets and for a host:port whose host resolves (numerically,
+// else through /etc/hosts or DNS) only to 127.0.0.0/8, ::1 or ::ffff:127.x.y.z.
+// "127.0.0.1.example:1" is a name, and loopback only if it resolves so.
 bool IsLoopbackAddress(const std::string& listen);
+
+// "tokens file PATH is readable by others (mode 0644); chmod 600 PATH" when
+// the file's mode grants group or others any access; empty otherwise.
+std::string TokensFileWarning(const std::filesystem::path& path);
 
 class Authenticator {
  public:

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "server/config.h"
+#include "server/daemon_guard.h"
 #include "server/service.h"
 #include "server/slurm_executor.h"
 
@@ -105,8 +106,12 @@ int ServeMain(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   std::error_code ec;
-  std::filesystem::create_directories(cfg.data_dir, ec);
-  if (ec) return Fail("cannot create data dir " + cfg.data_dir + ": " + ec.message());
+  if (Status s = CreateOwnerOnlyDir(cfg.data_dir); !s.ok()) return Fail(s.message());
+  std::vector<DaemonLock> locks;  // held until ServeMain returns
+  if (Status s = LockDataDirAndDatabase(cfg.data_dir, cfg.db, &locks); !s.ok()) {
+    return Fail(s.message());
+  }
+  if (Status s = CreateOwnerOnlyFile(cfg.db); !s.ok()) return Fail(s.message());
   Authenticator auth;
   if (!cfg.tokens.empty()) {
     if (Status s = Authenticator::FromTokensFile(cfg.tokens, &auth); !s.ok()) {

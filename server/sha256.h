@@ -1,4 +1,4 @@
-// SHA-256 (FIPS 180-4) for content hashes: scenes, cache keys, bed files.
+// SHA-256 (OpenSSL EVP) for content hashes: scenes, cache keys, bed files.
 #pragma once
 
 #include <filesystem>

@@ -77,5 +77,28 @@ TEST(Auth, OwnersAndAdminsModify) {
   EXPECT_TRUE(MayModify({"boss", true}, "ann"));
 }
 
+TEST(Auth, TokensFileReadableByOthersWarns) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("segfill-tokens-mode-" + std::to_string(getpid()) + ".txt");
+  std::ofstream(path) << "ann-token-0123456789 ann\n";
+  std::filesystem::permissions(path, std::filesystem::perms(0644));
+  const std::string expected = "tokens file " + path.string() +
+                               " is readable by others (mode 0644); chmod 600 " + path.string();
+  EXPECT_EQ(TokensFileWarning(path), expected);
+  Authenticator auth;
+  ::testing::internal::CaptureStderr();
+  EXPECT_TRUE(Authenticator::FromTokensFile(path.string(), &auth).ok());
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "segfilld: warning: " + expected + "\n");
+
+  std::filesystem::permissions(path, std::filesystem::perms(0640));
+  EXPECT_NE(TokensFileWarning(path).find("(mode 0640)"), std::string::npos);
+  std::filesystem::permissions(path, std::filesystem::perms(0600));
+  EXPECT_EQ(TokensFileWarning(path), "");
+  ::testing::internal::CaptureStderr();
+  EXPECT_TRUE(Authenticator::FromTokensFile(path.string(), &auth).ok());
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  std::filesystem::remove(path);
+}
+
 }  // namespace
 }  // namespace segfill::server

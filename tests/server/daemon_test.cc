@@ -584,5 +584,49 @@ TEST(Daemon, ConcurrentClients) {
   EXPECT_EQ(IntegrityCheck(d.db()), "ok");
 }
 
+TEST(Daemon, OneDaemonPerDatabaseAndOwnerOnlyFiles) {
+  Daemon d(FreshDir("one-daemon"));
+  ASSERT_FALSE(fs::exists(d.data_dir()));
+  ASSERT_FALSE(fs::exists(d.db()));
+  ASSERT_TRUE(d.Start()) << d.log();
+  EXPECT_EQ(fs::status(d.data_dir()).permissions(), fs::perms(0700));
+  EXPECT_EQ(fs::status(d.db()).permissions(), fs::perms(0600));
+  for (const char* suffix : {"-wal", "-shm"}) {
+    const fs::path p = d.db().string() + suffix;
+    if (fs::exists(p)) {
+      EXPECT_EQ(fs::status(p).permissions(), fs::perms(0600)) << p;
+    }
+  }
+  std::string pid = ReadFile(d.data_dir() / "segfilld.lock");
+  while (!pid.empty() && pid.back() == '\n') pid.pop_back();
+  ASSERT_FALSE(pid.empty());
+  EXPECT_EQ(ReadFile(d.db().string() + ".lock"), pid + "\n");
+
+  // the same db and data dir; the same db elsewhere; the same data dir with another db
+  const std::vector<std::pair<fs::path, fs::path>> clashes = {
+      {d.db(), d.data_dir()}, {d.db(), d.dir() / "data2"}, {d.dir() / "other.db", d.data_dir()}};
+  for (const auto& [db, data_dir] : clashes) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const CommandResult second = RunCommand(
+        {SEGFILLD_PATH, "serve", "--db", db.string(), "--data-dir", data_dir.string(), "--listen",
+         "127.0.0.1:0", "--port-file", (d.dir() / "port2").string(), "--threads-per-job", "1"},
+        {}, 10.0);
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);
+    EXPECT_EQ(second.exit_code, 1) << second.err;
+    EXPECT_NE(second.err.find("another segfilld (pid " + pid + ")"), std::string::npos)
+        << second.err;
+    EXPECT_NE(second.err.find("one daemon per database and data directory"), std::string::npos)
+        << second.err;
+    EXPECT_FALSE(fs::exists(d.dir() / "port2"));
+  }
+  EXPECT_FALSE(fs::exists(d.dir() / "other.db"));  // refused before it touched the database
+
+  EXPECT_TRUE(d.Running());
+  auto stub = d.Stub();
+  v1::ServerInfo info;
+  auto ctx = Context();
+  EXPECT_TRUE(stub->GetServerInfo(ctx.get(), {}, &info).ok());
+}
+
 }  // namespace
 }  // namespace segfill::testing
