@@ -3,6 +3,7 @@ add_subdirectory(analysis)
 
 add_library(segfill_engine STATIC
     accuracy.cc
+    admission.cc
     chute_packing.cc
     estimate.cc
     checkpoint.cc
@@ -13,6 +14,7 @@ add_library(segfill_engine STATIC
     restitution.cc
     runner.cc
     scene_io.cc
+    scene_schema.cc
     size_distribution.cc
     step.cc
     time_step.cc

@@ -15,7 +15,12 @@ PackingResult PackSpheres(const Vec3& lo, const Vec3& hi, std::vector<double> di
   std::sort(diameters.begin(), diameters.end(), std::greater<>());
   if (diameters.empty()) return result;
   // cells about the size of the small spheres: each query touches few cells
-  const double cell = std::max(diameters[diameters.size() * 3 / 4], 1e-6);
+  double cell = std::max(diameters[diameters.size() * 3 / 4], 1e-6);
+  // a few spheres in a huge box: coarser cells, at most 8 per sphere (the
+  // shipped chutes hold fewer than 2 cells per sphere, unaffected)
+  const double box_cells = (hi - lo).prod() / (cell * cell * cell);
+  const double max_cells = std::max(64.0, 8.0 * static_cast<double>(diameters.size()));
+  if (box_cells > max_cells) cell *= std::cbrt(box_cells / max_cells) * 1.01;
   const Vec3 extent = hi - lo;
   int64_t dims[3];
   for (int a = 0; a < 3; ++a)

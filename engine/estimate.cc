@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "model.h"
 #include "scene_io.h"
@@ -24,6 +25,11 @@ bool EstimateRun(const v1::Scene& scene, const std::filesystem::path& scene_dir,
                  RunEstimate* estimate, std::vector<SceneIssue>* issues) {
   Model model;
   if (!CompileModel(scene, scene_dir, &model, issues)) return false;
+  *estimate = EstimateModelRun(scene, model);
+  return true;
+}
+
+RunEstimate EstimateModelRun(const v1::Scene& scene, const Model& model) {
   RunEstimate e;
   const auto& num = model.scene.numerics();
   e.particles = model.TotalParticles();
@@ -61,14 +67,15 @@ bool EstimateRun(const v1::Scene& scene, const std::filesystem::path& scene_dir,
     e.ends_at_max_time = true;
   }
   const double dt = e.time_step;
-  e.steps = static_cast<int64_t>(std::ceil(e.simulated_time / dt));
-  const double end = static_cast<double>(e.steps) * dt;
+  // a step too small to count in an int64 saturates (admission refuses it)
+  const double steps = std::ceil(e.simulated_time / dt);
+  e.steps = steps < 9e18 ? static_cast<int64_t>(steps) : std::numeric_limits<int64_t>::max();
+  const double end = steps * dt;
   // explicit particles are free from the first step; a chute particle from its release
-  double ps = static_cast<double>(model.particles.size()) * static_cast<double>(e.steps);
+  double ps = static_cast<double>(model.particles.size()) * steps;
   for (double t : release) ps += std::max(0.0, end - std::max(0.0, t)) / dt;
   e.particle_steps = ps;
-  *estimate = e;
-  return true;
+  return e;
 }
 
 v1::Scene CalibrationScene() {

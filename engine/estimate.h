@@ -48,6 +48,11 @@ double ExpectedSettleTime(double fall_height, double gravity);
 bool EstimateRun(const v1::Scene& scene, const std::filesystem::path& scene_dir,
                  RunEstimate* estimate, std::vector<SceneIssue>* issues);
 
+struct Model;
+
+// The estimate of a compiled model's run (scene: as given, before defaults).
+RunEstimate EstimateModelRun(const v1::Scene& scene, const Model& model);
+
 // The daemon's throughput calibration: a short filling (about 1,000 glass
 // beads fed from a 0.1 m wide chute at E/1000, 0.3 s of simulated time, about
 // 4 million particle-steps).

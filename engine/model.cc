@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <numbers>
 #include <random>
@@ -55,6 +56,28 @@ void AddBox(Model* model, const Vec3& lo, const Vec3& hi, bool open_top, int mat
 
 }  // namespace
 
+// The diameters' centres in the chute's middle, spaced up the column by
+// solid volume, largest first like a packing's: what an estimate needs of a
+// column without packing it.
+static PackingResult EvenColumn(const Vec3& lo, const Vec3& hi, const std::vector<double>& diameters) {
+  PackingResult out;
+  out.diameters = diameters;
+  std::sort(out.diameters.begin(), out.diameters.end(), std::greater<>());
+  double total = 0.0;
+  for (double d : out.diameters) total += d * d * d;
+  const Vec3 middle = 0.5 * (lo + hi);
+  double below = 0.0;
+  out.centres.reserve(out.diameters.size());
+  for (double d : out.diameters) {
+    below += d * d * d;
+    const double z = lo.z() + (hi.z() - lo.z()) * (total > 0.0 ? below / total : 0.0);
+    out.centres.emplace_back(middle.x(), middle.y(), z);
+  }
+  const double box = (hi - lo).prod();
+  out.packing_fraction = box > 0.0 ? std::numbers::pi / 6.0 * total / box : 0.0;
+  return out;
+}
+
 v1::Scene NormalizeScene(const v1::Scene& in) {
   v1::Scene scene = in;
   if (!scene.has_gravity()) scene.mutable_gravity()->set_z(-9.81);
@@ -105,7 +128,7 @@ v1::Scene NormalizeScene(const v1::Scene& in) {
 }
 
 bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir, Model* model,
-                  std::vector<SceneIssue>* issues) {
+                  std::vector<SceneIssue>* issues, const CompileOptions& options) {
   *issues = ValidateScene(input);
   if (!issues->empty()) return false;
   *model = Model();
@@ -228,7 +251,8 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
     const double box_volume = ch.width() * ch.depth() * ch.height();
     const std::vector<double> diameters =
         SampleDiameters(sizes, ch.packing_fraction() * box_volume, ch.particle_count(), rng);
-    PackingResult packing = PackSpheres(lo, hi, diameters, rng);
+    PackingResult packing = options.pack_chute ? PackSpheres(lo, hi, diameters, rng)
+                                               : EvenColumn(lo, hi, diameters);
     if (!packing.error.empty()) {
       issues->push_back({"chute.packing_fraction", "cannot pack " +
                                                        Number(100 * ch.packing_fraction()) +

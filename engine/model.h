@@ -117,10 +117,18 @@ struct Model {
   }
 };
 
+struct CompileOptions {
+  // false: the chute's diameters are drawn (the same as a run's) but not
+  // packed; their centres are spaced up the column by solid volume, so the
+  // release times are those of an even column. For admission and estimates
+  // (packing is most of a compile's time), never for a run.
+  bool pack_chute = true;
+};
+
 // Validates the scene and compiles it. On failure returns false with every
 // problem in *issues. scene_dir resolves particles_csv.
 bool CompileModel(const v1::Scene& scene, const std::filesystem::path& scene_dir, Model* model,
-                  std::vector<SceneIssue>* issues);
+                  std::vector<SceneIssue>* issues, const CompileOptions& options = {});
 
 // The scene with every default written out (what scene.json holds).
 v1::Scene NormalizeScene(const v1::Scene& scene);

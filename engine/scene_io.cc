@@ -2,13 +2,22 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
 
+#include "scene_schema.h"
+
 namespace segfill {
 
 bool ParseSceneJson(const std::string& json, v1::Scene* scene, std::string* error) {
+  if (const auto issues = CheckSceneJson(json); !issues.empty()) {
+    *error = FormatIssues(issues);
+    if (!error->empty()) error->pop_back();  // the last newline
+    return false;
+  }
   google::protobuf::util::JsonParseOptions options;
   options.ignore_unknown_fields = false;
   const auto status = google::protobuf::util::JsonStringToMessage(json, scene, options);
@@ -22,7 +31,7 @@ bool ParseSceneJson(const std::string& json, v1::Scene* scene, std::string* erro
 bool LoadSceneFile(const std::filesystem::path& path, v1::Scene* scene, std::string* error) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    *error = path.string() + ": cannot open scene file";
+    *error = path.string() + ": cannot open scene file: " + std::strerror(errno);
     return false;
   }
   std::stringstream text;

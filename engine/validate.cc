@@ -51,6 +51,22 @@ class Checker {
     Finite(field + ".y", v.y());
     Finite(field + ".z", v.z());
   }
+  // a position: finite and within kMaxCoordinate of the origin
+  void Point(const std::string& field, const v1::Vec3& v) {
+    const char* axes[] = {".x", ".y", ".z"};
+    const double c[] = {v.x(), v.y(), v.z()};
+    for (int a = 0; a < 3; ++a) {
+      if (Finite(field + axes[a], c[a]) && std::abs(c[a]) > kMaxCoordinate)
+        Add(field + axes[a], "must be within " + Number(kMaxCoordinate) + " m of the origin (got " +
+                                 Number(c[a]) + ")");
+    }
+  }
+  // a length of the rig: > 0 and at most kMaxLength
+  void Length(const std::string& field, double v) {
+    Positive(field, v);
+    if (std::isfinite(v) && v > kMaxLength)
+      Add(field, "must be <= " + Number(kMaxLength) + " m (got " + Number(v) + ")");
+  }
 
  private:
   std::vector<SceneIssue>* issues_;
@@ -67,6 +83,26 @@ void CheckRestitutionAndFriction(Checker& check, const std::string& field, doubl
 std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
   std::vector<SceneIssue> issues;
   Checker check(&issues);
+  if (scene.name().size() > kMaxNameLength) {
+    check.Add("name", "longer than " + std::to_string(kMaxNameLength) + " characters (" +
+                          std::to_string(scene.name().size()) + ")");
+  }
+  if (scene.description().size() > kMaxDescriptionLength) {
+    check.Add("description", "longer than " + std::to_string(kMaxDescriptionLength) +
+                                 " characters (" + std::to_string(scene.description().size()) +
+                                 ")");
+  }
+  // the pair table is materials^2 entries
+  if (scene.materials_size() > kMaxMaterials) {
+    check.Add("materials", std::to_string(scene.materials_size()) + " materials, more than " +
+                               std::to_string(kMaxMaterials));
+    return issues;
+  }
+  if (scene.walls_size() > kMaxWalls) {
+    check.Add("walls", std::to_string(scene.walls_size()) + " walls, more than " +
+                           std::to_string(kMaxWalls));
+    return issues;
+  }
 
   // materials
   std::set<std::string> names;
@@ -142,18 +178,20 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
   // container and chute
   if (scene.has_container()) {
     const auto& c = scene.container();
-    check.Positive("container.width", c.width());
-    check.Positive("container.depth", c.depth());
-    check.Positive("container.height", c.height());
+    check.Length("container.width", c.width());
+    check.Length("container.depth", c.depth());
+    check.Length("container.height", c.height());
     known("container.wall_material", c.wall_material());
   }
   if (scene.has_chute()) {
     const auto& ch = scene.chute();
     if (!scene.has_container()) check.Add("chute", "a chute needs a container to fill");
-    check.Positive("chute.width", ch.width());
+    check.Length("chute.width", ch.width());
     check.NonNegative("chute.depth", ch.depth());
-    check.Positive("chute.height", ch.height());
+    check.Length("chute.height", ch.height());
     check.NonNegative("chute.x_offset", ch.x_offset());
+    if (ch.depth() != 0.0) check.Length("chute.depth", ch.depth());
+    if (ch.has_exit_height()) check.Finite("chute.exit_height", ch.exit_height());
     check.Positive("chute.feed_velocity", ch.feed_velocity());
     check.InRange("chute.packing_fraction", ch.packing_fraction(), 0.0, 0.45, true, false);
     if (ch.particle_count() < 0) check.Add("chute.particle_count", "must be >= 0");
@@ -226,7 +264,7 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
   for (int i = 0; i < scene.particles_size(); ++i) {
     const auto& p = scene.particles(i);
     const std::string f = Index("particles", i);
-    check.Vector(f + ".position", p.position());
+    check.Point(f + ".position", p.position());
     check.Vector(f + ".velocity", p.velocity());
     check.Vector(f + ".angular_velocity", p.angular_velocity());
     check.Positive(f + ".diameter", p.diameter());
@@ -237,15 +275,15 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
     const std::string f = Index("walls", i);
     known(f + ".material", w.material());
     if (w.has_plane()) {
-      check.Vector(f + ".plane.point", w.plane().point());
+      check.Point(f + ".plane.point", w.plane().point());
       check.Vector(f + ".plane.normal", w.plane().normal());
       const auto& n = w.plane().normal();
       if (n.x() == 0 && n.y() == 0 && n.z() == 0)
         check.Add(f + ".plane.normal", "must not be zero");
     } else if (w.has_box()) {
       const auto& b = w.box();
-      check.Vector(f + ".box.min", b.min());
-      check.Vector(f + ".box.max", b.max());
+      check.Point(f + ".box.min", b.min());
+      check.Point(f + ".box.max", b.max());
       if (!(b.min().x() < b.max().x() && b.min().y() < b.max().y() && b.min().z() < b.max().z())) {
         check.Add(f + ".box", "min must be below max on every axis");
       }
@@ -295,6 +333,20 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
 
   // analysis
   const auto& an = scene.analysis();
+  if (an.class_edges_size() > kMaxSizeClasses + 1) {
+    check.Add("analysis.class_edges", std::to_string(an.class_edges_size()) +
+                                          " edges, more than the " +
+                                          std::to_string(kMaxSizeClasses + 1) + " of " +
+                                          std::to_string(kMaxSizeClasses) + " size classes");
+    return issues;
+  }
+  if (!v1::Normalization_IsValid(an.normalization()))
+    check.Add("analysis.normalization", "unknown normalization " +
+                                            std::to_string(an.normalization()));
+  if (an.x_sections() > kMaxSections)
+    check.Add("analysis.x_sections", "must be <= " + std::to_string(kMaxSections));
+  if (an.z_sections() > kMaxSections)
+    check.Add("analysis.z_sections", "must be <= " + std::to_string(kMaxSections));
   for (int i = 0; i < an.class_edges_size(); ++i) {
     check.NonNegative(Index("analysis.class_edges", i), an.class_edges(i));
     if (i > 0 && !(an.class_edges(i) > an.class_edges(i - 1))) {

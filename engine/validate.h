@@ -14,6 +14,17 @@ struct SceneIssue {
   std::string ToString() const { return field + ": " + reason; }
 };
 
+// Bounds on the size of a scene, whatever the daemon's limits: beyond them a
+// table (materials^2 pairs, x * z * classes bins) outgrows any machine.
+constexpr size_t kMaxNameLength = 256;
+constexpr size_t kMaxDescriptionLength = 64 * 1024;
+constexpr int kMaxMaterials = 256;
+constexpr int kMaxWalls = 10'000;
+constexpr int kMaxSizeClasses = 100;
+constexpr int kMaxSections = 10'000;
+constexpr double kMaxLength = 1000.0;       // m, a container or chute side
+constexpr double kMaxCoordinate = 10000.0;  // m, a particle's or a wall's position
+
 // Checks values and physical consistency (e.g. a chute that cannot hold the
 // requested particle count, a bed that overflows the container). Empty when
 // the scene can run.

@@ -21,7 +21,8 @@ add_executable(segfilld segfilld_main.cc run_command.cc serve.cc config.cc)
 target_link_libraries(segfilld PRIVATE segfill_engine_port segfill_engine
                       gRPC::grpc++_reflection segfill_warnings)
 
-# The slurm executor (slurm_executor.h) and the runner's status file it reads.
+# The executors that run `segfilld run` as a process (process_executor.h: a
+# local child; slurm_executor.h: a Slurm job) and the runner's status file.
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/gen/server)
 add_library(segfill_runner_status STATIC runner_status.proto)
 target_link_libraries(segfill_runner_status PUBLIC segfill_grpc)
@@ -30,7 +31,8 @@ protobuf_generate(TARGET segfill_runner_status LANGUAGE cpp
                   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/proto
                   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen/server)
 
-add_library(segfill_slurm STATIC slurm.cc slurm_executor.cc subprocess.cc)
+add_library(segfill_slurm STATIC process_executor.cc runner_files.cc slurm.cc slurm_executor.cc
+            subprocess.cc)
 target_link_libraries(segfill_slurm PUBLIC segfill_server_core segfill_runner_status
                       PRIVATE segfill_warnings)
 target_link_libraries(segfilld PRIVATE segfill_slurm)

@@ -87,10 +87,11 @@ bool IsLoopbackAddress(const std::string& listen) {
 
 std::string TokensFileWarning(const std::filesystem::path& path) {
   struct stat st {};
-  if (stat(path.c_str(), &st) != 0 || (st.st_mode & 077) == 0) return "";
+  // group bits stay: the lab install gives the daemon's group read access (docs/operations.md)
+  if (stat(path.c_str(), &st) != 0 || (st.st_mode & 007) == 0) return "";
   char mode[8];
   std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
-  return "tokens file " + path.string() + " is readable by others (mode " + mode + "); chmod 600 " +
+  return "tokens file " + path.string() + " is open to every user (mode " + mode + "); chmod o-rwx " +
          path.string();
 }
 

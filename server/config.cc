@@ -48,6 +48,11 @@ Setter LimitNumber(T Limits::*field, T min) {
 }
 
 template <typename T>
+Setter RunLimitNumber(T AdmissionLimits::*field, T min) {
+  return NumberAt([field](ServeConfig* c) -> T& { return c->core.limits.run.*field; }, min);
+}
+
+template <typename T>
 Setter SlurmNumber(T SlurmOptions::*field, T min) {
   return NumberAt([field](ServeConfig* c) -> T& { return c->slurm.*field; }, min);
 }
@@ -82,14 +87,23 @@ const std::map<std::string, Setter>& Options() {
       {"checkpoint-interval", Number(&CoreOptions::checkpoint_interval_s, 0.0)},
       {"progress-interval", Number(&CoreOptions::progress_interval_s, 0.01)},
       {"calibrate", Number(&CoreOptions::calibrate, 0)},
-      {"max-particles", LimitNumber(&Limits::max_particles, int64_t{1})},
-      {"max-simulated-time", LimitNumber(&Limits::max_simulated_time, 0.0)},
+      {"max-particles", RunLimitNumber(&AdmissionLimits::max_particles, int64_t{1})},
+      {"max-simulated-time", RunLimitNumber(&AdmissionLimits::max_simulated_time, 0.0)},
+      {"max-steps", RunLimitNumber(&AdmissionLimits::max_steps, int64_t{1})},
+      {"max-particle-steps", RunLimitNumber(&AdmissionLimits::max_particle_steps, 1.0)},
+      {"max-job-memory", RunLimitNumber(&AdmissionLimits::max_memory_bytes, int64_t{1} << 20)},
+      {"max-output-files", RunLimitNumber(&AdmissionLimits::max_output_files, int64_t{4})},
       {"max-message-bytes", LimitNumber(&Limits::max_message_bytes, int64_t{1024})},
       {"max-batch-jobs", LimitNumber(&Limits::max_batch_jobs, 1)},
       {"executor",
        [](ServeConfig* c, const std::string& v) {
          c->executor = v;
-         return v == "local" || v == "slurm";
+         return v == "local" || v == "thread" || v == "slurm";
+       }},
+      {"job-runner",
+       [](ServeConfig* c, const std::string& v) {
+         c->job_runner = v;
+         return !v.empty();
        }},
       {"slurm-partition", SlurmText(&SlurmResources::partition, &CheckSlurmName)},
       {"slurm-account", SlurmText(&SlurmResources::account, &CheckSlurmName)},
@@ -205,13 +219,21 @@ SQLite result database. Every option may also be set in the config file as
   --tokens FILE              "TOKEN USER [admin]" lines; required off loopback,
                              optional on loopback (then every call needs a token)
   --max-particles N          per job (default 2000000)
-  --max-simulated-time S     per job (default 3600)
+  --max-simulated-time S     per job, feed and settling included (default 3600)
+  --max-steps N              per job, simulated time / dt (default 1000000000)
+  --max-particle-steps N     per job (default 1e13)
+  --max-job-memory BYTES     per job, the run's estimated peak (default 8589934592)
+  --max-output-files N       per job, snapshots included (default 10000)
   --max-message-bytes N      largest request (default 67108864)
   --max-batch-jobs N         jobs per SubmitJobs call (default 10000)
   --port-file FILE           write the bound port here once serving
-  --executor local|slurm     where jobs run: here (default) or as Slurm jobs; with
-                             slurm, --workers is the number of Slurm jobs at once
-                             (deploy/slurm/README.md)
+  --executor local|thread|slurm
+                             where jobs run: local (default), each job a child
+                             process under resource limits from its estimate
+                             (docs/operations.md); thread, in the worker thread
+                             (no isolation); slurm, as Slurm jobs, --workers
+                             of them at once (deploy/slurm/README.md)
+  --job-runner PATH          the segfilld binary local children run (default: this)
 
 With --executor slurm (every value may be overridden per job by the labels
 slurm.partition, slurm.account, slurm.time, slurm.cpus-per-task, slurm.mem):

@@ -19,7 +19,10 @@ struct ServeConfig {
   std::string tokens;     // tokens file; required off loopback
   std::string port_file;  // written with the bound port once serving
   CoreOptions core;
-  std::string executor = "local";        // local | slurm
+  // local: a child process per job; thread: the engine in the worker
+  // thread (no isolation: for debugging); slurm: a Slurm job per job
+  std::string executor = "local";
+  std::string job_runner;                // segfilld binary of the local children; "" = this one
   SlurmOptions slurm;                    // --slurm-*; shared_dir default DATA_DIR/slurm
   ServeConfig() { core.calibrate = 1; }  // --calibrate
 };

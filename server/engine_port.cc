@@ -13,6 +13,15 @@ class RealEngine : public EnginePort {
     for (const SceneIssue& issue : ValidateScene(scene)) out.push_back({issue.field, issue.reason});
     return out;
   }
+  std::vector<FieldError> Admit(const v1::Scene& scene, const AdmissionLimits& limits,
+                                ResourceNeeds* needs) override {
+    std::vector<SceneIssue> issues;
+    std::vector<FieldError> out;
+    if (!AdmitScene(scene, ".", limits, needs, &issues)) {
+      for (const SceneIssue& issue : issues) out.push_back({issue.field, issue.reason});
+    }
+    return out;
+  }
   std::string CanonicalJson(const v1::Scene& scene) override { return CanonicalSceneJson(scene); }
   std::string Version() override { return EngineVersion(); }
   RunOutcome Run(const v1::Scene& scene, const RunControl& control) override {

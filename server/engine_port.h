@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/admission.h"
 #include "engine/estimate.h"
 #include "engine/runner.h"
 #include "segfill/v1/scene.pb.h"
@@ -18,6 +19,15 @@ class EnginePort {
  public:
   virtual ~EnginePort() = default;
   virtual std::vector<FieldError> Validate(const v1::Scene& scene) = 0;
+  // Admission (engine/admission.h): every problem with its field path, and
+  // what the run needs within limits. By default Validate alone, needs unknown
+  // (zero), which is all a scripted engine gives.
+  virtual std::vector<FieldError> Admit(const v1::Scene& scene, const AdmissionLimits& limits,
+                                        ResourceNeeds* needs) {
+    (void)limits;
+    *needs = ResourceNeeds();
+    return Validate(scene);
+  }
   virtual std::string CanonicalJson(const v1::Scene& scene) = 0;
   virtual std::string Version() = 0;
   virtual RunOutcome Run(const v1::Scene& scene, const RunControl& control) = 0;

@@ -25,6 +25,9 @@ struct Execution {
   // empty = run.bed, written by the engine port.
   std::filesystem::path bed_csv;
   int64_t bed_particles = 0;  // with bed_csv
+  // kFailed runs only: the job goes back to the queue and resumes from its
+  // checkpoint (the run was killed from outside, not by its own fault)
+  bool retry = false;
 };
 
 class Executor {
@@ -44,6 +47,9 @@ class Executor {
   virtual Execution Run(const ClaimedJob& job, const RunControl& control) = 0;
   // After the job's final state is stored: remove what its run left behind.
   virtual void Cleanup(int64_t job_id) { (void)job_id; }
+  // At start, before interrupted jobs go back to the queue: stop the runs a
+  // previous daemon left behind, so that no job runs twice.
+  virtual void Recover() {}
 };
 
 }  // namespace segfill::server

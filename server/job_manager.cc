@@ -50,6 +50,7 @@ Status JobManager::Start() {
     fs::create_directories(options_.data_dir / sub, ec);
     if (ec) return Internal("cannot create " + (options_.data_dir / sub).string());
   }
+  if (executor_) executor_->Recover();
   int64_t requeued = 0;
   if (Status s = store_->RequeueRunning(&requeued); !s.ok()) return s;
   if (requeued > 0) Log(std::to_string(requeued) + " interrupted job(s) back in the queue");
@@ -105,6 +106,12 @@ Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
   RunEstimate e;
   std::string error;
   if (!engine_->Estimate(scene, &e, &error)) return InvalidArgument("no estimate: " + error, {});
+  EstimateFrom(e, scene, out);
+  return OkStatus();
+}
+
+void JobManager::EstimateFrom(const RunEstimate& e, const v1::Scene& scene,
+                              v1::JobEstimate* out) {
   *out = v1::JobEstimate();
   out->set_particles(e.particles);
   out->set_time_step(e.time_step);
@@ -122,8 +129,10 @@ Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
   const double mean_particles = e.steps > 0 ? e.particle_steps / static_cast<double>(e.steps) : 0.0;
   if (Status s = store_->RecentThroughput(threads, mean_particles, e.energy_ledger, 20, &pss, &jobs,
                                           &measured_on);
-      !s.ok())
-    return s;
+      !s.ok()) {
+    Log("estimate: " + s.message());
+    jobs = 0;
+  }
   if (jobs > 0) {
     out->set_throughput_source("past_jobs");
   } else {
@@ -161,7 +170,6 @@ Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
   out->set_max_impact_speed(e.max_impact_speed);
   out->set_impact_overlap_ratio(e.impact_overlap_ratio);
   out->set_accuracy_note(e.expected.note);
-  return OkStatus();
 }
 
 void JobManager::BeginShutdown() {
@@ -191,7 +199,9 @@ fs::path JobManager::CheckpointPath(int64_t id) const {
 }
 
 std::vector<FieldError> JobManager::CheckRequest(const v1::SubmitJobRequest& request,
-                                                 const std::string& prefix) {
+                                                 const std::string& prefix,
+                                                 ResourceNeeds* needs) {
+  *needs = ResourceNeeds();
   std::vector<FieldError> issues;
   auto add = [&](const std::string& field, const std::string& reason) {
     issues.push_back({prefix + field, reason});
@@ -205,18 +215,27 @@ std::vector<FieldError> JobManager::CheckRequest(const v1::SubmitJobRequest& req
     add("scene.particles_csv",
         "files are not read by the service; send the particles inline (segfill submit does)");
   }
-  for (const FieldError& e : engine_->Validate(scene)) add("scene." + e.field, e.reason);
-  const Limits& lim = options_.limits;
+  // the limits a scene shows before any compiling; past them the engine only
+  // validates (compiling a huge chute would itself exhaust the daemon)
+  const AdmissionLimits& lim = options_.limits.run;
+  std::vector<FieldError> over;
   if (scene.numerics().end().max_time() > lim.max_simulated_time) {
-    add("scene.numerics.end.max_time",
-        std::to_string(scene.numerics().end().max_time()) + " s exceeds the server's limit of " +
-            std::to_string(lim.max_simulated_time) + " s of simulated time per job");
+    over.push_back({"scene.numerics.end.max_time",
+                    std::to_string(scene.numerics().end().max_time()) +
+                        " s exceeds the server's limit of " +
+                        std::to_string(lim.max_simulated_time) + " s of simulated time per job"});
   }
-  if (const double n = EstimateParticles(scene); n > static_cast<double>(lim.max_particles)) {
-    add("scene.particles", "about " + std::to_string(static_cast<int64_t>(std::min(n, 1e18))) +
-                               " particles exceed the server's limit of " +
-                               std::to_string(lim.max_particles));
+  if (const double n = EstimateParticles(scene); !(n <= static_cast<double>(lim.max_particles))) {
+    over.push_back({"scene.particles",
+                    "about " + std::to_string(static_cast<int64_t>(std::min(n, 1e18))) +
+                        " particles exceed the server's limit of " +
+                        std::to_string(lim.max_particles)});
   }
+  const std::vector<FieldError> engine_issues =
+      over.empty() ? engine_->Admit(scene, lim, needs) : engine_->Validate(scene);
+  for (const FieldError& e : engine_issues) add("scene." + e.field, e.reason);
+  for (const FieldError& e : over) add(e.field, e.reason);
+  if (!issues.empty()) *needs = ResourceNeeds();
   for (const auto& [key, value] : request.labels()) {
     if (key.empty()) add("labels", "a label key must not be empty");
   }
@@ -237,8 +256,10 @@ Status JobManager::Submit(const std::vector<v1::SubmitJobRequest>& requests, boo
                                          std::to_string(options_.limits.max_batch_jobs)}});
   }
   std::vector<FieldError> issues;
+  std::vector<ResourceNeeds> needs(requests.size());
   for (size_t k = 0; k < requests.size(); ++k) {
-    auto more = CheckRequest(requests[k], batch ? "jobs[" + std::to_string(k) + "]." : "");
+    auto more =
+        CheckRequest(requests[k], batch ? "jobs[" + std::to_string(k) + "]." : "", &needs[k]);
     issues.insert(issues.end(), more.begin(), more.end());
   }
   if (!issues.empty()) {
@@ -271,14 +292,14 @@ Status JobManager::Submit(const std::vector<v1::SubmitJobRequest>& requests, boo
   for (size_t k = 0; k < outcomes.size(); ++k) {
     SubmitOutcome& o = outcomes[k];
     v1::SubmitJobResponse& r = out->emplace_back();
-    if (!o.cached && !o.duplicate_request) {
-      // what the new job should cost, kept to compare with what it takes
+    if (!o.cached && !o.duplicate_request && needs[k].estimate.steps > 0) {
+      // what the new job should cost (admission's estimate: the chute not
+      // packed), kept to compare with what it takes
       v1::JobEstimate estimate;
-      if (Estimate(requests[k].scene(), &estimate).ok()) {
-        if (Status s = store_->PutEstimate(o.job.id(), estimate); !s.ok())
-          Log("estimate: " + s.message());
-        *r.mutable_estimate() = std::move(estimate);
-      }
+      EstimateFrom(needs[k].estimate, requests[k].scene(), &estimate);
+      if (Status s = store_->PutEstimate(o.job.id(), estimate); !s.ok())
+        Log("estimate: " + s.message());
+      *r.mutable_estimate() = std::move(estimate);
     }
     *r.mutable_job() = std::move(o.job);
     r.set_cached(o.cached);
@@ -385,8 +406,12 @@ Status JobManager::Info(const Caller& caller, v1::ServerInfo* info) {
   info->set_failed(counts[v1::JOB_STATE_FAILED]);
   info->set_cancelled(counts[v1::JOB_STATE_CANCELLED]);
   auto* lim = info->mutable_limits();
-  lim->set_max_particles(options_.limits.max_particles);
-  lim->set_max_simulated_time(options_.limits.max_simulated_time);
+  lim->set_max_particles(options_.limits.run.max_particles);
+  lim->set_max_simulated_time(options_.limits.run.max_simulated_time);
+  lim->set_max_steps(options_.limits.run.max_steps);
+  lim->set_max_particle_steps(options_.limits.run.max_particle_steps);
+  lim->set_max_memory_bytes(options_.limits.run.max_memory_bytes);
+  lim->set_max_output_files(options_.limits.run.max_output_files);
   lim->set_max_message_bytes(options_.limits.max_message_bytes);
   lim->set_max_batch_jobs(options_.limits.max_batch_jobs);
   info->set_user(caller.user);
@@ -512,7 +537,14 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
       }
       break;
     case RunStatus::kFailed:
-      s = store_->FinishFailed(id, outcome.error, fraction);
+      if (done.retry) {
+        final = false;
+        Log("job " + std::to_string(id) + ": " + outcome.error.message() +
+            "; back in the queue, resumes from its checkpoint");
+        s = store_->Requeue(id, fraction);
+      } else {
+        s = store_->FinishFailed(id, outcome.error, fraction);
+      }
       break;
   }
   if (!s.ok()) Log("job " + std::to_string(id) + ": " + s.message());

@@ -23,10 +23,10 @@
 
 namespace segfill::server {
 
-// Refusals per job, configurable (segfilld serve --max-...).
+// Refusals, configurable (segfilld serve --max-...): per job from its
+// resolved scene (engine/admission.h), and per call.
 struct Limits {
-  int64_t max_particles = 2'000'000;
-  double max_simulated_time = 3600.0;  // s of simulated time
+  AdmissionLimits run;
   int64_t max_message_bytes = 64 << 20;
   int32_t max_batch_jobs = 10'000;
 };
@@ -74,15 +74,18 @@ class JobManager {
   // of past jobs on the same threads, else the start calibration), and the
   // accuracy the scene's preset was measured to give.
   Status Estimate(const v1::Scene& scene, v1::JobEstimate* estimate);
+  // The same from an estimate already made (admission's).
+  void EstimateFrom(const RunEstimate& run, const v1::Scene& scene, v1::JobEstimate* estimate);
 
   // Waits until anything changed since *version (or timeout, or shutdown),
   // then returns the job's progress and the new version.
   Status WaitProgress(int64_t id, uint64_t* version, std::chrono::milliseconds timeout,
                       v1::JobProgress* progress);
 
-  // The checks of one request, paths prefixed; empty when it may run.
+  // Admission of one request (paths prefixed): empty when it may run, with
+  // what its run needs in *needs (zero when the engine cannot tell).
   std::vector<FieldError> CheckRequest(const v1::SubmitJobRequest& request,
-                                       const std::string& prefix);
+                                       const std::string& prefix, ResourceNeeds* needs);
 
  private:
   struct Live {

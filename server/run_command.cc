@@ -9,8 +9,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
+#include <map>
 #include <string>
 
+#include "engine/admission.h"
 #include "engine/runner.h"
 #include "engine/scene_io.h"
 #include "engine/step.h"
@@ -27,6 +30,8 @@ constexpr int kExitUsage = 2;
 const char* const kUsage = R"(usage: segfilld run SCENE.json --out DIR [--threads N]
                     [--checkpoint FILE [--checkpoint-interval S]]
                     [--status FILE [--status-interval S]]
+                    [--max-particles N] [--max-simulated-time S] [--max-steps N]
+                    [--max-particle-steps N] [--max-memory BYTES] [--max-output-files N]
 
 Runs one scene to a settled bed and writes bed.csv, scene.json and
 summary.json into DIR (bed.vtp with output.write_vtk; DIR/snapshots/*.vtp and
@@ -37,7 +42,11 @@ seconds (the way a cluster job runs); SIGTERM writes it and stops. With
 default 2) saying how far the run got and how it ended: RUNNING, COMPLETED
 (after DIR is complete, with the bed's SHA-256), FAILED or STOPPED; this is
 what a Slurm job tells the daemon (deploy/slurm/README.md).
-Exit: 0 completed, 1 the run failed, 2 usage.
+Before it runs, the scene is admitted as the daemon admits it
+(docs/operations.md): every problem is printed with its field path, and a
+run above a --max-* limit is refused (defaults: 2e7 particles, 1e5 s
+simulated, 2e10 steps, 1e15 particle-steps, 256 GiB, 100000 files).
+Exit: 0 completed, 1 the run failed or was refused, 2 usage.
 )";
 
 // SIGTERM/SIGINT: checkpoint (when there is a checkpoint file) and stop.
@@ -111,6 +120,16 @@ int RunMain(int argc, char** argv) {
   int threads = 0;
   double interval = 0.0;
   double status_interval = 2.0;
+  AdmissionLimits limits = RunCommandLimits();
+  // --max-* flags: a number >= 1 into its limit
+  const std::map<std::string, std::function<void(double)>> limit_flags = {
+      {"--max-particles", [&](double v) { limits.max_particles = static_cast<int64_t>(v); }},
+      {"--max-simulated-time", [&](double v) { limits.max_simulated_time = v; }},
+      {"--max-steps", [&](double v) { limits.max_steps = static_cast<int64_t>(v); }},
+      {"--max-particle-steps", [&](double v) { limits.max_particle_steps = v; }},
+      {"--max-memory", [&](double v) { limits.max_memory_bytes = static_cast<int64_t>(v); }},
+      {"--max-output-files", [&](double v) { limits.max_output_files = static_cast<int64_t>(v); }},
+  };
   for (int k = 0; k < argc; ++k) {
     const std::string arg = argv[k];
     auto value = [&]() -> const char* { return k + 1 < argc ? argv[++k] : nullptr; };
@@ -130,6 +149,14 @@ int RunMain(int argc, char** argv) {
       status_path = v;
     } else if (arg == "--status-interval" && (v = value())) {
       status_interval = std::atof(v);
+    } else if (limit_flags.count(arg) && (v = value())) {
+      char* end = nullptr;
+      const double x = std::strtod(v, &end);
+      if (*end != '\0' || !(x >= 1.0) || !(x < 9e18)) {
+        std::fprintf(stderr, "segfilld run: %s: expected a number >= 1, got %s\n", arg.c_str(), v);
+        return kExitUsage;
+      }
+      limit_flags.at(arg)(x);
     } else if (!arg.starts_with("--") && scene_path.empty()) {
       scene_path = arg;
     } else {
@@ -151,6 +178,21 @@ int RunMain(int argc, char** argv) {
     status.status().mutable_error()->set_particle(-1);
     status.Write(server::RunnerStatus::FAILED);
     return kExitFailed;
+  }
+  {
+    ResourceNeeds needs;
+    std::vector<SceneIssue> issues;
+    if (!AdmitScene(scene, std::filesystem::path(scene_path).parent_path(), limits, &needs,
+                    &issues)) {
+      std::fprintf(stderr, "segfilld run: %s: refused:\n", scene_path.c_str());
+      for (const SceneIssue& issue : issues)
+        std::fprintf(stderr, "  %s: %s\n", issue.field.c_str(), issue.reason.c_str());
+      status.status().mutable_error()->set_code("invalid_scene");
+      status.status().mutable_error()->set_message(FormatIssues(issues));
+      status.status().mutable_error()->set_particle(-1);
+      status.Write(server::RunnerStatus::FAILED);
+      return kExitFailed;
+    }
   }
   status.status().set_scene_sha256(server::Sha256Hex(CanonicalSceneJson(scene)));
   status.status().set_threads(threads);

@@ -14,6 +14,7 @@
 #include "server/config.h"
 #include "server/daemon_guard.h"
 #include "server/service.h"
+#include "server/process_executor.h"
 #include "server/slurm_executor.h"
 
 namespace segfill::server {
@@ -129,6 +130,12 @@ int ServeMain(int argc, char** argv) {
     if (Status s = MakeSlurmSetup(&cfg, &slurm, &executor, store.get()); !s.ok()) {
       return Fail(s.message());
     }
+  } else if (cfg.executor == "local") {
+    ProcessOptions process;
+    process.runner = cfg.job_runner;
+    process.jobs_dir = std::filesystem::absolute(cfg.data_dir) / "jobs";
+    process.checkpoint_interval_s = cfg.core.checkpoint_interval_s;
+    executor = std::make_unique<ProcessExecutor>(engine.get(), process);
   }
   JobManager core(store.get(), engine.get(), cfg.core, executor.get());
   if (Status s = core.Start(); !s.ok()) return Fail(s.message());
@@ -158,11 +165,13 @@ int ServeMain(int argc, char** argv) {
     std::filesystem::rename(tmp, cfg.port_file, ec);
   }
   const char* wait_policy = std::getenv("OMP_WAIT_POLICY");
+  const std::string workers =
+      cfg.executor == "slurm" ? "Slurm job(s) at once, shared dir " + cfg.slurm.shared_dir.string()
+      : cfg.executor == "local" ? "worker(s), each job a child process"
+                                : "worker(s), jobs in the worker threads";
   std::fprintf(
       stderr, "segfilld: serving on %s (port %d), database %s, %d %s%s, OMP_WAIT_POLICY=%s\n",
-      cfg.listen.c_str(), port, cfg.db.c_str(), cfg.core.workers,
-      executor ? ("Slurm job(s) at once, shared dir " + cfg.slurm.shared_dir.string()).c_str()
-               : "worker(s)",
+      cfg.listen.c_str(), port, cfg.db.c_str(), cfg.core.workers, workers.c_str(),
       auth.requires_tokens() ? ", tokens required" : "",
       wait_policy ? wait_policy : "(OpenMP default)");
 

@@ -128,7 +128,8 @@ grpc::Status FillingServiceImpl::EstimateJob(grpc::ServerContext* ctx,
   return Handle(ctx, [&](const Caller&) {
     v1::SubmitJobRequest as_job;
     *as_job.mutable_scene() = req->scene();
-    std::vector<FieldError> issues = core_->CheckRequest(as_job, "");
+    ResourceNeeds needs;
+    std::vector<FieldError> issues = core_->CheckRequest(as_job, "", &needs);
     if (!issues.empty()) return InvalidArgument("invalid scene", std::move(issues));
     return core_->Estimate(req->scene(), resp);
   });

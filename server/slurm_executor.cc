@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "server/runner_files.h"
 #include "server/sha256.h"
 
 namespace segfill::server {
@@ -19,7 +20,6 @@ using SystemClock = std::chrono::system_clock;
 constexpr int kMissesToVanish = 2;  // squeue answers without the job before it counts as gone
 constexpr auto kResultGrace = std::chrono::seconds(5);  // a shared FS may show files late
 constexpr auto kPollSlice = std::chrono::milliseconds(100);
-constexpr size_t kLogTailBytes = 400;
 constexpr int kSubmitTries = 30;  // 5 poll intervals apart, while sbatch cannot reach Slurm
 
 bool Interrupted(const RunControl& control) {
@@ -38,13 +38,6 @@ bool SleepUnlessInterrupted(std::chrono::system_clock::duration wait, const RunC
 }
 
 void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.c_str()); }
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 Status WriteAtomically(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.string() + ".tmp";
@@ -66,31 +59,10 @@ std::string ShellQuote(const std::string& s) {
   return q + "'";
 }
 
-Execution Failed(const std::string& code, const std::string& message) {
-  Execution e;
-  e.run.status = RunStatus::kFailed;
-  e.run.error.set_code(code);
-  e.run.error.set_message(message);
-  e.run.error.set_particle(-1);
-  return e;
-}
-
 Execution Cancelled() {
   Execution e;
   e.run.status = RunStatus::kCancelled;
   return e;
-}
-
-Progress FromStatus(const v1::JobProgress& p) {
-  Progress out;
-  out.fraction = p.fraction();
-  out.simulated_time = p.simulated_time();
-  out.step = p.step();
-  out.particles_released = p.particles_released();
-  out.particles_total = p.particles_total();
-  out.steps_per_second = p.steps_per_second();
-  out.eta_seconds = p.eta_seconds();
-  return out;
 }
 
 std::string Percent(double fraction) {
@@ -130,21 +102,11 @@ std::vector<FieldError> SlurmExecutor::CheckRequest(const v1::SubmitJobRequest& 
 }
 
 std::optional<RunnerStatus> SlurmExecutor::ReadStatus(int64_t job_id) const {
-  const fs::path path = JobDir(job_id) / "status.json";
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return std::nullopt;
-  RunnerStatus status;
-  if (!google::protobuf::util::JsonStringToMessage(ReadText(path), &status).ok()) {
-    return std::nullopt;  // replaced atomically, so only a foreign file gets here
-  }
-  return status;
+  return ReadRunnerStatus(JobDir(job_id) / "status.json");
 }
 
 std::string SlurmExecutor::LogTail(int64_t job_id, int64_t slurm_job_id) const {
-  std::string text = ReadText(JobDir(job_id) / ("slurm-" + std::to_string(slurm_job_id) + ".log"));
-  if (text.size() > kLogTailBytes) text = "..." + text.substr(text.size() - kLogTailBytes);
-  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
-  return text.empty() ? "(its log is empty)" : "log: " + text;
+  return server::LogTail(JobDir(job_id) / ("slurm-" + std::to_string(slurm_job_id) + ".log"));
 }
 
 Status SlurmExecutor::Submit(const ClaimedJob& job, const RunControl& control,
@@ -206,34 +168,7 @@ Status SlurmExecutor::Submit(const ClaimedJob& job, const RunControl& control,
 }
 
 Execution SlurmExecutor::Collect(const ClaimedJob& job, const RunnerStatus& status) {
-  const fs::path out = JobDir(job.job.id()) / "out";
-  if (status.scene_sha256() != job.job.scene_sha256()) {
-    return Failed("slurm", "the job's status.json is of another scene (" + status.scene_sha256() +
-                               ", expected " + job.job.scene_sha256() + ")");
-  }
-  if (status.engine_version() != job.job.engine_version()) {
-    return Failed("slurm", "the node ran engine " + status.engine_version() +
-                               " but the job is for engine " + job.job.engine_version() +
-                               " (install the same segfilld on the nodes)");
-  }
-  const auto hash = Sha256FileHex(out / "bed.csv");
-  if (!hash || *hash != status.bed_sha256()) {
-    return Failed("io", "out/bed.csv of the Slurm job is missing or not the bed it reported (" +
-                            (hash ? *hash : std::string("missing")) + " != " + status.bed_sha256() +
-                            ")");
-  }
-  v1::RunReport report;
-  if (!google::protobuf::util::JsonStringToMessage(ReadText(out / "summary.json"), &report).ok() ||
-      !report.has_summary() || !report.has_segregation()) {
-    return Failed("io", "out/summary.json of the Slurm job is missing or incomplete");
-  }
-  Execution e;
-  e.run.status = RunStatus::kCompleted;
-  e.run.summary = report.summary();
-  e.run.segregation = report.segregation();
-  e.bed_csv = out / "bed.csv";
-  e.bed_particles = status.bed_particles();
-  return e;
+  return CollectRunnerOutput(job, status, JobDir(job.job.id()) / "out", "slurm");
 }
 
 std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, const RunControl& control,
@@ -279,19 +214,19 @@ std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, const Ru
   }
   if (f->end_state == "CANCELLED") {
     store_->EndSlurmJob(r.id, f->end_state, "failed", reason);
-    return Failed("slurm", reason + "; cancelled in Slurm, not through segfill");
+    return FailedExecution("slurm", reason + "; cancelled in Slurm, not through segfill");
   }
   if (f->submissions > options_.max_resubmits) {
     reason += "; gave up after " + std::to_string(f->submissions) + " Slurm jobs";
     store_->EndSlurmJob(r.id, f->end_state, "failed", reason);
-    return Failed("slurm", reason);
+    return FailedExecution("slurm", reason);
   }
   store_->EndSlurmJob(r.id, f->end_state, "resubmitted", reason);
   Log("job " + std::to_string(id) + ": " + reason + "; submitting it again");
   // never two runs in one job dir: the old id must not come back (a no-op when it is gone)
   (void)slurm_->Cancel(r.slurm_job_id);
   if (Status s = Submit(job, control, &r); !s.ok()) {
-    return Interrupted(control) ? Cancelled() : Failed("slurm", reason + "; then " + s.message());
+    return Interrupted(control) ? Cancelled() : FailedExecution("slurm", reason + "; then " + s.message());
   }
   ++f->submissions;
   f->submitted_at = SystemClock::now();
@@ -304,10 +239,10 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
   const int64_t id = job.job.id();
   const std::map<std::string, std::string> labels(job.job.labels().begin(), job.job.labels().end());
   if (auto issues = CheckSlurmLabels(labels, ""); !issues.empty()) {
-    return Failed("invalid_scene", issues[0].field + ": " + issues[0].reason);
+    return FailedExecution("invalid_scene", issues[0].field + ": " + issues[0].reason);
   }
   std::vector<SlurmRecord> records;
-  if (Status s = store_->SlurmJobsOf(id, &records); !s.ok()) return Failed("io", s.message());
+  if (Status s = store_->SlurmJobsOf(id, &records); !s.ok()) return FailedExecution("io", s.message());
   Followed f;
   f.submissions = static_cast<int>(records.size());
   f.submitted_at = SystemClock::now();
@@ -319,7 +254,7 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
     std::error_code ec;
     if (records.empty()) fs::remove_all(JobDir(id), ec);  // nothing of another run survives
     if (Status s = Submit(job, control, &f.record); !s.ok()) {
-      return Interrupted(control) ? Cancelled() : Failed("slurm", s.message());
+      return Interrupted(control) ? Cancelled() : FailedExecution("slurm", s.message());
     }
     ++f.submissions;
   }
@@ -347,7 +282,7 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
     if (f.status && f.status->state() == RunnerStatus::RUNNING &&
         f.status->updated_at_ms() != progress_at && control.on_progress) {
       progress_at = f.status->updated_at_ms();
-      control.on_progress(FromStatus(f.status->progress()));
+      control.on_progress(ProgressFromStatus(f.status->progress()));
     }
     if (!f.end_state.empty()) {
       if (auto done = AfterEnd(job, control, &f)) return *done;

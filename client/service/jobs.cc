@@ -71,8 +71,13 @@ int RunStatus(std::span<const std::string> args, std::ostream& out, std::ostream
         << "jobs:       " << info.queued() << " queued, " << info.running() << " running, "
         << info.completed() << " completed, " << info.failed() << " failed, " << info.cancelled()
         << " cancelled\n"
-        << "limits:     " << info.limits().max_particles() << " particles, "
-        << info.limits().max_simulated_time() << " s simulated per job\n"
+        << "limits:     per job " << info.limits().max_particles() << " particles, "
+        << info.limits().max_simulated_time() << " s simulated, " << info.limits().max_steps()
+        << " steps, " << info.limits().max_particle_steps() << " particle-steps, "
+        << info.limits().max_memory_bytes() / (1 << 20) << " MiB of memory, "
+        << info.limits().max_output_files() << " output files\n"
+        << "            per call " << info.limits().max_batch_jobs() << " jobs, "
+        << info.limits().max_message_bytes() / (1 << 20) << " MiB\n"
         << "you:        " << info.user() << " (" << info.role() << ")\n";
     return kExitOk;
   }

@@ -27,7 +27,8 @@ fs::path WriteText(const fs::path& path, const std::string& text) {
   return path;
 }
 
-// a particle shot into the floor with a huge time step: the run fails
+// a particle shot into the floor at 100 m/s by a scene whose step resolves
+// impacts of 0.1 m/s (numerics.max_impact_speed): admitted, the run fails
 std::string FailingSceneJson() {
   return R"({"name": "doomed",
   "materials": [{"name": "glass", "density": 2500, "youngs_modulus": 1e7, "poisson_ratio": 0.25},
@@ -38,7 +39,7 @@ std::string FailingSceneJson() {
   "container": {"width": 0.1, "depth": 0.02, "height": 0.1, "wall_material": "steel"},
   "particles": [{"position": {"x": 0.05, "y": 0.01, "z": 0.01}, "velocity": {"z": -100},
                  "diameter": 0.004, "material": "glass"}],
-  "numerics": {"time_step": 1e-4, "end": {"max_time": 0.1}}})";
+  "numerics": {"max_impact_speed": 0.1, "end": {"max_time": 0.1}}})";
 }
 
 class CliTest : public ::testing::Test {

@@ -83,15 +83,18 @@ TEST(Auth, TokensFileReadableByOthersWarns) {
   std::ofstream(path) << "ann-token-0123456789 ann\n";
   std::filesystem::permissions(path, std::filesystem::perms(0644));
   const std::string expected = "tokens file " + path.string() +
-                               " is readable by others (mode 0644); chmod 600 " + path.string();
+                               " is open to every user (mode 0644); chmod o-rwx " + path.string();
   EXPECT_EQ(TokensFileWarning(path), expected);
   Authenticator auth;
   ::testing::internal::CaptureStderr();
   EXPECT_TRUE(Authenticator::FromTokensFile(path.string(), &auth).ok());
   EXPECT_EQ(::testing::internal::GetCapturedStderr(), "segfilld: warning: " + expected + "\n");
 
+  // the lab install: readable by the daemon's group, not by every user
   std::filesystem::permissions(path, std::filesystem::perms(0640));
-  EXPECT_NE(TokensFileWarning(path).find("(mode 0640)"), std::string::npos);
+  EXPECT_EQ(TokensFileWarning(path), "");
+  std::filesystem::permissions(path, std::filesystem::perms(0604));
+  EXPECT_NE(TokensFileWarning(path).find("(mode 0604)"), std::string::npos);
   std::filesystem::permissions(path, std::filesystem::perms(0600));
   EXPECT_EQ(TokensFileWarning(path), "");
   ::testing::internal::CaptureStderr();

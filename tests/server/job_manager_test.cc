@@ -205,8 +205,8 @@ TEST_F(JobManagerTest, CompletedRunsAreCachedUnlessForced) {
 
 TEST_F(JobManagerTest, ValidationPathsAndLimits) {
   CoreOptions options;
-  options.limits.max_particles = 10;
-  options.limits.max_simulated_time = 5.0;
+  options.limits.run.max_particles = 10;
+  options.limits.run.max_simulated_time = 5.0;
   options.limits.max_batch_jobs = 2;
   Start(options);
   v1::SubmitJobRequest bad;

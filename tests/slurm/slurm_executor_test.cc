@@ -224,7 +224,7 @@ TEST_F(SlurmExecutorTest, ResultOfAnotherEngineIsRefused) {
   WriteStatus(RunnerStatus::COMPLETED, "id,x\n1,0\n2,0\n", "engine-0");
   const Execution e = Finish();
   ASSERT_EQ(e.run.status, RunStatus::kFailed);
-  EXPECT_NE(e.run.error.message().find("the node ran engine engine-0 but the job is for engine "
+  EXPECT_NE(e.run.error.message().find("engine engine-0 but the job is for engine "
                                        "engine-1"),
             std::string::npos)
       << e.run.error.message();

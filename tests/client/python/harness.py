@@ -63,11 +63,12 @@ def small_scene(max_time=0.3, never_rest=False, seed=1, n=24):
 
 
 def failing_scene():
-    """One particle shot into the floor with a huge time step: the engine fails."""
+    """One particle shot into the floor at 100 m/s by a scene whose step resolves impacts of
+    0.1 m/s (numerics.max_impact_speed): admitted, the engine fails."""
     s = small_scene(0.1)
     s["particles"] = [{"position": {"x": 0.05, "y": 0.01, "z": 0.01}, "velocity": {"z": -100},
                        "diameter": 0.004, "material": "glass"}]
-    s["numerics"] = {"time_step": 1e-4, "end": {"max_time": 0.1}}
+    s["numerics"] = {"max_impact_speed": 0.1, "end": {"max_time": 0.1}}
     return s
 
 
