@@ -2,8 +2,13 @@
 // time with N jobs (default 10,000) in the database. Starts the real daemon
 // in queue-only mode (--workers 0) so that no job competes for the CPU.
 //
-//   bench_load [--jobs N] [--segfilld PATH] [--dir DIR]
+//   bench_load [--jobs N] [--segfilld PATH] [--dir DIR] [--scene SCENE.json]
+//
+// --scene submits that scene (e.g. a chute scene of scenes/) with a new seed
+// each time instead of a one-particle scene: every submission is then a new
+// scene that admission draws and estimates (its chute is not packed).
 #include <fcntl.h>
+#include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -15,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -106,6 +112,17 @@ long long Steal() {
 
 }  // namespace
 
+// The scene of --scene, its seed varied per submission; empty = Scene(seed).
+segfill::v1::Scene g_scene_file;
+bool g_use_scene_file = false;
+
+segfill::v1::Scene NextScene(int seed) {
+  if (!g_use_scene_file) return Scene(seed);
+  segfill::v1::Scene s = g_scene_file;
+  s.mutable_numerics()->set_seed(static_cast<uint64_t>(seed));
+  return s;
+}
+
 int main(int argc, char** argv) {
   int jobs = 10000;
   std::string segfilld = SEGFILLD_PATH;
@@ -115,6 +132,16 @@ int main(int argc, char** argv) {
     if (a == "--jobs") jobs = std::atoi(argv[k + 1]);
     if (a == "--segfilld") segfilld = argv[k + 1];
     if (a == "--dir") dir = argv[k + 1];
+    if (a == "--scene") {
+      std::ifstream in(argv[k + 1]);
+      std::stringstream text;
+      text << in.rdbuf();
+      if (!google::protobuf::util::JsonStringToMessage(text.str(), &g_scene_file).ok()) {
+        std::fprintf(stderr, "cannot read the scene %s\n", argv[k + 1]);
+        return 2;
+      }
+      g_use_scene_file = true;
+    }
   }
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -156,7 +183,7 @@ int main(int argc, char** argv) {
   int seed = 0;
   for (int k = 0; k < jobs; ++k) {
     segfill::v1::SubmitJobRequest req;
-    *req.mutable_scene() = Scene(++seed);
+    *req.mutable_scene() = NextScene(++seed);
     (*req.mutable_labels())["group"] = k % 100 == 0 ? "rare" : "common";
     segfill::v1::SubmitJobResponse resp;
     const auto t0 = Clock::now();
@@ -170,7 +197,7 @@ int main(int argc, char** argv) {
   // a batch of 100 (a design of experiments)
   const auto batch = Time(5, [&] {
     segfill::v1::SubmitJobsRequest req;
-    for (int k = 0; k < 100; ++k) *req.add_jobs()->mutable_scene() = Scene(++seed);
+    for (int k = 0; k < 100; ++k) *req.add_jobs()->mutable_scene() = NextScene(++seed);
     segfill::v1::SubmitJobsResponse resp;
     auto c = ctx();
     ok &= stub->SubmitJobs(c.get(), req, &resp).ok();
@@ -217,8 +244,9 @@ int main(int argc, char** argv) {
   waitpid(pid, &status, 0);
   std::printf(
       "segfilld load benchmark: %d jobs submitted one by one + 5 batches of 100 "
-      "(%d in the database), queue-only daemon, loopback, 1 client\n\n",
-      jobs, total);
+      "(%d in the database), queue-only daemon, loopback, 1 client, %s\n\n",
+      jobs, total, g_use_scene_file ? ("scene " + g_scene_file.name() + ", a new seed each").c_str()
+                                    : "one-particle scenes");
   std::printf("| %-44s | %8s | %8s | %8s | %8s | %8s |\n", "ms", "p50", "p90", "p99", "max",
               "mean");
   std::printf("|%s|----------|----------|----------|----------|----------|\n",

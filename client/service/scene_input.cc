@@ -11,7 +11,10 @@ bool InlineParticles(const std::filesystem::path& dir, v1::Scene* scene, std::st
   std::vector<v1::Particle> particles;
   // rows without a material column take the first material, as the runner does
   const std::string material = scene->materials_size() > 0 ? scene->materials(0).name() : "";
-  if (!ReadParticlesCsv(csv, material, &particles, error)) return false;
+  if (!ReadParticlesCsv(csv, material, &particles, error)) {
+    *error = "particles_csv: " + *error;
+    return false;
+  }
   for (auto& p : particles) *scene->add_particles() = std::move(p);
   scene->clear_particles_csv();
   return true;

@@ -13,7 +13,10 @@ target_link_libraries(segfill_server_unit_tests PRIVATE segfill_server_core GTes
                       segfill_warnings)
 gtest_discover_tests(segfill_server_unit_tests PROPERTIES TIMEOUT 60)
 
-add_executable(segfill_server_integration_tests daemon_test.cc estimate_daemon_test.cc)
+add_executable(segfill_server_integration_tests daemon_test.cc estimate_daemon_test.cc
+               admission_corpus_test.cc process_executor_test.cc)
 target_link_libraries(segfill_server_integration_tests PRIVATE segfill_test_daemon
                       segfill_server_core segfill_health_grpc GTest::gtest_main segfill_warnings)
-gtest_discover_tests(segfill_server_integration_tests PROPERTIES TIMEOUT 180)
+target_compile_definitions(segfill_server_integration_tests PRIVATE
+                           SEGFILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(segfill_server_integration_tests PROPERTIES TIMEOUT 300)
