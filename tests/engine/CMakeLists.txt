@@ -1,6 +1,7 @@
 # Engine tests, one file per engine source; small scenes are inline JSON.
 set(SEGFILL_ENGINE_TESTS
     accuracy_preset_test.cc
+    admission_test.cc
     block_queues_test.cc
     chute_packing_test.cc
     contact_batch_test.cc
@@ -13,6 +14,8 @@ set(SEGFILL_ENGINE_TESTS
     refill_test.cc
     restitution_test.cc
     runner_test.cc
+    scene_fuzz_test.cc
+    scene_schema_test.cc
     size_distribution_test.cc
     step_test.cc
     validate_test.cc)
