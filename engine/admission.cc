@@ -85,8 +85,9 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
     issues->push_back({field, reason});
   };
   // before compiling: drawing the diameters of a huge chute would exhaust memory
+  // (a guard with a margin: the count of the drawn diameters decides below)
   const double expected_particles = EstimateParticleCount(scene);
-  if (!(expected_particles <= static_cast<double>(limits.max_particles))) {
+  if (!(expected_particles <= 1.5 * static_cast<double>(limits.max_particles) + 100.0)) {
     refuse(ParticleField(scene), "about " + Count(expected_particles) +
                                      " particles exceed the limit of " +
                                      std::to_string(limits.max_particles));
@@ -116,7 +117,8 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
     refuse("numerics.end.max_time", Number(max_time) + " s exceeds the limit of " +
                                         Number(limits.max_simulated_time) +
                                         " s of simulated time");
-  } else if (model.feeder.active && !(e.feed_time <= limits.max_simulated_time)) {
+  } else if (model.feeder.active && !(max_time > 0.0) &&
+             !(e.feed_time <= limits.max_simulated_time)) {
     refuse("chute.feed_velocity", "the feed takes " + Number(e.feed_time) +
                                       " s (chute height / feed velocity), above the limit of " +
                                       Number(limits.max_simulated_time) + " s of simulated time");

@@ -57,12 +57,11 @@ void AddBox(Model* model, const Vec3& lo, const Vec3& hi, bool open_top, int mat
 }  // namespace
 
 // The diameters' centres in the chute's middle, spaced up the column by
-// solid volume, largest first like a packing's: what an estimate needs of a
-// column without packing it.
+// solid volume in the order drawn (a packed column mixes the sizes over its
+// height): what an estimate needs of a column without packing it.
 static PackingResult EvenColumn(const Vec3& lo, const Vec3& hi, const std::vector<double>& diameters) {
   PackingResult out;
   out.diameters = diameters;
-  std::sort(out.diameters.begin(), out.diameters.end(), std::greater<>());
   double total = 0.0;
   for (double d : out.diameters) total += d * d * d;
   const Vec3 middle = 0.5 * (lo + hi);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
+#include <unordered_map>
 
 namespace segfill::contact {
 
@@ -59,15 +61,55 @@ double PeakOverlapRatioForPrefactor(double prefactor) {
   return Integrate(prefactor).peak_overlap / std::pow(1.25, 0.4);
 }
 
-double PrefactorForRestitution(double restitution) {
-  if (restitution >= 1.0) return 0.0;
+namespace {
+
+// e(c0) falls monotonically from 1 at c0 = 0: bracket the root, then the
+// Illinois variant of regula falsi, to the width a 48-step bisection of the
+// bracket reaches (about 1e-14 relative) in about a tenth of the impacts.
+double SolvePrefactor(double restitution) {
   double low = 0.0, high = 1.0;
   while (RestitutionForPrefactor(high) > restitution && high < 1e3) high *= 2.0;
-  for (int i = 0; i < 48; ++i) {
-    const double mid = 0.5 * (low + high);
-    (RestitutionForPrefactor(mid) > restitution ? low : high) = mid;
+  double f_low = 1.0 - restitution;
+  double f_high = RestitutionForPrefactor(high) - restitution;
+  if (f_high >= 0.0) return high;  // beyond the bracket's reach: the largest tried
+  const double width = high * 0x1.0p-48;
+  int kept_side = 0;  // +1: low kept last time, -1: high kept
+  for (int i = 0; i < 100 && high - low > width; ++i) {
+    const double c = std::clamp(high - f_high * (high - low) / (f_high - f_low), low, high);
+    const double f = RestitutionForPrefactor(c) - restitution;
+    if (std::abs(f) < 1e-15) return c;
+    if (f > 0.0) {
+      low = c;
+      f_low = f;
+      if (kept_side == -1) f_high *= 0.5;
+      kept_side = -1;
+    } else {
+      high = c;
+      f_high = f;
+      if (kept_side == +1) f_low *= 0.5;
+      kept_side = +1;
+    }
   }
   return 0.5 * (low + high);
+}
+
+}  // namespace
+
+double PrefactorForRestitution(double restitution) {
+  if (restitution >= 1.0) return 0.0;
+  // the bisection integrates about 50 impacts (~50 ms); a lab's scenes reuse
+  // a few restitutions, so each is solved once per process (the same value)
+  static std::mutex mu;
+  static std::unordered_map<double, double> solved;
+  constexpr size_t kMaxSolved = 1 << 16;
+  {
+    std::lock_guard lock(mu);
+    if (const auto it = solved.find(restitution); it != solved.end()) return it->second;
+  }
+  const double prefactor = SolvePrefactor(restitution);
+  std::lock_guard lock(mu);
+  if (solved.size() < kMaxSolved) solved.emplace(restitution, prefactor);
+  return prefactor;
 }
 
 }  // namespace segfill::contact

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -294,12 +295,22 @@ class SchemaWalker {
 
   // An integer field: a JSON number without a fraction in [lo, hi]; 64-bit
   // fields may also come as a decimal string (protobuf prints them so).
-  void Integer(const Value& v, const std::string& path, double lo, double hi, bool string_ok) {
+  void Integer(const Value& v, const std::string& path, double lo, double hi, bool string_ok,
+               bool unsigned_64 = false) {
     double x = 0.0;
     if (v.kind_case() == Value::kNumberValue) {
       x = v.number_value();
     } else if (string_ok && v.kind_case() == Value::kStringValue && IsDecimal(v.string_value())) {
-      x = std::strtod(v.string_value().c_str(), nullptr);
+      // a decimal string is exact: the whole 64-bit range
+      errno = 0;
+      const std::string& text = v.string_value();
+      if (unsigned_64) {
+        if (text[0] == '-' || (std::strtoull(text.c_str(), nullptr, 10), errno == ERANGE))
+          Add(path, text + " is outside the field's range [0, 18446744073709551615]");
+      } else if (std::strtoll(text.c_str(), nullptr, 10), errno == ERANGE) {
+        Add(path, text + " is outside the field's range of a 64-bit integer");
+      }
+      return;
     } else {
       Add(path, std::string("expected an integer, got ") + KindName(v));
       return;
@@ -344,7 +355,7 @@ class SchemaWalker {
         Integer(v, path, -9007199254740992.0, 9007199254740992.0, true);
         return;
       case FieldDescriptor::CPPTYPE_UINT64:
-        Integer(v, path, 0, 9007199254740992.0, true);
+        Integer(v, path, 0, 9007199254740992.0, true, true);
         return;
       case FieldDescriptor::CPPTYPE_ENUM: {
         const auto* type = field->enum_type();

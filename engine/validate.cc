@@ -74,7 +74,7 @@ class Checker {
 
 void CheckRestitutionAndFriction(Checker& check, const std::string& field, double restitution,
                                  double friction) {
-  check.InRange(field + ".restitution", restitution, 0.0, 1.0, true, false);
+  check.InRange(field + ".restitution", restitution, kMinRestitution, 1.0, false, false);
   check.NonNegative(field + ".sliding_friction", friction);
 }
 
@@ -203,8 +203,10 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
       check.Add("chute.size_distribution.geometric_std",
                 "must be >= 1 (got " + Number(sd.geometric_std()) + ")");
     }
-    check.Positive("chute.size_distribution.d_min", sd.d_min());
-    check.Positive("chute.size_distribution.d_max", sd.d_max());
+    check.InRange("chute.size_distribution.d_min", sd.d_min(), kMinDiameter, kMaxDiameter, false,
+                  false);
+    check.InRange("chute.size_distribution.d_max", sd.d_max(), kMinDiameter, kMaxDiameter, false,
+                  false);
     if (sd.d_min() > sd.d_max()) {
       check.Add("chute.size_distribution.d_max", "must be >= d_min (" + Number(sd.d_min()) + " m)");
     }
@@ -267,7 +269,7 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
     check.Point(f + ".position", p.position());
     check.Vector(f + ".velocity", p.velocity());
     check.Vector(f + ".angular_velocity", p.angular_velocity());
-    check.Positive(f + ".diameter", p.diameter());
+    check.InRange(f + ".diameter", p.diameter(), kMinDiameter, kMaxDiameter, false, false);
     known(f + ".material", p.material());
   }
   for (int i = 0; i < scene.walls_size(); ++i) {

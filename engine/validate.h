@@ -24,6 +24,13 @@ constexpr int kMaxSizeClasses = 100;
 constexpr int kMaxSections = 10'000;
 constexpr double kMaxLength = 1000.0;       // m, a container or chute side
 constexpr double kMaxCoordinate = 10000.0;  // m, a particle's or a wall's position
+// m: a sphere diameter's range; the neighbour grid has a level per factor two
+// of size, and the time step scales with the smallest sphere
+constexpr double kMinDiameter = 1e-6;
+constexpr double kMaxDiameter = 10.0;
+// below it the dashpot's time-step limit vanishes (and solving for its
+// coefficient diverges)
+constexpr double kMinRestitution = 1e-3;
 
 // Checks values and physical consistency (e.g. a chute that cannot hold the
 // requested particle count, a bed that overflows the container). Empty when

@@ -325,13 +325,14 @@ TEST(Admission, AContainerOfTwoKilometresIsRefusedByItsLength) {
 }
 
 TEST(Admission, ParticlesOfVastlyDifferentSizesDoNotCrash) {
-  // a diameter ratio of 1e298: more size levels than the neighbour grid counts
+  // a diameter ratio of 1e298 would make more size levels than the neighbour
+  // grid counts: the diameter's bound refuses it before anything is built
   v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 0.0);
   testing::AddParticle(&scene, 0.0, 0.0, 0.1, 0.01);
   testing::AddParticle(&scene, 0.1, 0.0, 0.1, 1e-300);
   const Admission a = Admit(scene);
   EXPECT_FALSE(a.admitted);
-  EXPECT_REFUSED_AT(a, "numerics.time_step");
+  EXPECT_REFUSED_AT(a, "particles[1].diameter");
 }
 
 TEST(Admission, ADiameterOf1e310DoesNotThrow) {
@@ -341,7 +342,7 @@ TEST(Admission, ADiameterOf1e310DoesNotThrow) {
   testing::AddParticle(&scene, 0.1, 0.0, 0.1, 1e-310);
   Admission a;
   EXPECT_NO_THROW(a = Admit(scene));
-  EXPECT_REFUSED_AT(a, "numerics.time_step");
+  EXPECT_REFUSED_AT(a, "particles[1].diameter");
 }
 
 TEST(Admission, ManyMaterialPairsAdmitQuickly) {

@@ -55,7 +55,7 @@ TEST(Validate, ReportsEveryBadValueWithItsFieldPath) {
       << text;
   EXPECT_NE(text.find("materials[0].poisson_ratio: must be in (-1, 0.5)"), std::string::npos)
       << text;
-  EXPECT_NE(text.find("pairs[0].restitution: must be in (0, 1]"), std::string::npos) << text;
+  EXPECT_NE(text.find("pairs[0].restitution: must be in [0.001, 1]"), std::string::npos) << text;
   EXPECT_NE(text.find("wall_pairs[0].sliding_friction: must be >= 0"), std::string::npos) << text;
   EXPECT_NE(text.find("chute.material: unknown material 'unobtainium'"), std::string::npos) << text;
   EXPECT_NE(text.find("numerics.rayleigh_fraction: must be in (0, 1]"), std::string::npos) << text;
