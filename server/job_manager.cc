@@ -231,9 +231,15 @@ std::vector<FieldError> JobManager::CheckRequest(const v1::SubmitJobRequest& req
                         " particles exceed the server's limit of " +
                         std::to_string(lim.max_particles)});
   }
-  const std::vector<FieldError> engine_issues =
-      over.empty() ? engine_->Admit(scene, lim, needs) : engine_->Validate(scene);
-  for (const FieldError& e : engine_issues) add("scene." + e.field, e.reason);
+  std::vector<FieldError> engine_issues;
+  try {
+    engine_issues = over.empty() ? engine_->Admit(scene, lim, needs) : engine_->Validate(scene);
+  } catch (const std::exception& e) {
+    // a refusal, not an RPC error: nothing is written, the daemon serves on
+    engine_issues = {{"", std::string("admission failed: ") + e.what()}};
+  }
+  for (const FieldError& e : engine_issues)
+    add(e.field.empty() ? "scene" : "scene." + e.field, e.reason);
   for (const FieldError& e : over) add(e.field, e.reason);
   if (!issues.empty()) *needs = ResourceNeeds();
   for (const auto& [key, value] : request.labels()) {
