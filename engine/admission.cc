@@ -115,8 +115,7 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   const double max_time = scene.numerics().end().max_time();
   if (max_time > limits.max_simulated_time) {
     refuse("numerics.end.max_time", Number(max_time) + " s exceeds the limit of " +
-                                        Number(limits.max_simulated_time) +
-                                        " s of simulated time");
+                                        Number(limits.max_simulated_time) + " s of simulated time");
   } else if (model.feeder.active && !(max_time > 0.0) &&
              !(e.feed_time <= limits.max_simulated_time)) {
     refuse("chute.feed_velocity", "the feed takes " + Number(e.feed_time) +
@@ -135,8 +134,7 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
                                      Count(static_cast<double>(limits.max_steps)));
   }
   if (!(e.particle_steps <= limits.max_particle_steps)) {
-    refuse("numerics.time_step", Count(e.particle_steps) +
-                                     " particle-steps exceed the limit of " +
+    refuse("numerics.time_step", Count(e.particle_steps) + " particle-steps exceed the limit of " +
                                      Count(limits.max_particle_steps) +
                                      " (fewer particles, a larger step or a shorter run)");
   }
@@ -163,10 +161,10 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   if (n.snapshot_interval > 0.0) files += std::floor(e.simulated_time / n.snapshot_interval) + 2.0;
   out.output_files = static_cast<int64_t>(std::min(files, 9e18));
   if (!(files <= static_cast<double>(limits.max_output_files))) {
-    refuse("output.snapshot_interval",
-           Count(files) + " files (a snapshot every " + Number(n.snapshot_interval) + " s of " +
-               Number(e.simulated_time) + " s) exceed the limit of " +
-               std::to_string(limits.max_output_files));
+    refuse("output.snapshot_interval", Count(files) + " files (a snapshot every " +
+                                           Number(n.snapshot_interval) + " s of " +
+                                           Number(e.simulated_time) + " s) exceed the limit of " +
+                                           std::to_string(limits.max_output_files));
   }
   out.largest_file_bytes =
       static_cast<int64_t>(std::min(kFileBytesBase + kFileBytesPerParticle * particles, 9e18));

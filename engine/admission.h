@@ -32,10 +32,10 @@ AdmissionLimits RunCommandLimits();
 
 // What a run needs, from its resolved scene.
 struct ResourceNeeds {
-  RunEstimate estimate;           // particles, dt, feed and simulated time, steps, particle-steps
-  int64_t memory_bytes = 0;       // estimated peak of the run's process
-  int64_t output_files = 0;       // files the run writes (snapshots included)
-  int64_t largest_file_bytes = 0; // bed, snapshot or checkpoint, the largest
+  RunEstimate estimate;            // particles, dt, feed and simulated time, steps, particle-steps
+  int64_t memory_bytes = 0;        // estimated peak of the run's process
+  int64_t output_files = 0;        // files the run writes (snapshots included)
+  int64_t largest_file_bytes = 0;  // bed, snapshot or checkpoint, the largest
 };
 
 // Bytes the engine holds per particle of a run (state, contact list, ledger,

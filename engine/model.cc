@@ -59,7 +59,8 @@ void AddBox(Model* model, const Vec3& lo, const Vec3& hi, bool open_top, int mat
 // The diameters' centres in the chute's middle, spaced up the column by
 // solid volume in the order drawn (a packed column mixes the sizes over its
 // height): what an estimate needs of a column without packing it.
-static PackingResult EvenColumn(const Vec3& lo, const Vec3& hi, const std::vector<double>& diameters) {
+static PackingResult EvenColumn(const Vec3& lo, const Vec3& hi,
+                                const std::vector<double>& diameters) {
   PackingResult out;
   out.diameters = diameters;
   double total = 0.0;
@@ -250,8 +251,8 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
     const double box_volume = ch.width() * ch.depth() * ch.height();
     const std::vector<double> diameters =
         SampleDiameters(sizes, ch.packing_fraction() * box_volume, ch.particle_count(), rng);
-    PackingResult packing = options.pack_chute ? PackSpheres(lo, hi, diameters, rng)
-                                               : EvenColumn(lo, hi, diameters);
+    PackingResult packing =
+        options.pack_chute ? PackSpheres(lo, hi, diameters, rng) : EvenColumn(lo, hi, diameters);
     if (!packing.error.empty()) {
       issues->push_back({"chute.packing_fraction", "cannot pack " +
                                                        Number(100 * ch.packing_fraction()) +

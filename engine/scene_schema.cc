@@ -114,8 +114,8 @@ class JsonSyntax {
     return false;
   }
   void Space() {
-    while (at_ < text_.size() && (text_[at_] == ' ' || text_[at_] == '\t' ||
-                                  text_[at_] == '\n' || text_[at_] == '\r'))
+    while (at_ < text_.size() &&
+           (text_[at_] == ' ' || text_[at_] == '\t' || text_[at_] == '\n' || text_[at_] == '\r'))
       ++at_;
   }
   bool Literal(const char* word) {
@@ -141,7 +141,8 @@ class JsonSyntax {
         const char e = text_[at_];
         if (e == 'u') {
           for (int k = 1; k <= 4; ++k) {
-            if (at_ + k >= text_.size() || !std::isxdigit(static_cast<unsigned char>(text_[at_ + k])))
+            if (at_ + k >= text_.size() ||
+                !std::isxdigit(static_cast<unsigned char>(text_[at_ + k])))
               return Fail("bad \\u escape");
           }
           at_ += 4;
@@ -193,16 +194,36 @@ class JsonSyntax {
     if (c == '-' || std::isdigit(static_cast<unsigned char>(c))) return Number();
     return Fail(std::string("unexpected character '") + c + "'");
   }
-  bool Object(int depth) {
-    ++at_;
+  // after an element: ',' (another follows: true, *done false) or the closer
+  // (*done true); anything else fails
+  bool Separator(char close, bool* done) {
     Space();
-    std::set<std::string> keys;
-    if (at_ < text_.size() && text_[at_] == '}') {
+    *done = false;
+    if (at_ < text_.size() && text_[at_] == ',') {
       ++at_;
+      Space();
       return true;
     }
-    while (true) {
-      Space();
+    if (at_ < text_.size() && text_[at_] == close) {
+      ++at_;
+      *done = true;
+      return true;
+    }
+    return Fail(std::string("expected ',' or '") + close + "'");
+  }
+  // the opener is at at_; true with *empty when the closer follows at once
+  bool Open(char close, bool* empty) {
+    ++at_;
+    Space();
+    *empty = at_ < text_.size() && text_[at_] == close;
+    if (*empty) ++at_;
+    return true;
+  }
+  bool Object(int depth) {
+    std::set<std::string> keys;
+    bool done = false;
+    Open('}', &done);
+    while (!done) {
       if (at_ >= text_.size() || text_[at_] != '"') return Fail("expected a quoted key");
       std::string key;
       if (!String(&key)) return false;
@@ -211,40 +232,17 @@ class JsonSyntax {
       if (at_ >= text_.size() || text_[at_] != ':') return Fail("expected ':'");
       ++at_;
       Space();
-      if (!Value(depth + 1)) return false;
-      Space();
-      if (at_ < text_.size() && text_[at_] == ',') {
-        ++at_;
-        continue;
-      }
-      if (at_ < text_.size() && text_[at_] == '}') {
-        ++at_;
-        return true;
-      }
-      return Fail("expected ',' or '}'");
+      if (!Value(depth + 1) || !Separator('}', &done)) return false;
     }
+    return true;
   }
   bool Array(int depth) {
-    ++at_;
-    Space();
-    if (at_ < text_.size() && text_[at_] == ']') {
-      ++at_;
-      return true;
+    bool done = false;
+    Open(']', &done);
+    while (!done) {
+      if (!Value(depth + 1) || !Separator(']', &done)) return false;
     }
-    while (true) {
-      Space();
-      if (!Value(depth + 1)) return false;
-      Space();
-      if (at_ < text_.size() && text_[at_] == ',') {
-        ++at_;
-        continue;
-      }
-      if (at_ < text_.size() && text_[at_] == ']') {
-        ++at_;
-        return true;
-      }
-      return Fail("expected ',' or ']'");
-    }
+    return true;
   }
 
   const std::string& text_;

@@ -343,8 +343,8 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
     return issues;
   }
   if (!v1::Normalization_IsValid(an.normalization()))
-    check.Add("analysis.normalization", "unknown normalization " +
-                                            std::to_string(an.normalization()));
+    check.Add("analysis.normalization",
+              "unknown normalization " + std::to_string(an.normalization()));
   if (an.x_sections() > kMaxSections)
     check.Add("analysis.x_sections", "must be <= " + std::to_string(kMaxSections));
   if (an.z_sections() > kMaxSections)

@@ -110,8 +110,7 @@ Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
   return OkStatus();
 }
 
-void JobManager::EstimateFrom(const RunEstimate& e, const v1::Scene& scene,
-                              v1::JobEstimate* out) {
+void JobManager::EstimateFrom(const RunEstimate& e, const v1::Scene& scene, v1::JobEstimate* out) {
   *out = v1::JobEstimate();
   out->set_particles(e.particles);
   out->set_time_step(e.time_step);
@@ -199,8 +198,7 @@ fs::path JobManager::CheckpointPath(int64_t id) const {
 }
 
 std::vector<FieldError> JobManager::CheckRequest(const v1::SubmitJobRequest& request,
-                                                 const std::string& prefix,
-                                                 ResourceNeeds* needs) {
+                                                 const std::string& prefix, ResourceNeeds* needs) {
   *needs = ResourceNeeds();
   std::vector<FieldError> issues;
   auto add = [&](const std::string& field, const std::string& reason) {
@@ -226,10 +224,10 @@ std::vector<FieldError> JobManager::CheckRequest(const v1::SubmitJobRequest& req
                         std::to_string(lim.max_simulated_time) + " s of simulated time per job"});
   }
   if (const double n = EstimateParticles(scene); !(n <= static_cast<double>(lim.max_particles))) {
-    over.push_back({"scene.particles",
-                    "about " + std::to_string(static_cast<int64_t>(std::min(n, 1e18))) +
-                        " particles exceed the server's limit of " +
-                        std::to_string(lim.max_particles)});
+    over.push_back({"scene.particles", "about " +
+                                           std::to_string(static_cast<int64_t>(std::min(n, 1e18))) +
+                                           " particles exceed the server's limit of " +
+                                           std::to_string(lim.max_particles)});
   }
   std::vector<FieldError> engine_issues;
   try {

@@ -27,7 +27,7 @@ using Clock = std::chrono::steady_clock;
 
 constexpr auto kPoll = std::chrono::milliseconds(50);
 constexpr auto kOrphanWait = std::chrono::seconds(30);  // a checkpoint of a large bed
-constexpr int kExternalDeathsAllowed = 1;                // requeues after outside kills
+constexpr int kExternalDeathsAllowed = 1;               // requeues after outside kills
 
 void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.c_str()); }
 
@@ -60,12 +60,6 @@ bool IsRunIn(pid_t pid, const fs::path& dir) {
   return !ec && fs::equivalent(cwd, dir, ec);
 }
 
-Execution Cancelled() {
-  Execution e;
-  e.run.status = RunStatus::kCancelled;
-  return e;
-}
-
 std::string Gib(int64_t bytes) {
   char text[32];
   std::snprintf(text, sizeof text, "%.2f GiB", static_cast<double>(bytes) / (1 << 30));
@@ -95,10 +89,9 @@ ChildLimits ProcessExecutor::LimitsFor(const v1::Scene& scene, int threads) cons
   const ProcessOptions& o = options_;
   auto clamp = [](double v) { return static_cast<int64_t>(std::min(v, 4e18)); };
   ChildLimits l;
-  l.address_space_bytes =
-      clamp(static_cast<double>(o.address_space_base) +
-            o.address_space_factor * static_cast<double>(needs.memory_bytes) +
-            static_cast<double>(std::max(1, threads)) * (128 << 20));
+  l.address_space_bytes = clamp(static_cast<double>(o.address_space_base) +
+                                o.address_space_factor * static_cast<double>(needs.memory_bytes) +
+                                static_cast<double>(std::max(1, threads)) * (128 << 20));
   l.cpu_seconds =
       clamp(o.cpu_base_s + needs.estimate.particle_steps / std::max(1.0, o.slowest_throughput));
   l.file_size_bytes = clamp(static_cast<double>(o.file_size_base) +
@@ -175,16 +168,16 @@ Execution ProcessExecutor::AfterSignal(const ClaimedJob& job, int sig, const Chi
     case SIGBUS:
     case SIGILL:
     case SIGFPE:
-      return FailedExecution("crash", died + " (address space limit " +
-                                          Gib(limits.address_space_bytes) + ")" + tail);
+      return FailedExecution(
+          "crash", died + " (address space limit " + Gib(limits.address_space_bytes) + ")" + tail);
     default:
       break;
   }
   const int deaths = ReadCount(dir / "signal_deaths") + 1;
   WriteText(dir / "signal_deaths", std::to_string(deaths) + "\n");
   if (deaths > kExternalDeathsAllowed) {
-    return FailedExecution("signal", died + ", the " + std::to_string(deaths) +
-                                         "th time: not queued again" + tail);
+    return FailedExecution(
+        "signal", died + ", the " + std::to_string(deaths) + "th time: not queued again" + tail);
   }
   Execution e = FailedExecution("signal", died + " (killed from outside)");
   e.retry = true;
@@ -209,9 +202,17 @@ Execution ProcessExecutor::Run(const ClaimedJob& job, const RunControl& control)
   char interval[32], status_interval[32];
   std::snprintf(interval, sizeof interval, "%g", options_.checkpoint_interval_s);
   std::snprintf(status_interval, sizeof status_interval, "%g", options_.status_interval_s);
-  std::vector<std::string> argv = {options_.runner.string(), "run", "scene.json", "--out", "out",
-                                   "--status", "status.json", "--status-interval",
-                                   status_interval, "--threads", std::to_string(control.threads)};
+  std::vector<std::string> argv = {options_.runner.string(),
+                                   "run",
+                                   "scene.json",
+                                   "--out",
+                                   "out",
+                                   "--status",
+                                   "status.json",
+                                   "--status-interval",
+                                   status_interval,
+                                   "--threads",
+                                   std::to_string(control.threads)};
   if (!control.checkpoint_path.empty()) {
     argv.insert(argv.end(), {"--checkpoint", fs::absolute(control.checkpoint_path).string(),
                              "--checkpoint-interval", interval});
@@ -250,14 +251,15 @@ Execution ProcessExecutor::Run(const ClaimedJob& job, const RunControl& control)
     std::this_thread::sleep_for(kPoll);
   }
   fs::remove(dir / "pid", ec);
-  if (cancelled) return Cancelled();
+  if (cancelled) return CancelledExecution();
   const auto status = ReadRunnerStatus(dir / "status.json");
   if (WIFSIGNALED(wait_status)) return AfterSignal(job, WTERMSIG(wait_status), limits);
   const int code = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : -1;
   if (status && status->state() == RunnerStatus::COMPLETED && code == 0) {
     return CollectRunnerOutput(job, *status, dir / "out", "runner");
   }
-  if (status && status->state() == RunnerStatus::STOPPED) return Cancelled();  // for shutdown
+  if (status && status->state() == RunnerStatus::STOPPED)
+    return CancelledExecution();  // for shutdown
   if (status && status->state() == RunnerStatus::FAILED && status->has_error()) {
     Execution e;
     e.run.status = RunStatus::kFailed;

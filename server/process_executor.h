@@ -30,8 +30,8 @@
 namespace segfill::server {
 
 struct ProcessOptions {
-  std::filesystem::path runner;    // the segfilld binary; empty = this process's
-  std::filesystem::path jobs_dir;  // DATA_DIR/jobs
+  std::filesystem::path runner;         // the segfilld binary; empty = this process's
+  std::filesystem::path jobs_dir;       // DATA_DIR/jobs
   double checkpoint_interval_s = 30.0;  // wall s between the child's checkpoints
   double status_interval_s = 0.25;      // wall s between the child's status writes
   // RLIMIT_AS: base + factor x the admission's memory estimate (bytes); the

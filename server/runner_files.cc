@@ -35,6 +35,12 @@ std::optional<RunnerStatus> ReadRunnerStatus(const fs::path& path) {
   return status;
 }
 
+Execution CancelledExecution() {
+  Execution e;
+  e.run.status = RunStatus::kCancelled;
+  return e;
+}
+
 Execution FailedExecution(const std::string& code, const std::string& message) {
   Execution e;
   e.run.status = RunStatus::kFailed;
@@ -59,9 +65,8 @@ Progress ProgressFromStatus(const v1::JobProgress& p) {
 Execution CollectRunnerOutput(const ClaimedJob& job, const RunnerStatus& status,
                               const fs::path& out_dir, const std::string& code) {
   if (status.scene_sha256() != job.job.scene_sha256()) {
-    return FailedExecution(code, "the run's status is of another scene (" +
-                                     status.scene_sha256() + ", expected " +
-                                     job.job.scene_sha256() + ")");
+    return FailedExecution(code, "the run's status is of another scene (" + status.scene_sha256() +
+                                     ", expected " + job.job.scene_sha256() + ")");
   }
   if (status.engine_version() != job.job.engine_version()) {
     return FailedExecution(code, "the run used engine " + status.engine_version() +

@@ -25,6 +25,9 @@ Execution CollectRunnerOutput(const ClaimedJob& job, const RunnerStatus& status,
 // The progress a status reports, as the core's on_progress takes it.
 Progress ProgressFromStatus(const v1::JobProgress& progress);
 
+// An Execution cancelled (by control.cancel) or stopped for shutdown.
+Execution CancelledExecution();
+
 // An Execution that failed with code and message.
 Execution FailedExecution(const std::string& code, const std::string& message);
 

@@ -13,8 +13,8 @@
 
 #include "server/config.h"
 #include "server/daemon_guard.h"
-#include "server/service.h"
 #include "server/process_executor.h"
+#include "server/service.h"
 #include "server/slurm_executor.h"
 
 namespace segfill::server {
@@ -169,11 +169,11 @@ int ServeMain(int argc, char** argv) {
       cfg.executor == "slurm" ? "Slurm job(s) at once, shared dir " + cfg.slurm.shared_dir.string()
       : cfg.executor == "local" ? "worker(s), each job a child process"
                                 : "worker(s), jobs in the worker threads";
-  std::fprintf(
-      stderr, "segfilld: serving on %s (port %d), database %s, %d %s%s, OMP_WAIT_POLICY=%s\n",
-      cfg.listen.c_str(), port, cfg.db.c_str(), cfg.core.workers, workers.c_str(),
-      auth.requires_tokens() ? ", tokens required" : "",
-      wait_policy ? wait_policy : "(OpenMP default)");
+  std::fprintf(stderr,
+               "segfilld: serving on %s (port %d), database %s, %d %s%s, OMP_WAIT_POLICY=%s\n",
+               cfg.listen.c_str(), port, cfg.db.c_str(), cfg.core.workers, workers.c_str(),
+               auth.requires_tokens() ? ", tokens required" : "",
+               wait_policy ? wait_policy : "(OpenMP default)");
 
   int sig = 0;
   sigwait(&signals, &sig);

@@ -59,12 +59,6 @@ std::string ShellQuote(const std::string& s) {
   return q + "'";
 }
 
-Execution Cancelled() {
-  Execution e;
-  e.run.status = RunStatus::kCancelled;
-  return e;
-}
-
 std::string Percent(double fraction) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.0f %%", 100.0 * fraction);
@@ -226,7 +220,8 @@ std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, const Ru
   // never two runs in one job dir: the old id must not come back (a no-op when it is gone)
   (void)slurm_->Cancel(r.slurm_job_id);
   if (Status s = Submit(job, control, &r); !s.ok()) {
-    return Interrupted(control) ? Cancelled() : FailedExecution("slurm", reason + "; then " + s.message());
+    return Interrupted(control) ? CancelledExecution()
+                                : FailedExecution("slurm", reason + "; then " + s.message());
   }
   ++f->submissions;
   f->submitted_at = SystemClock::now();
@@ -242,7 +237,8 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
     return FailedExecution("invalid_scene", issues[0].field + ": " + issues[0].reason);
   }
   std::vector<SlurmRecord> records;
-  if (Status s = store_->SlurmJobsOf(id, &records); !s.ok()) return FailedExecution("io", s.message());
+  if (Status s = store_->SlurmJobsOf(id, &records); !s.ok())
+    return FailedExecution("io", s.message());
   Followed f;
   f.submissions = static_cast<int>(records.size());
   f.submitted_at = SystemClock::now();
@@ -254,7 +250,7 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
     std::error_code ec;
     if (records.empty()) fs::remove_all(JobDir(id), ec);  // nothing of another run survives
     if (Status s = Submit(job, control, &f.record); !s.ok()) {
-      return Interrupted(control) ? Cancelled() : FailedExecution("slurm", s.message());
+      return Interrupted(control) ? CancelledExecution() : FailedExecution("slurm", s.message());
     }
     ++f.submissions;
   }
@@ -314,7 +310,7 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
       if (Status s = slurm_->Cancel(f.record.slurm_job_id); !s.ok()) Log(s.message());
       store_->EndSlurmJob(f.record.id, "CANCELLED", "cancelled", "cancelled through segfill");
     }
-    return Cancelled();  // or shutdown: the Slurm job runs on; the next start follows it
+    return CancelledExecution();  // or shutdown: the Slurm job runs on; the next start follows it
   }
 }
 

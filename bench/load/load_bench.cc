@@ -245,8 +245,9 @@ int main(int argc, char** argv) {
   std::printf(
       "segfilld load benchmark: %d jobs submitted one by one + 5 batches of 100 "
       "(%d in the database), queue-only daemon, loopback, 1 client, %s\n\n",
-      jobs, total, g_use_scene_file ? ("scene " + g_scene_file.name() + ", a new seed each").c_str()
-                                    : "one-particle scenes");
+      jobs, total,
+      g_use_scene_file ? ("scene " + g_scene_file.name() + ", a new seed each").c_str()
+                       : "one-particle scenes");
   std::printf("| %-44s | %8s | %8s | %8s | %8s | %8s |\n", "ms", "p50", "p90", "p99", "max",
               "mean");
   std::printf("|%s|----------|----------|----------|----------|----------|\n",

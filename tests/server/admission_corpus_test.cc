@@ -27,8 +27,8 @@ using google::protobuf::Value;
 // The daemon's default limits, given to `segfilld run` too, so both paths
 // refuse the same scenes.
 const std::vector<std::string> kLimits = {
-    "--max-particles", "2000000", "--max-simulated-time", "3600", "--max-steps", "1000000000",
-    "--max-particle-steps", "1e13", "--max-output-files", "10000"};
+    "--max-particles",      "2000000", "--max-simulated-time", "3600", "--max-steps", "1000000000",
+    "--max-particle-steps", "1e13",    "--max-output-files",   "10000"};
 
 struct Case {
   std::string name;
@@ -142,8 +142,13 @@ TEST(AdmissionCorpus, SegfilldRunRefusesEveryMalformedScene) {
   const fs::path dir = FreshDir("corpus-run");
   for (const Case& c : corpus) {
     SCOPED_TRACE(c.name);
-    std::vector<std::string> argv = {SEGFILLD_PATH, "run", WriteCase(dir, c).string(),
-                                     "--out", (dir / (c.name + "-out")).string(), "--threads", "1"};
+    std::vector<std::string> argv = {SEGFILLD_PATH,
+                                     "run",
+                                     WriteCase(dir, c).string(),
+                                     "--out",
+                                     (dir / (c.name + "-out")).string(),
+                                     "--threads",
+                                     "1"};
     argv.insert(argv.end(), kLimits.begin(), kLimits.end());
     const auto t0 = std::chrono::steady_clock::now();
     const CommandResult r = RunCommand(argv, {}, c.field.empty() ? 120.0 : 10.0);
