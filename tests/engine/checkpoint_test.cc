@@ -12,6 +12,7 @@
 namespace segfill {
 namespace {
 
+using testing::AddFloor;
 using testing::AddParticle;
 using testing::CompileOrDie;
 using testing::Simulation;
@@ -19,9 +20,7 @@ using testing::Simulation;
 v1::Scene Bouncing() {
   v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 1e-5);
   scene.mutable_gravity()->set_z(-9.81);
-  auto* floor = scene.add_walls();
-  floor->set_material("wall");
-  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  AddFloor(&scene);
   for (int i = 0; i < 10; ++i) {
     auto* p = AddParticle(&scene, 0.011 * i, 0.0, 0.02 + 0.003 * i, 0.01);
     p->mutable_velocity()->set_x(0.1 * i);

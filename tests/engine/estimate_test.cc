@@ -68,9 +68,7 @@ TEST(Estimate, DesignImpactOverlapIsTheHertzPeakOfTheSmallestSphereOnTheWall) {
   v1::Scene scene = testing::TwoMaterialScene(youngs, 0.5, 0.3, 0.0);
   testing::AddParticle(&scene, 0, 0, 0.01, d);
   testing::AddParticle(&scene, 0.02, 0, 0.01, 2 * d);
-  auto* floor = scene.add_walls();
-  floor->set_material("wall");
-  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  testing::AddFloor(&scene);
   scene.mutable_numerics()->set_max_impact_speed(v);
   RunEstimate e;
   std::vector<SceneIssue> issues;

@@ -11,6 +11,7 @@
 namespace segfill {
 namespace {
 
+using testing::AddFloor;
 using testing::AddParticle;
 using testing::CompileOrDie;
 using testing::Simulation;
@@ -34,9 +35,7 @@ Measured RunImpact(const ImpactCase& c) {
   v1::Scene scene = TwoMaterialScene(c.youngs, c.restitution, 0.0, 0.0);
   const double r = 0.5 * kDiameter, gap = 1e-6;
   if (c.wall) {
-    auto* w = scene.add_walls();
-    w->set_material("wall");
-    w->mutable_plane()->mutable_normal()->set_z(1.0);
+    AddFloor(&scene);
     AddParticle(&scene, 0, 0, r + gap, kDiameter)->mutable_velocity()->set_z(-c.speed);
   } else {
     AddParticle(&scene, -r - gap, 0, 0, kDiameter)->mutable_velocity()->set_x(0.5 * c.speed);

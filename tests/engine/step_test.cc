@@ -18,6 +18,7 @@
 namespace segfill {
 namespace {
 
+using testing::AddFloor;
 using testing::AddParticle;
 using testing::CompileOrDie;
 using testing::Simulation;
@@ -94,9 +95,7 @@ v1::Scene SpinningOnFloor(double friction, double alpha) {
   v1::Scene scene = TwoMaterialScene(4.9e9, 0.0799, friction, alpha);
   scene.mutable_gravity()->set_z(-9.81);
   scene.mutable_rolling()->set_model(v1::ROLLING_PAPER);
-  auto* floor = scene.add_walls();
-  floor->set_material("wall");
-  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  AddFloor(&scene);
   AddParticle(&scene, 0, 0, 0.005, 0.01)->mutable_angular_velocity()->set_y(1000.0);
   return scene;
 }
@@ -668,9 +667,7 @@ TEST(Step, HealthCheckStopsAnExplodingRun) {
   // a sphere driven into a soft floor at 100 m/s while the time step was
   // chosen for 1 cm/s: the overlap passes half the radius and the step says so
   v1::Scene scene = TwoMaterialScene(1e5, 0.5, 0.0, 0.0);
-  auto* floor = scene.add_walls();
-  floor->set_material("wall");
-  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  AddFloor(&scene);
   AddParticle(&scene, 0, 0, 0.0051, 0.01)->mutable_velocity()->set_z(-100);
   scene.mutable_numerics()->set_max_impact_speed(0.01);
   Model model = CompileOrDie(scene);
@@ -692,9 +689,7 @@ TEST(Step, AnImpactPastTheHertzRangeIsKeptAndMeasured) {
   // the peak it reached
   constexpr double kRatio = 0.35, d = 0.01, youngs = 1e6, nu = 0.25;  // -, m, Pa, -
   v1::Scene scene = TwoMaterialScene(youngs, 0.99, 0.0, 0.0);
-  auto* floor = scene.add_walls();
-  floor->set_material("wall");
-  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  AddFloor(&scene);
   const double r = 0.5 * d, mass = 2500 * std::numbers::pi / 6 * d * d * d;  // m, kg
   const double e_star = youngs / (2 * (1 - nu * nu));                        // Pa, like on like
   // HertzPeakOverlap solved for the speed: delta^(5/2) = 15 m v^2 / (16 E* sqrt(R))

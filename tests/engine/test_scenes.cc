@@ -53,6 +53,12 @@ v1::Scene TwoMaterialScene(double youngs, double restitution, double friction, d
   return scene;
 }
 
+void AddFloor(v1::Scene* scene) {
+  auto* floor = scene->add_walls();
+  floor->set_material("wall");
+  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+}
+
 v1::Particle* AddParticle(v1::Scene* scene, double x, double y, double z, double diameter) {
   auto* p = scene->add_particles();
   p->mutable_position()->set_x(x);

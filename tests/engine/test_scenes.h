@@ -24,6 +24,10 @@ v1::Scene TwoMaterialScene(double youngs, double restitution, double friction, d
 
 v1::Particle* AddParticle(v1::Scene* scene, double x, double y, double z, double diameter);
 
+// The floor z = 0 (an infinite plane of material "wall", normal +z): where
+// the impact, rolling and settling tests drop their spheres.
+void AddFloor(v1::Scene* scene);
+
 // A small filling: 4-8 mm spheres fed from a 2 x 2 cm chute into a 12 x 2 cm
 // box, E/1000, to rest or 0.6 s.
 v1::Scene TinyFilling();

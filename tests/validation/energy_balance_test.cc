@@ -17,6 +17,7 @@
 namespace segfill {
 namespace {
 
+using testing::AddFloor;
 using testing::AddParticle;
 using testing::CompileOrDie;
 using testing::MeasureBalance;
@@ -30,9 +31,7 @@ v1::Scene FloorScene(double youngs, double restitution, double friction, double 
   v1::Scene scene = TwoMaterialScene(youngs, restitution, friction, alpha);
   scene.mutable_gravity()->set_z(-9.81);
   scene.mutable_rolling()->set_model(v1::ROLLING_PAPER);
-  auto* floor = scene.add_walls();
-  floor->set_material("wall");
-  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  AddFloor(&scene);
   return scene;
 }
 

@@ -18,6 +18,7 @@
 namespace segfill {
 namespace {
 
+using testing::AddFloor;
 using testing::AddParticle;
 using testing::CompileOrDie;
 using testing::Simulation;
@@ -34,9 +35,7 @@ TEST_P(AutomaticStepRestitution, ReboundsAtTheInputRestitution) {
   v1::Scene scene = TwoMaterialScene(youngs, e, 0.0, 0.0);
   const double r = 0.5 * kDiameter, gap = 1e-6;
   if (wall) {
-    auto* w = scene.add_walls();
-    w->set_material("wall");
-    w->mutable_plane()->mutable_normal()->set_z(1.0);
+    AddFloor(&scene);
     AddParticle(&scene, 0, 0, r + gap, kDiameter)->mutable_velocity()->set_z(-speed);
   } else {
     AddParticle(&scene, -r - gap, 0, 0, kDiameter)->mutable_velocity()->set_x(0.5 * speed);
@@ -94,9 +93,7 @@ TEST_P(DashpotLag, RestitutionErrorIsFirstOrderInTheStepOverTheDashpotTime) {
   for (double k : {0.05, 0.1, 0.2}) {
     SCOPED_TRACE(k);
     v1::Scene scene = TwoMaterialScene(youngs, e, 0.0, 0.0);
-    auto* w = scene.add_walls();
-    w->set_material("wall");
-    w->mutable_plane()->mutable_normal()->set_z(1.0);
+    AddFloor(&scene);
     AddParticle(&scene, 0, 0, r + 1e-7, d)->mutable_velocity()->set_z(-v);
     scene.mutable_numerics()->set_time_step(k * tau_d);
     Simulation sim(CompileOrDie(scene));

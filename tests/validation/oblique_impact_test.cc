@@ -23,6 +23,7 @@
 namespace segfill {
 namespace {
 
+using testing::AddFloor;
 using testing::AddParticle;
 using testing::CompileOrDie;
 using testing::Simulation;
@@ -46,9 +47,7 @@ double Mass() { return 2500 * std::numbers::pi / 6 * std::pow(kDiameter, 3); }
 Rebound Impact(double vx, double vz, double wy, double youngs = 7e10) {
   v1::Scene scene = TwoMaterialScene(youngs, kRestitution, kFriction, 0.0);
   scene.mutable_rolling()->set_model(v1::ROLLING_NONE);
-  auto* floor = scene.add_walls();
-  floor->set_material("wall");
-  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  AddFloor(&scene);
   auto* p = AddParticle(&scene, 0, 0, kRadius + 1e-6, kDiameter);
   p->mutable_velocity()->set_x(vx);
   p->mutable_velocity()->set_z(-vz);

@@ -20,6 +20,7 @@
 namespace segfill {
 namespace {
 
+using testing::AddFloor;
 using testing::AddParticle;
 using testing::CompileOrDie;
 using testing::Simulation;
@@ -44,9 +45,7 @@ Simulation OnFloor(v1::RollingModel model, double alpha, double epsd, double v0,
   scene.mutable_rolling()->set_model(model);
   scene.mutable_materials(0)->set_epsd_rolling_friction(epsd);
   scene.mutable_rolling()->set_epsd_damping_ratio(0.3);  // Ai et al. (2011); 0 oscillates for ever
-  auto* floor = scene.add_walls();
-  floor->set_material("wall");
-  floor->mutable_plane()->mutable_normal()->set_z(1.0);
+  AddFloor(&scene);
   auto* p = AddParticle(&scene, 0, 0, kRadius - RestOverlap(), kDiameter);
   p->mutable_velocity()->set_x(v0);
   p->mutable_angular_velocity()->set_y(w0);
