@@ -4,7 +4,7 @@
 # ROUNDS times. On a quiet host this is the better reading: bench/run_paired.sh
 # runs both at once, and the two processes then share the last-level cache
 # and the memory, which favours a change that moves fewer bytes
-# (bench/RESULTS.md, "Fourteenth session"). On a drifting host use that one.
+# (bench/RESULTS.md, opening). On a drifting host use that one.
 #   bench/run_alternated.sh BIN_A BIN_B [ROUNDS=5] [STEPS=2000] [CPU=1] [FLAGS=...]
 # One line per round with both rates and B/A. The bed is
 # build/bench-data/settled_bed_20000.csv.

@@ -169,7 +169,7 @@ def execute(segfilld, out, run):
     subprocess.run(scene_args(run, scene), check=True)
     t0 = time.monotonic()
     # CPU time of this run alone: a wrapper process reports its one child's usage.
-    # Its own session, so that it can be paused (SIGSTOP/SIGCONT) while STUDY_WAIT_CMD fails.
+    # A process group of its own, so that it can be paused (SIGSTOP/SIGCONT) while STUDY_WAIT_CMD fails.
     proc = subprocess.Popen([sys.executable, "-c", (
         "import resource,subprocess,sys,json;"
         "r=subprocess.run(sys.argv[1:],stdout=subprocess.DEVNULL,stderr=open(sys.argv[5]+'/stderr.txt','w'));"

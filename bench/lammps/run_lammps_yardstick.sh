@@ -20,8 +20,8 @@
 # PINNED=1 runs the one-thread bar with each engine alone on vCPU 1, segfill
 # then LAMMPS granular_sds, REPS times: on a quiet host the better reading,
 # since paired runs share the last-level cache and memory, which favours
-# the engine with the smaller footprint (bench/RESULTS.md, "Fourteenth
-# session"). One line per repetition:
+# the engine with the smaller footprint (bench/RESULTS.md, "Against
+# LAMMPS GRANULAR"). One line per repetition:
 #   pinned VARIANT rep R segfill X lammps Y ratio X/Y
 set -euo pipefail
 cd "$(dirname "$0")/../.."
