@@ -9,6 +9,7 @@ add_library(segfill_engine STATIC
     checkpoint.cc
     contact_batch.cc
     model.cc
+    model_feed.cc
     neighbor_search.cc
     output.cc
     restitution.cc
