@@ -7,7 +7,15 @@ add_library(segfill_engine STATIC
     chute_packing.cc
     estimate.cc
     checkpoint.cc
+    chunk_plan.cc
     contact_batch.cc
+    contact_rebuild.cc
+    energy_ledger.cc
+    energy_measures.cc
+    feed.cc
+    force_stage.cc
+    health.cc
+    kick_drift.cc
     model.cc
     model_feed.cc
     neighbor_search.cc

@@ -44,18 +44,13 @@ constexpr size_t kSpatialSortMinParticles = 4096;
 // Bytes of the force stage's arrays (particles, candidates, springs and
 // records) from which its contact stage prefetches the partners of the
 // candidates ahead: there the partners' cache lines mostly come from memory.
-// On the Zen 5 host, prefetching slowed the 20k yardstick bed without the
-// energy ledger (about 5 MiB) by 1-12 % and sped up the larger footprints
-// by 3-28 %. Since the drift runs in the force stage (the partners' lines
-// mostly drifted a moment before), it slows that bed with the ledger (about
-// 12 MiB) by 1.3-1.9 % and still speeds up the 40k bed (24 MiB) by 1.2-1.6 %
-// and the 200k bed by 3-5 % (bench/RESULTS.md, "Sixteenth session"). Since
-// the ledger's records are single precision (about 9 MiB at 20k, 19 MiB at
-// 40k), prefetching or not moves either bed by less than 1 % ("Seventeenth
-// session").
+// On the Zen 5 host prefetching moves the 20k yardstick bed with the energy
+// ledger (about 9 MiB) and the 40k bed (19 MiB) by less than 1 % either way,
+// slows the 20k bed without the ledger (about 5 MiB) by 1-12 % and speeds up
+// the 200k bed by 3-5 % (bench/RESULTS.md, "Engine yardstick: settled bed").
 constexpr size_t kPrefetchMinBytes = size_t{16} << 20;
 
-// The force stage's chunks of 256 particles (engine/step.cc, kBlock) for one
+// The force stage's chunks of 256 particles (engine/chunk_plan.h, kBlock) for one
 // contact list: per chunk, the last chunk its rows' pairs reach (the chunks
 // to drift before its rows run) and the first chunk whose rows list a pair
 // with one of its particles (the rows to wait for before its gather). Made
@@ -120,7 +115,7 @@ struct Workspace {
   bool fuse_drift = true;
   // the step (State::step) whose drift the last step found to keep every
   // particle within its half skin (its drift's slack against its force
-  // stage's accelerations: NextDriftStaysWithinSkin in engine/step.cc), and
+  // stage's accelerations: NextDriftStaysWithinSkin in engine/kick_drift.h), and
   // the state it was (-1: none)
   int64_t next_drift_within_skin = -1;
   const State* next_drift_state = nullptr;
@@ -153,7 +148,7 @@ inline constexpr double kOverlapAbortRatio = 0.5;
 // (RunSummary.max_overlap_ratio; OverlapWarning). At the draft preset a
 // small sphere pinched between the floor and a large one reaches it: with
 // the stop here, 2 of 10 seeds of the paper's draft glass filling stopped
-// within 1.5 s (bench/RESULTS.md, "Thirteenth session").
+// within 1.5 s (bench/RESULTS.md, "Neighbour-list rebuilds in a filling").
 inline constexpr double kHertzRangeRatio = 0.25;
 
 // What a report of a run says of its largest overlap (a fraction of the
@@ -161,7 +156,7 @@ inline constexpr double kHertzRangeRatio = 0.25;
 std::string OverlapWarning(double max_overlap_ratio);
 
 // How far past the chute's exit, in d_min, the column may carry a particle
-// before it is released (engine/step.cc, feed): it waits there for the next
+// before it is released (engine/feed.cc, Feed): it waits there for the next
 // rebuild of the contact list, which the bed calls for anyway, so a filling
 // does not rebuild the whole bed for each particle it releases. The particle
 // then starts its fall up to this much lower, at the feed velocity, and up to
