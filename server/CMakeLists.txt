@@ -1,6 +1,7 @@
 # segfilld: `run` (one scene locally), `serve` (the gRPC daemon), `backup`.
 # Layers: store (SQLite) <- core (queue, workers) <- service (gRPC) <- serve.
-add_library(segfill_store STATIC sha256.cc store.cc store_schema.cc)
+add_library(segfill_store STATIC sha256.cc store.cc store_estimates.cc store_jobs.cc store_results.cc
+            store_schema.cc store_slurm.cc)
 target_include_directories(segfill_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(segfill_store PUBLIC segfill_grpc SQLite::SQLite3
                       PRIVATE OpenSSL::Crypto segfill_warnings)

@@ -1,0 +1,339 @@
+// The jobs table: submission, lookup and listing, the queue (claim,
+// requeue) and a job's end when it fails or is cancelled (completion:
+// store_results.cc).
+#include <cctype>
+#include <cstdio>
+#include <ctime>
+#include <string_view>
+
+#include "server/store.h"
+#include "server/store_internal.h"
+
+namespace segfill::server {
+
+using store_internal::Exec;
+using store_internal::FormatTime;
+using store_internal::NowMs;
+using store_internal::Stmt;
+
+namespace {
+
+int64_t ParseTime(const std::string& text) {
+  std::tm tm{};
+  int ms = 0;
+  if (std::sscanf(text.c_str(), "%d-%d-%dT%d:%d:%d.%dZ", &tm.tm_year, &tm.tm_mon, &tm.tm_mday,
+                  &tm.tm_hour, &tm.tm_min, &tm.tm_sec, &ms) < 6) {
+    return 0;
+  }
+  tm.tm_year -= 1900;
+  tm.tm_mon -= 1;
+  return static_cast<int64_t>(timegm(&tm)) * 1000 + ms;
+}
+
+const char* const kJobColumns =
+    "id, name, owner, priority, state, scene_sha256, cache_key, engine_version, "
+    "client_request_id, forced, submitted_at, started_at, finished_at, attempts, fraction, "
+    "simulated_time, error_code, error_message, error_step, error_particle, error_quantity";
+
+void JobFromRow(const Stmt& q, v1::Job* job) {
+  job->set_id(q.Int(0));
+  job->set_name(q.Text(1));
+  job->set_owner(q.Text(2));
+  job->set_priority(static_cast<int32_t>(q.Int(3)));
+  job->set_state(StateFromName(q.Text(4)));
+  job->set_scene_sha256(q.Text(5));
+  job->set_cache_key(q.Text(6));
+  job->set_engine_version(q.Text(7));
+  job->set_client_request_id(q.Text(8));
+  job->set_forced(q.Int(9) != 0);
+  job->set_submitted_at_ms(ParseTime(q.Text(10)));
+  if (!q.IsNull(11)) job->set_started_at_ms(ParseTime(q.Text(11)));
+  if (!q.IsNull(12)) job->set_finished_at_ms(ParseTime(q.Text(12)));
+  job->set_attempts(static_cast<int32_t>(q.Int(13)));
+  auto* progress = job->mutable_progress();
+  progress->set_job_id(job->id());
+  progress->set_state(job->state());
+  progress->set_fraction(q.Double(14));
+  progress->set_simulated_time(q.Double(15));
+  if (!q.IsNull(16)) {
+    auto* error = job->mutable_error();
+    error->set_code(q.Text(16));
+    error->set_message(q.Text(17));
+    error->set_step(q.Int(18));
+    error->set_particle(q.Int(19));
+    error->set_quantity(q.Text(20));
+  }
+}
+
+}  // namespace
+
+// the enum's own names, lowercase and without the prefix
+std::string StateName(v1::JobState state) {
+  if (state == v1::JOB_STATE_UNSPECIFIED || !v1::JobState_IsValid(state)) return "unspecified";
+  std::string name = v1::JobState_Name(state).substr(std::string_view("JOB_STATE_").size());
+  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return name;
+}
+
+v1::JobState StateFromName(const std::string& name) {
+  std::string upper = "JOB_STATE_" + name;
+  for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  v1::JobState state = v1::JOB_STATE_UNSPECIFIED;
+  return v1::JobState_Parse(upper, &state) ? state : v1::JOB_STATE_UNSPECIFIED;
+}
+
+bool IsFinal(v1::JobState state) {
+  return state == v1::JOB_STATE_COMPLETED || state == v1::JOB_STATE_FAILED ||
+         state == v1::JOB_STATE_CANCELLED;
+}
+
+Status Store::ReadJobRow(sqlite3* db, int64_t id, v1::Job* job) {
+  Stmt q(db, std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = ?;");
+  q.Bind(1, id);
+  if (!q.Step()) {
+    return q.status().ok() ? NotFound("job " + std::to_string(id) + " not found") : q.status();
+  }
+  job->Clear();
+  JobFromRow(q, job);
+  Stmt labels(db, "SELECT key, value FROM labels WHERE job_id = ?;");
+  labels.Bind(1, id);
+  while (labels.Step()) (*job->mutable_labels())[labels.Text(0)] = labels.Text(1);
+  return labels.status();
+}
+
+Status Store::SubmitOne(const NewJob& job, SubmitOutcome* out) {
+  *out = SubmitOutcome();
+  if (!job.client_request_id.empty()) {
+    Stmt q(writer_, "SELECT id FROM jobs WHERE owner = ? AND client_request_id = ?;");
+    q.Bind(1, job.owner).Bind(2, job.client_request_id);
+    if (q.Step()) {
+      out->duplicate_request = true;
+      return ReadJobRow(writer_, q.Int(0), &out->job);
+    }
+    if (!q.status().ok()) return q.status();
+  }
+  if (!job.force) {
+    // a completed job first, then the newest queued or running one
+    Stmt q(writer_,
+           "SELECT id FROM jobs WHERE cache_key = ? AND state IN ('queued', 'running', "
+           "'completed') ORDER BY state = 'completed' DESC, id DESC LIMIT 1;");
+    q.Bind(1, job.cache_key);
+    if (q.Step()) {
+      out->cached = true;
+      return ReadJobRow(writer_, q.Int(0), &out->job);
+    }
+    if (!q.status().ok()) return q.status();
+  }
+  const std::string now = FormatTime(NowMs());
+  {
+    const v1::Scene& sc = job.scene;
+    Stmt q(writer_,
+           "INSERT OR IGNORE INTO scenes (sha256, name, description, chute_material, "
+           "feed_velocity, chute_particle_count, explicit_particles, container_width, "
+           "container_depth, container_height, max_time, seed, scene_json, scene, created_at) "
+           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?);");
+    const bool chute = sc.has_chute();
+    const bool box = sc.has_container();
+    q.Bind(1, job.scene_sha256).Bind(2, sc.name()).Bind(3, sc.description());
+    if (chute) {
+      q.Bind(4, sc.chute().material())
+          .Bind(5, sc.chute().feed_velocity())
+          .Bind(6, sc.chute().particle_count());
+    } else {
+      q.BindNull(4).BindNull(5).BindNull(6);
+    }
+    q.Bind(7, static_cast<int64_t>(sc.particles_size()));
+    q.BindOptional(8, box, sc.container().width())
+        .BindOptional(9, box, sc.container().depth())
+        .BindOptional(10, box, sc.container().height());
+    q.BindOptional(11, sc.numerics().has_end(), sc.numerics().end().max_time());
+    q.Bind(12, static_cast<int64_t>(sc.numerics().seed()));
+    std::string blob;
+    sc.SerializeToString(&blob);
+    q.Bind(13, job.canonical_scene_json).BindBlob(14, blob).Bind(15, now);
+    if (Status s = q.Run(); !s.ok()) return s;
+  }
+  {
+    Stmt q(writer_,
+           "INSERT INTO jobs (name, owner, priority, state, scene_sha256, cache_key, "
+           "engine_version, client_request_id, forced, submitted_at) "
+           "VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?);");
+    q.Bind(1, job.name).Bind(2, job.owner).Bind(3, job.priority).Bind(4, job.scene_sha256);
+    q.Bind(5, job.cache_key).Bind(6, job.engine_version).BindTextOrNull(7, job.client_request_id);
+    q.Bind(8, job.force ? 1 : 0).Bind(9, now);
+    if (Status s = q.Run(); !s.ok()) return s;
+  }
+  const int64_t id = sqlite3_last_insert_rowid(writer_);
+  Stmt label(writer_, "INSERT INTO labels (job_id, key, value) VALUES (?, ?, ?);");
+  for (const auto& [key, value] : job.labels) {
+    label.Reset();
+    label.Bind(1, id).Bind(2, key).Bind(3, value);
+    if (Status s = label.Run(); !s.ok()) return s;
+  }
+  return ReadJobRow(writer_, id, &out->job);
+}
+
+Status Store::Submit(const std::vector<NewJob>& jobs, std::vector<SubmitOutcome>* out) {
+  std::vector<SubmitOutcome> outcomes(jobs.size());
+  Status s = Write([&]() {
+    for (size_t k = 0; k < jobs.size(); ++k) {
+      if (Status e = SubmitOne(jobs[k], &outcomes[k]); !e.ok()) return e;
+    }
+    return OkStatus();
+  });
+  if (s.ok()) *out = std::move(outcomes);
+  return s;
+}
+
+Status Store::GetJob(int64_t id, v1::Job* job) {
+  std::lock_guard lock(read_mu_);
+  return ReadJobRow(reader_, id, job);
+}
+
+Status Store::GetScene(int64_t job_id, v1::Scene* scene) {
+  std::lock_guard lock(read_mu_);
+  Stmt q(reader_,
+         "SELECT s.scene FROM jobs j JOIN scenes s ON s.sha256 = j.scene_sha256 "
+         "WHERE j.id = ?;");
+  q.Bind(1, job_id);
+  if (!q.Step()) return q.status().ok() ? NotFound("job " + std::to_string(job_id)) : q.status();
+  if (!scene->ParseFromString(q.Blob(0))) return Internal("stored scene does not parse");
+  return OkStatus();
+}
+
+Status Store::ListJobs(const ListFilter& filter, std::vector<v1::Job>* jobs,
+                       int64_t* next_before_id) {
+  std::string sql = std::string("SELECT ") + kJobColumns + " FROM jobs WHERE 1";
+  if (!filter.states.empty()) {
+    sql += " AND state IN (";
+    for (size_t k = 0; k < filter.states.size(); ++k) sql += k ? ", ?" : "?";
+    sql += ")";
+  }
+  if (!filter.name.empty()) sql += " AND name = ?";
+  if (!filter.owner.empty()) sql += " AND owner = ?";
+  if (filter.before_id > 0) sql += " AND id < ?";
+  for (size_t k = 0; k < filter.labels.size(); ++k) {
+    sql +=
+        " AND EXISTS (SELECT 1 FROM labels l WHERE l.job_id = jobs.id AND l.key = ? AND "
+        "l.value = ?)";
+  }
+  sql += " ORDER BY id DESC LIMIT ?;";
+
+  std::lock_guard lock(read_mu_);
+  Stmt q(reader_, sql);
+  int b = 1;
+  for (auto state : filter.states) q.Bind(b++, StateName(state));
+  if (!filter.name.empty()) q.Bind(b++, filter.name);
+  if (!filter.owner.empty()) q.Bind(b++, filter.owner);
+  if (filter.before_id > 0) q.Bind(b++, filter.before_id);
+  for (const auto& [key, value] : filter.labels) {
+    q.Bind(b, key).Bind(b + 1, value);
+    b += 2;
+  }
+  q.Bind(b, filter.page_size + 1);
+  jobs->clear();
+  *next_before_id = 0;
+  Stmt labels(reader_, "SELECT key, value FROM labels WHERE job_id = ?;");
+  while (q.Step()) {
+    if (static_cast<int>(jobs->size()) == filter.page_size) {
+      *next_before_id = jobs->back().id();
+      break;
+    }
+    v1::Job& job = jobs->emplace_back();
+    JobFromRow(q, &job);
+    labels.Reset();
+    labels.Bind(1, job.id());
+    while (labels.Step()) (*job.mutable_labels())[labels.Text(0)] = labels.Text(1);
+    if (!labels.status().ok()) return labels.status();
+  }
+  return q.status();
+}
+
+Status Store::CountByState(std::map<v1::JobState, int64_t>* counts) {
+  std::lock_guard lock(read_mu_);
+  Stmt q(reader_, "SELECT state, count(*) FROM jobs GROUP BY state;");
+  counts->clear();
+  while (q.Step()) (*counts)[StateFromName(q.Text(0))] = q.Int(1);
+  return q.status();
+}
+
+Status Store::ClaimNext(std::optional<ClaimedJob>* claimed) {
+  claimed->reset();
+  return Write([&]() {
+    Stmt q(writer_,
+           "SELECT id FROM jobs WHERE state = 'queued' ORDER BY EXISTS (SELECT 1 FROM slurm_jobs s "
+           "WHERE s.job_id = jobs.id AND s.active = 1) DESC, priority DESC, id LIMIT 1;");
+    if (!q.Step()) return q.status();
+    const int64_t id = q.Int(0);
+    Stmt u(writer_,
+           "UPDATE jobs SET state = 'running', attempts = attempts + 1, "
+           "started_at = coalesce(started_at, ?) WHERE id = ?;");
+    u.Bind(1, FormatTime(NowMs())).Bind(2, id);
+    if (Status s = u.Run(); !s.ok()) return s;
+    ClaimedJob c;
+    if (Status s = ReadJobRow(writer_, id, &c.job); !s.ok()) return s;
+    Stmt sc(writer_,
+            "SELECT s.scene FROM jobs j JOIN scenes s ON s.sha256 = j.scene_sha256 "
+            "WHERE j.id = ?;");
+    sc.Bind(1, id);
+    if (!sc.Step() || !c.scene.ParseFromString(sc.Blob(0))) {
+      return Internal("scene of job " + std::to_string(id) + " unreadable");
+    }
+    *claimed = std::move(c);
+    return OkStatus();
+  });
+}
+
+Status Store::RequeueRunning(int64_t* requeued) {
+  return Write([&]() {
+    Status s = Exec(writer_, "UPDATE jobs SET state = 'queued' WHERE state = 'running';");
+    *requeued = sqlite3_changes(writer_);
+    return s;
+  });
+}
+
+Status Store::Requeue(int64_t id, double fraction) {
+  return Write([&]() {
+    Stmt u(writer_,
+           "UPDATE jobs SET state = 'queued', fraction = ? WHERE id = ? AND state = 'running';");
+    u.Bind(1, fraction).Bind(2, id);
+    return u.Run();
+  });
+}
+
+Status Store::CancelIfQueued(int64_t id, bool* cancelled) {
+  *cancelled = false;
+  return Write([&]() {
+    Stmt u(writer_,
+           "UPDATE jobs SET state = 'cancelled', finished_at = ? WHERE id = ? AND "
+           "state = 'queued';");
+    u.Bind(1, FormatTime(NowMs())).Bind(2, id);
+    Status s = u.Run();
+    *cancelled = sqlite3_changes(writer_) > 0;
+    return s;
+  });
+}
+
+Status Store::FinishFailed(int64_t id, const v1::RunError& error, double fraction) {
+  return Write([&]() {
+    Stmt u(writer_,
+           "UPDATE jobs SET state = 'failed', finished_at = ?, fraction = ?, error_code = ?, "
+           "error_message = ?, error_step = ?, error_particle = ?, error_quantity = ? "
+           "WHERE id = ?;");
+    u.Bind(1, FormatTime(NowMs())).Bind(2, fraction).Bind(3, error.code());
+    u.Bind(4, error.message()).Bind(5, error.step()).Bind(6, error.particle());
+    u.Bind(7, error.quantity()).Bind(8, id);
+    return u.Run();
+  });
+}
+
+Status Store::FinishCancelled(int64_t id, double fraction) {
+  return Write([&]() {
+    Stmt u(writer_,
+           "UPDATE jobs SET state = 'cancelled', finished_at = ?, fraction = ? WHERE id = ?;");
+    u.Bind(1, FormatTime(NowMs())).Bind(2, fraction).Bind(3, id);
+    return u.Run();
+  });
+}
+
+}  // namespace segfill::server
