@@ -3,7 +3,7 @@
 // Coulomb sliding, rolling resistance per the scene's model (none, the
 // paper's mu_rol = alpha w^2, or EPSD). SI units throughout.
 //
-// The force stage (step.cc) loads up to kContactLanes touching contacts, pair
+// The force stage (force_stage.cc) loads up to kContactLanes touching contacts, pair
 // or wall, into a ContactBatch (structure of arrays), calls EvaluateContacts
 // and reads the results back. The lanes are independent and every branch of
 // the law is a select, so the compiler evaluates several contacts per

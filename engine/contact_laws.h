@@ -1,5 +1,5 @@
 // Contact sub-models as small pure formulas (Hertz-Mindlin with damping), SI
-// units throughout. The neighbour loop in step.cc composes them; tests check
+// units throughout. The force stage (force_stage.cc) composes them; tests check
 // each against its closed form.
 #pragma once
 

@@ -36,7 +36,7 @@ struct ContactList {
   // limiter shares one step's stopping moment among them
   std::vector<int32_t> degree;
   // The energy ledger's record of the force stage's result per pair and per
-  // wall candidate (engine/step.cc, LedgerRecord, in single precision, laid
+  // wall candidate (engine/energy_ledger.h, LedgerRecord, in single precision, laid
   // out for the effects of the stage that wrote it; empty without the
   // ledger and after a rebuild): the next step books from it the second
   // half of the contact's dissipation (at the velocities of the next half
@@ -44,7 +44,7 @@ struct ContactList {
   std::vector<std::byte> ledger_records;
   std::vector<std::byte> wall_ledger_records;
   // The force stage's record of each pair whose second particle lies in a
-  // later block (engine/step.cc, ShareRecord; numbered by
+  // later block (engine/energy_ledger.h, ShareRecord; numbered by
   // Workspace::chunk_plan): that particle adds its share of the contact's
   // forces from it at the end of the same stage. Scratch, not state.
   std::vector<std::byte> share_records;

@@ -15,7 +15,7 @@ inline constexpr double kStepsPerCollision = 10.0;
 // force is off by (dt/2) eta |a| / (m* |v|) relative, which is dt / (2 tau_d)
 // in a damping-dominated contact (a = -v / tau_d, tau_d = m* / eta). Over one
 // impact this loses restitution at first order: measured (velocity Verlet as
-// in engine/step.cc, clamped Hertz dashpot, worst of 64 contact phases,
+// in engine/kick_drift.h, clamped Hertz dashpot, worst of 64 contact phases,
 // e = 0.005 ... 0.7) |e_dt / e - 1| <= kDashpotLagError * dt / tau_d, with
 // tau_d at the peak overlap of the impact (tests/validation).
 inline constexpr double kDashpotLagError = 0.32;

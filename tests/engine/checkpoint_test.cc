@@ -12,11 +12,6 @@
 namespace segfill {
 namespace {
 
-using testing::AddFloor;
-using testing::AddParticle;
-using testing::CompileOrDie;
-using testing::Simulation;
-
 v1::Scene Bouncing() {
   v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 1e-5);
   scene.mutable_gravity()->set_z(-9.81);

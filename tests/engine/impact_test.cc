@@ -11,12 +11,6 @@
 namespace segfill {
 namespace {
 
-using testing::AddFloor;
-using testing::AddParticle;
-using testing::CompileOrDie;
-using testing::Simulation;
-using testing::TwoMaterialScene;
-
 struct ImpactCase {
   bool wall;      // sphere on a floor, else two equal spheres head on
   double youngs;  // Pa

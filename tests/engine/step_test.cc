@@ -18,12 +18,6 @@
 namespace segfill {
 namespace {
 
-using testing::AddFloor;
-using testing::AddParticle;
-using testing::CompileOrDie;
-using testing::Simulation;
-using testing::TwoMaterialScene;
-
 // n spheres of 3-9 mm packed at random in a 5 cm box with walls, under
 // gravity, thrown (velocity components up to 0.15 m/s) and spinning: within
 // the first hundred steps they collide with each other and with the walls.

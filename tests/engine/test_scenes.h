@@ -59,3 +59,12 @@ ImpactTrace TraceImpact(Simulation& sim, const std::function<double()>& overlap,
 void PretendWrittenByAnotherEngine(const std::filesystem::path& path);
 
 }  // namespace segfill::testing
+
+// The tests live in namespace segfill and call these by their short names.
+namespace segfill {
+using testing::AddFloor;
+using testing::AddParticle;
+using testing::CompileOrDie;
+using testing::Simulation;
+using testing::TwoMaterialScene;
+}  // namespace segfill

@@ -22,11 +22,7 @@
 namespace segfill {
 namespace {
 
-using testing::AddParticle;
-using testing::CompileOrDie;
 using testing::MeasureBalance;
-using testing::Simulation;
-using testing::TwoMaterialScene;
 
 constexpr double kG = 9.81;
 

@@ -17,12 +17,7 @@
 namespace segfill {
 namespace {
 
-using testing::AddFloor;
-using testing::AddParticle;
-using testing::CompileOrDie;
 using testing::MeasureBalance;
-using testing::Simulation;
-using testing::TwoMaterialScene;
 
 constexpr double kDiameter = 0.01;  // m
 constexpr double kRadius = 0.5 * kDiameter;

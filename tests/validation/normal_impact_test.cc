@@ -18,12 +18,6 @@
 namespace segfill {
 namespace {
 
-using testing::AddFloor;
-using testing::AddParticle;
-using testing::CompileOrDie;
-using testing::Simulation;
-using testing::TwoMaterialScene;
-
 constexpr double kDiameter = 0.01;  // m
 
 // (wall, E in Pa, speed in m/s, e)

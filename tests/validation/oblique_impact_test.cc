@@ -23,12 +23,6 @@
 namespace segfill {
 namespace {
 
-using testing::AddFloor;
-using testing::AddParticle;
-using testing::CompileOrDie;
-using testing::Simulation;
-using testing::TwoMaterialScene;
-
 constexpr double kDiameter = 0.01;  // m
 constexpr double kRadius = 0.5 * kDiameter;
 constexpr double kFriction = 0.3;
