@@ -253,6 +253,10 @@ Execution ProcessExecutor::Run(const ClaimedJob& job, const RunControl& control)
   fs::remove(dir / "pid", ec);
   if (cancelled) return CancelledExecution();
   const auto status = ReadRunnerStatus(dir / "status.json");
+  // a SIGTERM the daemon sent for shutdown may land before the runner
+  // installs its handler: a stop, not a death
+  if (WIFSIGNALED(wait_status) && stop_sent && WTERMSIG(wait_status) == SIGTERM)
+    return CancelledExecution();
   if (WIFSIGNALED(wait_status)) return AfterSignal(job, WTERMSIG(wait_status), limits);
   const int code = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : -1;
   if (status && status->state() == RunnerStatus::COMPLETED && code == 0) {
