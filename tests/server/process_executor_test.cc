@@ -87,6 +87,26 @@ TEST(ProcessExecutor, KilledFromOutsideTwiceIsFailedNotRequeuedAgain) {
   EXPECT_NE(d.log().find("back in the queue"), std::string::npos) << d.log();
 }
 
+TEST(ProcessExecutor, AShutdownSigtermIsAStopNotADeath) {
+  Daemon d(FreshDir("shutdown-term"));
+  // a runner without a SIGTERM handler (as the real one before it installs its own)
+  const fs::path runner = Runner(d.dir(), "exec sleep 60");
+  ASSERT_TRUE(d.Start({"--job-runner", runner.string(), "--calibrate", "0"})) << d.log();
+  auto stub = d.Stub();
+  const int64_t id = SubmitSmall(stub.get(), 7);
+  const fs::path job_dir = d.data_dir() / "jobs" / ("job-" + std::to_string(id));
+  WaitForJob(stub.get(), id, [&](const v1::Job& j) {
+    return j.state() == v1::JOB_STATE_RUNNING && fs::exists(job_dir / "pid");
+  });
+  d.Signal(SIGTERM);
+  EXPECT_EQ(d.Wait(), 0) << d.log();
+  const CommandResult state =
+      RunCommand({"/usr/bin/sqlite3", d.db().string(),
+                  "SELECT state FROM jobs WHERE id = " + std::to_string(id) + ";"});
+  EXPECT_EQ(state.out, "queued\n") << state.err;
+  EXPECT_FALSE(fs::exists(job_dir / "signal_deaths"));
+}
+
 TEST(ProcessExecutor, CancelStopsTheChild) {
   Daemon d(FreshDir("cancel-child"));
   ASSERT_TRUE(d.Start({"--calibrate", "0"})) << d.log();
