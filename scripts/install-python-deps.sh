@@ -13,6 +13,9 @@ PACKAGES="
   python3-optuna
   python3-matplotlib
   python3-pytest
+  python3-pandas
+  python3-venv
+  python3-pip
   protobuf-compiler
   protobuf-compiler-grpc
   openssl
