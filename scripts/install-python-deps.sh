@@ -16,6 +16,8 @@ PACKAGES="
   python3-pandas
   python3-venv
   python3-pip
+  python3-setuptools
+  python3-wheel
   protobuf-compiler
   protobuf-compiler-grpc
   openssl

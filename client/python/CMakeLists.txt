@@ -1,9 +1,9 @@
-# Python stubs of the gRPC API for client/python (segfill_client): generated
-# here into the build tree by protoc with Debian's grpc_python_plugin, never
-# checked in. Run the client with
-#   PYTHONPATH=client/python:BUILD/client/python/gen /usr/bin/python3 ...
-# (segfill_client also finds BUILD/client/python/gen next to the sources on
-# its own, or takes $SEGFILL_PYTHON_STUBS).
+# The Python client (client/python, the package segfill-client). It is
+# installed with pip (README.md there), whose build generates the gRPC stubs
+# into the package as segfill.v1. Here: the same stubs in the build tree
+# (BUILD/client/python/gen, target segfill_python_stubs), and a wheel made
+# from them (target segfill_python_wheel, BUILD/client/python/dist) for
+# machines without protoc. Never checked in.
 find_program(SEGFILL_GRPC_PYTHON_PLUGIN grpc_python_plugin)
 if(NOT SEGFILL_GRPC_PYTHON_PLUGIN OR NOT TARGET protobuf::protoc)
   message(STATUS "grpc_python_plugin or protoc not found: no Python stubs "
@@ -34,6 +34,15 @@ add_custom_command(
   VERBATIM)
 add_custom_target(segfill_python_stubs ALL DEPENDS ${_outputs})
 
-# For the tests in tests/client/python.
+set(SEGFILL_PYTHON /usr/bin/python3 CACHE FILEPATH "Python that sees Debian's python3-grpcio")
+add_custom_target(segfill_python_wheel
+  COMMAND ${CMAKE_COMMAND} -E env SEGFILL_PYTHON_STUBS=${_gen}
+          SEGFILL_PYTHON_BUILD_DIR=${CMAKE_CURRENT_BINARY_DIR}/package-build
+          ${SEGFILL_PYTHON} -m pip wheel --quiet --no-build-isolation --no-deps --no-index
+          --wheel-dir ${CMAKE_CURRENT_BINARY_DIR}/dist ${CMAKE_CURRENT_SOURCE_DIR}
+  DEPENDS segfill_python_stubs
+  COMMENT "segfill-client wheel in ${CMAKE_CURRENT_BINARY_DIR}/dist"
+  VERBATIM)
+
 set(SEGFILL_PYTHON_STUBS_DIR ${_gen} CACHE INTERNAL "generated Python stubs")
 set(SEGFILL_PYTHON_CLIENT_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "segfill_client sources")

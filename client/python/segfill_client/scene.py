@@ -12,10 +12,13 @@ path through a number, is an error naming the path. Unknown field names are
 reported when the scene is converted to the proto (to_proto).
 """
 
+from __future__ import annotations
+
 import copy
 import json
 import os
 import re
+from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 _SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[-?\d+\])*)$")
 _INDEX = re.compile(r"\[(-?\d+)\]")
@@ -25,12 +28,12 @@ class SceneError(ValueError):
     """A scene that cannot be read, overridden or converted."""
 
 
-def _camel(name):
+def _camel(name: str) -> str:
     head, *rest = name.split("_")
     return head + "".join(w[:1].upper() + w[1:] for w in rest)
 
 
-def parse_path(path):
+def parse_path(path: str) -> List[Tuple[str, List[int]]]:
     """'materials[0].alpha' -> [('materials', [0]), ('alpha', [])]."""
     if not isinstance(path, str) or not path:
         raise SceneError("override path must be a non-empty string, not %r" % (path,))
@@ -43,7 +46,7 @@ def parse_path(path):
     return out
 
 
-def _key(d, name):
+def _key(d: Mapping[str, Any], name: str) -> str:
     if name in d:
         return name
     camel = _camel(name)
@@ -52,7 +55,7 @@ def _key(d, name):
     return name
 
 
-def set_path(scene, path, value):
+def set_path(scene: Dict[str, Any], path: str, value: Any) -> None:
     """Sets one field of the dict `scene` in place."""
     segments = parse_path(path)
     node = scene
@@ -81,7 +84,7 @@ def set_path(scene, path, value):
         node = lst
 
 
-def get_path(scene, path, default=None):
+def get_path(scene: Mapping[str, Any], path: str, default: Any = None) -> Any:
     """The value at `path` in the dict `scene`, else default."""
     node = scene
     for name, indices in parse_path(path):
@@ -98,18 +101,24 @@ def get_path(scene, path, default=None):
     return node
 
 
-def apply_overrides(scene, overrides=None):
+def apply_overrides(scene: Mapping[str, Any],
+                    overrides: Optional[Mapping[str, Any]] = None) -> Dict[str, Any]:
     """A deep copy of `scene` (a dict) with every path of `overrides` set."""
-    out = copy.deepcopy(scene)
+    out: Dict[str, Any] = copy.deepcopy(dict(scene))
     for path, value in (overrides or {}).items():
         set_path(out, path, value)
     return out
 
 
-def load_scene(source):
-    """A scene dict from a dict (copied), a JSON string or a JSON file path."""
+def load_scene(source: Any) -> Dict[str, Any]:
+    """A scene dict from a dict (copied), a JSON string, a JSON file path or a
+    segfill.v1.Scene."""
     if isinstance(source, dict):
         return copy.deepcopy(source)
+    if hasattr(source, "DESCRIPTOR") and source.DESCRIPTOR.full_name == "segfill.v1.Scene":
+        from google.protobuf import json_format
+
+        return json_format.MessageToDict(source, preserving_proto_field_name=True)
     if isinstance(source, os.PathLike) or (isinstance(source, str) and not source.lstrip().startswith("{")):
         path = os.fspath(source)
         try:
@@ -125,14 +134,11 @@ def load_scene(source):
     raise SceneError("a scene is a dict, a JSON string or a file path, not %s" % type(source).__name__)
 
 
-def to_proto(scene):
+def to_proto(scene: Any) -> Any:
     """segfill.v1.Scene from a dict (or an existing Scene)."""
     from google.protobuf import json_format
 
-    from . import _stubs
-
-    _stubs.load()
-    from segfill.v1 import scene_pb2
+    from ._stubs import scene_pb2
 
     if isinstance(scene, scene_pb2.Scene):
         return scene
