@@ -1,15 +1,18 @@
-"""Shared bits of the examples: connection flags, scenes, the quick variant."""
+"""Shared bits of the examples: connection flags, scenes, the quick variant.
+
+The examples use segfill_client as installed (client/python/README.md).
+"""
+
+from __future__ import annotations
 
 import argparse
 import json
 import os
-import sys
+from typing import Any, Dict, List, Optional
+
+import segfill_client as sf
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))  # client/python: segfill_client
-
-import segfill_client as sf  # noqa: E402
-
 REPO = os.path.normpath(os.path.join(HERE, "..", "..", ".."))
 SCENES = os.path.join(REPO, "scenes")
 MATERIALS = {
@@ -24,7 +27,7 @@ MATERIALS = {
 QUICK = {"chute.height": 0.2, "numerics.end.max_time": 3.0}
 
 
-def parser(description):
+def parser(description: Optional[str]) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--server", help="HOST:PORT (default $SEGFILL_SERVER or localhost:50051)")
     p.add_argument("--token", help="bearer token (default $SEGFILL_TOKEN)")
@@ -38,8 +41,8 @@ def parser(description):
     return p
 
 
-def _parse_sets(sets):
-    out = {}
+def _parse_sets(sets: List[str]) -> Dict[str, Any]:
+    out: Dict[str, Any] = {}
     for item in sets:
         path, eq, value = item.partition("=")
         if not eq:
@@ -51,11 +54,11 @@ def _parse_sets(sets):
     return out
 
 
-def connect(args):
+def connect(args: argparse.Namespace) -> sf.Client:
     return sf.connect(args.server, token=args.token, ca=args.ca)
 
 
-def base_scene(material, args):
+def base_scene(material: str, args: argparse.Namespace) -> Dict[str, Any]:
     """The demo scene of a material, with --quick and every --set applied."""
     scene = sf.load_scene(os.path.join(SCENES, MATERIALS[material]))
     if args.quick:
@@ -63,5 +66,15 @@ def base_scene(material, args):
     return sf.apply_overrides(scene, _parse_sets(args.set))
 
 
-def dp(row, name):
-    return row["i_seg"].get(name)
+def iseg(result: sf.JobResult, k: int) -> Optional[float]:
+    """I_seg of size class k (1-based) in %, None without a value."""
+    return result.i_seg.get(sf.segregation_key(k))
+
+
+def classes(results: List[sf.JobResult]) -> List[int]:
+    """The 1-based size classes of any of the results (1 and 5 when none has one)."""
+    return sorted({c.k for r in results for c in r.classes}) or [1, 5]
+
+
+def error_code(result: sf.JobResult) -> Optional[str]:
+    return result.error.code if result.error else None

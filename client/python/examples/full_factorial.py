@@ -1,7 +1,7 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 """Full factorial: material x feed velocity, I_seg of every size class.
 
-    /usr/bin/python3 client/python/examples/full_factorial.py --quick --plot isEG.png
+    python3 client/python/examples/full_factorial.py --quick --plot isEG.png
 
 Each material is its demo scene (scenes/demo-*.json: material, pair and wall
 coefficients, alpha); the feed velocity overrides chute.feed_velocity. With
@@ -11,7 +11,7 @@ material, into a PNG.
 
 import itertools
 
-from _common import MATERIALS, base_scene, connect, dp, parser, sf
+from _common import MATERIALS, base_scene, classes, connect, error_code, iseg, parser, sf
 
 
 def main():
@@ -30,21 +30,21 @@ def main():
         jobs = c.submit_many(scenes, overrides=overrides, labels=labels, force=args.force,
                              invalid="record")
         rows = c.results(jobs, progress=not args.quiet)
-    for row, (m, v) in zip(rows, design):
-        row["material"], row["feed_velocity"] = m, v
-
-    classes = sorted({k for r in rows for k in r["i_seg"]}) or ["Dp1", "Dp5"]
-    cols = [("job", "job_id"), ("material", "material"), ("v_feed m/s", "feed_velocity"),
-            ("state", "state")]
-    cols += [("I_seg %s %%" % k, (lambda r, k=k: dp(r, k))) for k in classes]
-    cols += [("particles", "bed_particles"),
-             ("error", lambda r: r["error"]["code"] if r["error"] else None)]
+    ks = classes(rows)
+    cols = [("job", "job_id"), ("material", lambda r: r.labels.get("material")),
+            ("v_feed m/s", lambda r: r.overrides["chute.feed_velocity"]), ("state", "state")]
+    cols += [("%s %%" % sf.segregation_key(k), (lambda r, k=k: iseg(r, k))) for k in ks]
+    cols += [("particles", "bed_particles"), ("error", error_code)]
     print(sf.format_table(rows, cols))
+    low = sorted({k for r in rows for k in r.low_count_classes})
+    if low:
+        print("low count (fewer than %d particles, I_seg is noise): %s" % (
+            max(r.min_class_count for r in rows), ", ".join("class %d" % k for k in low)))
 
     if args.plot:
-        plot(rows, args.materials, classes, args.plot)
+        plot(rows, args.materials, ks, args.plot)
         print("plot:", args.plot)
-    return 0 if all(r["ok"] for r in rows) else 3
+    return 0 if all(r.ok for r in rows) else 3
 
 
 def plot(rows, materials, classes, path):
@@ -58,15 +58,15 @@ def plot(rows, materials, classes, path):
     for ax, k in zip(axes, classes):
         counts = []
         for n, m in enumerate(materials):
-            pts = sorted((r["feed_velocity"], dp(r, k)) for r in rows
-                         if r["material"] == m and dp(r, k) is not None)
-            counts += [c["count"] for r in rows if r["material"] == m
-                       for c in r["classes"] if c["name"] == k]
+            mine = [r for r in rows if r.labels.get("material") == m]
+            pts = sorted((r.overrides["chute.feed_velocity"], iseg(r, k)) for r in mine
+                         if iseg(r, k) is not None)
+            counts += [c.count for r in mine for c in r.classes if c.k == k]
             if pts:
                 ax.plot([x for x, _ in pts], [y for _, y in pts], marker=markers[n % len(markers)],
                         linestyle="-", alpha=0.8, label=m, markerfacecolor="none" if n else None)
-        bounds = [(c["d_low"], c["d_high"]) for r in rows for c in r["classes"] if c["name"] == k]
-        title = k
+        bounds = [(c.d_low, c.d_high) for r in rows for c in r.classes if c.k == k]
+        title = "class %d" % k
         if bounds:
             title += " (%g-%g mm)" % (1e3 * bounds[0][0], 1e3 * bounds[0][1])
         if counts:
@@ -77,7 +77,8 @@ def plot(rows, materials, classes, path):
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("I_seg (%)")
     axes[-1].legend(fontsize=8)
-    failed = sorted({"%s at %g m/s" % (r["material"], r["feed_velocity"]) for r in rows if not r["ok"]})
+    failed = sorted({"%s at %g m/s" % (r.labels.get("material"), r.overrides["chute.feed_velocity"])
+                     for r in rows if not r.ok})
     title = "Segregation index against feed velocity"
     if failed:
         title += "\nno result (failed or cancelled): " + ", ".join(failed)

@@ -1,7 +1,7 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 """Latin hypercube over alpha (rolling) and sliding friction, scipy.stats.qmc.
 
-    /usr/bin/python3 client/python/examples/latin_hypercube.py --quick -n 8
+    python3 client/python/examples/latin_hypercube.py --quick -n 8
 
 alpha (materials[0].alpha, s^2/rad^2) is sampled on a log scale, the
 particle-particle sliding friction (pairs[0].sliding_friction) linearly.
@@ -11,7 +11,7 @@ import math
 
 from scipy.stats import qmc
 
-from _common import MATERIALS, base_scene, connect, dp, parser, sf
+from _common import MATERIALS, base_scene, classes, connect, error_code, iseg, parser, sf
 
 
 def main():
@@ -31,18 +31,17 @@ def main():
     with connect(args) as c:
         rows = c.run(base_scene(args.material, args), overrides=overrides,
                      force=args.force, progress=not args.quiet)
-    rows.sort(key=lambda r: r["overrides"]["materials[0].alpha"])
-    classes = sorted({k for r in rows for k in r["i_seg"]}) or ["Dp1", "Dp5"]
+    rows.sort(key=lambda r: r.overrides["materials[0].alpha"])
     print(sf.format_table(rows, [
         ("job", "job_id"),
-        ("alpha s^2", lambda r: r["overrides"]["materials[0].alpha"]),
-        ("mu_slide", lambda r: r["overrides"]["pairs[0].sliding_friction"]),
+        ("alpha s^2", lambda r: r.overrides["materials[0].alpha"]),
+        ("mu_slide", lambda r: r.overrides["pairs[0].sliding_friction"]),
         ("state", "state"),
-    ] + [("I_seg %s %%" % k, (lambda r, k=k: dp(r, k))) for k in classes] + [
-        ("end", lambda r: (r["summary"] or {}).get("end_reason")),
-        ("error", lambda r: r["error"]["code"] if r["error"] else None),
+    ] + [("%s %%" % sf.segregation_key(k), (lambda r, k=k: iseg(r, k))) for k in classes(rows)] + [
+        ("end", lambda r: (r.summary or {}).get("end_reason")),
+        ("error", error_code),
     ]))
-    return 0 if all(r["ok"] for r in rows) else 3
+    return 0 if all(r.ok for r in rows) else 3
 
 
 if __name__ == "__main__":
