@@ -4,7 +4,6 @@
 Environment (set by CMake, tests/client/python/CMakeLists.txt):
   SEGFILLD              the segfilld binary
   SEGFILL_CLI           the segfill CLI (optional)
-  SEGFILL_PYTHON_STUBS  the generated stubs (BUILD/client/python/gen)
   SEGFILL_SOURCE_DIR    the repository
 """
 
@@ -20,9 +19,8 @@ import unittest
 
 SOURCE_DIR = os.environ.get("SEGFILL_SOURCE_DIR") or os.path.normpath(
     os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", ".."))
-sys.path.insert(0, os.path.join(SOURCE_DIR, "client", "python"))
 
-import segfill_client as sf  # noqa: E402
+import segfill_client as sf  # noqa: E402  (as installed: tests/client/python/CMakeLists.txt)
 
 
 def _find(env, *candidates):

@@ -153,12 +153,12 @@ class TlsTokenTest(DeployTestCase):
             self.assertEqual(c.info["user"], "alice")
             job = c.submit(harness.small_scene(0.2, seed=41))
             (row,) = c.results([job], timeout=60)
-            self.assertTrue(row["ok"], row)
+            self.assertTrue(row.ok, row)
             long_job = c.submit(harness.small_scene(1000, never_rest=True, seed=42))
         # the certificate names 127.0.0.1 as well
         with sf.connect(d.address, token=bob, ca=ca) as c:
             self.assertEqual((c.info["user"], c.info["role"]), ("bob", "admin"))
-            self.assertEqual(c.cancel(long_job.id).state, "CANCELLED")  # admin: anyone's job
+            self.assertEqual(c.cancel(long_job.id).state, "cancelled")  # admin: anyone's job
         # no token, a wrong token: UNAUTHENTICATED
         for token in ("", "x" * 48):
             with self.subTest(token=token), self.assertRaises(sf.SegfillError) as cm:
@@ -186,7 +186,7 @@ class BackupTest(DeployTestCase):
                                                                       for k in range(3)])
             c.wait(done, timeout=90)
             self.assertTrue(all(j.ok for j in done))
-            shas = {r["bed_sha256"] for r in c.results(done)}
+            shas = {r.bed_sha256 for r in c.results(done)}
             failed = c.submit(harness.failing_scene())
             c.wait([failed], timeout=60)
             running = c.submit(harness.small_scene(1000, never_rest=True, seed=501))
@@ -222,13 +222,13 @@ class BackupTest(DeployTestCase):
         d2.args[d2.args.index("--data-dir") + 1] = d2.data_dir
         d2.start()
         with sf.connect(d2.address) as c:
-            listed = sorted(int(j["id"]) for j in c.list_jobs())
+            listed = sorted(j.id for j in c.list_jobs())
             self.assertEqual(listed, ids)
             rows = c.results([c.get(j.id) for j in done], wait=False)
-            self.assertTrue(all(r["ok"] for r in rows))
-            self.assertEqual([r["bed_sha256"] for r in rows],
-                             [c.result(c.get(j.id))["bed_sha256"] for j in done])
-            self.assertEqual(c.get(failed.id).state, "FAILED")
+            self.assertTrue(all(r.ok for r in rows))
+            self.assertEqual([r.bed_sha256 for r in rows],
+                             [c.result(c.get(j.id)).bed_sha256 for j in done])
+            self.assertEqual(c.get(failed.id).state, "failed")
         self.assertEqual(d2.stop(), 0, d2.log())
 
 

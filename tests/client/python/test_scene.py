@@ -5,7 +5,7 @@ import os
 import tempfile
 import unittest
 
-import harness  # noqa: F401  (puts client/python on sys.path)
+import harness
 import segfill_client as sf
 
 DEMO = os.path.join(harness.SOURCE_DIR, "scenes", "demo-glass-beads.json")
