@@ -446,7 +446,7 @@ class Client:
         change, and once at the start and the end. Returns without raising
         when `timeout` seconds passed.
         """
-        jobs = list(jobs)
+        ours = list(jobs)
         if progress is True:
             show: Optional[ProgressCallback] = _Throttled(
                 print_progress, 0.2 if sys.stderr.isatty() else 5.0)
@@ -455,13 +455,13 @@ class Client:
         deadline = None if timeout is None else time.monotonic() + timeout
 
         def finished() -> bool:
-            done = sum(1 for j in jobs if j.done)
-            return done == len(jobs) or (return_when == FIRST_COMPLETED and done > 0)
+            done = sum(1 for j in ours if j.done)
+            return done == len(ours) or (return_when == FIRST_COMPLETED and done > 0)
 
         if show:
-            show(WaitProgress.of(jobs))
+            show(WaitProgress.of(ours))
         watchers = _Watchers(self)
-        waiting = [j for j in jobs if not j.done and j.id is not None]
+        waiting = [j for j in ours if not j.done and j.id is not None]
         streamed: Dict[int, Job] = {}
         last_poll = time.monotonic()
         try:
@@ -479,7 +479,7 @@ class Client:
                     waiting = [j for j in waiting if not j.done]
                     last_poll = now
                     if show:
-                        show(WaitProgress.of(jobs))
+                        show(WaitProgress.of(ours))
                     continue
                 wait_s = self.poll_interval if waiting else 1.0
                 if deadline is not None:
@@ -500,12 +500,12 @@ class Client:
                     if not job.done:  # a stream that ended early: watch again
                         waiting.append(job)
                 if show:
-                    show(WaitProgress.of(jobs, job, event if isinstance(event, Progress) else None))
+                    show(WaitProgress.of(ours, job, event if isinstance(event, Progress) else None))
         finally:
             watchers.stop()
         if show and (finished() or deadline is None):
-            show(WaitProgress.of(jobs))
-        return [j for j in jobs if j.done], [j for j in jobs if not j.done]
+            show(WaitProgress.of(ours))
+        return [j for j in ours if j.done], [j for j in ours if not j.done]
 
     def wait_all(self, jobs: Iterable[Job], progress: Union[None, bool, ProgressCallback] = None,
                  timeout: Optional[float] = None) -> List[Job]:
@@ -581,7 +581,7 @@ class Client:
         resp = self._call("ListArtifacts", service_pb2.ListArtifactsRequest(job_id=_job_id(job)))
         return [Artifact.from_proto(a) for a in resp.artifacts]
 
-    def _stream(self, job_id: int, path: str, write: Callable[[bytes], None]) -> Artifact:
+    def _stream(self, job_id: int, path: str, write: Callable[[bytes], Any]) -> Artifact:
         """Streams one file into `write`, checking its size and SHA-256."""
         digest = hashlib.sha256()
         artifact: Optional[Artifact] = None

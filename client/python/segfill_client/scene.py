@@ -58,7 +58,7 @@ def _key(d: Mapping[str, Any], name: str) -> str:
 def set_path(scene: Dict[str, Any], path: str, value: Any) -> None:
     """Sets one field of the dict `scene` in place."""
     segments = parse_path(path)
-    node = scene
+    node: Any = scene
     for n, (name, indices) in enumerate(segments):
         last = n == len(segments) - 1
         if not isinstance(node, dict):
