@@ -21,6 +21,7 @@ find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256
 find_package(OpenMP REQUIRED)
 find_package(Threads REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)  # header-only flag parsing (libcli11-dev)
 
 # Warnings for our own targets only (generated protobuf code is exempt).
 add_library(segfill_warnings INTERFACE)

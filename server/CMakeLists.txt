@@ -19,7 +19,7 @@ target_link_libraries(segfill_engine_port PUBLIC segfill_server_core segfill_eng
                       PRIVATE segfill_warnings)
 
 add_executable(segfilld segfilld_main.cc run_command.cc serve.cc config.cc)
-target_link_libraries(segfilld PRIVATE segfill_engine_port segfill_engine
+target_link_libraries(segfilld PRIVATE segfill_engine_port segfill_engine segfill_cli_args
                       gRPC::grpc++_reflection segfill_warnings)
 
 # The executors that run `segfilld run` as a process (process_executor.h: a

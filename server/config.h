@@ -27,10 +27,11 @@ struct ServeConfig {
   ServeConfig() { core.calibrate = 1; }  // --calibrate
 };
 
-// Parses argv (after "serve"); a --config FILE is read first.
+// Parses argv (after "serve") with the shared option parser (client/offline/
+// cli.h); a --config FILE is read first, then the flags.
 Status ParseServeArgs(int argc, char** argv, ServeConfig* config);
 
 // The --help text of serve.
-const char* ServeUsage();
+std::string ServeUsage();
 
 }  // namespace segfill::server

@@ -9,14 +9,15 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <functional>
-#include <map>
+#include <iostream>
 #include <string>
+#include <vector>
 
 #include "engine/admission.h"
 #include "engine/runner.h"
 #include "engine/scene_io.h"
 #include "engine/step.h"
+#include "offline/cli.h"
 #include "server/runner_status.pb.h"
 #include "server/sha256.h"
 
@@ -27,27 +28,52 @@ constexpr int kExitOk = 0;
 constexpr int kExitFailed = 1;
 constexpr int kExitUsage = 2;
 
-const char* const kUsage = R"(usage: segfilld run SCENE.json --out DIR [--threads N]
-                    [--checkpoint FILE [--checkpoint-interval S]]
-                    [--status FILE [--status-interval S]]
-                    [--max-particles N] [--max-simulated-time S] [--max-steps N]
-                    [--max-particle-steps N] [--max-memory BYTES] [--max-output-files N]
+cli::CommandSpec RunSpec() {
+  return {"run",
+          "SCENE.json --out DIR [options]",
+          "Runs one scene to a settled bed and writes bed.csv, scene.json and\n"
+          "summary.json into DIR (bed.vtp with output.write_vtk; DIR/snapshots/*.vtp and\n"
+          "snapshots.pvd, ParaView's time series, with output.snapshot_interval). With\n"
+          "--checkpoint, resumes from FILE when it exists and writes it every S wall\n"
+          "seconds (the way a cluster job runs); SIGTERM writes it and stops. With\n"
+          "--status, keeps FILE (JSON, replaced atomically, at most every S wall seconds)\n"
+          "saying how far the run got and how it ended: RUNNING, COMPLETED (after DIR is\n"
+          "complete, with the bed's SHA-256), FAILED or STOPPED; this is what a Slurm job\n"
+          "tells the daemon (deploy/slurm/README.md).\n"
+          "Before it runs, the scene is admitted as the daemon admits it\n"
+          "(docs/operations.md): every problem is printed with its field path, and a\n"
+          "run above a --max-* limit is refused.\n"
+          "Exit: 0 completed, 1 the run failed or was refused, 2 usage.",
+          {{"out", "DIR", "output directory (required)"},
+           {"threads", "N", "engine threads (default 0 = all cores)"},
+           {"checkpoint", "FILE", "resume from FILE and keep it up to date"},
+           {"checkpoint-interval", "S", "wall seconds between checkpoints (default 0 = none)"},
+           {"status", "FILE", "the runner's state as JSON"},
+           {"status-interval", "S", "wall seconds between status writes (default 2)"},
+           {"max-particles", "N", "refuse a scene above this (default 2e7)"},
+           {"max-simulated-time", "S", "refuse a scene above this (default 1e5)"},
+           {"max-steps", "N", "refuse a scene above this (default 2e10)"},
+           {"max-particle-steps", "N", "refuse a scene above this (default 1e15)"},
+           {"max-memory", "BYTES", "refuse a scene above this (default 256 GiB)"},
+           {"max-output-files", "N", "refuse a scene above this (default 100000)"}},
+          1,
+          1};
+}
 
-Runs one scene to a settled bed and writes bed.csv, scene.json and
-summary.json into DIR (bed.vtp with output.write_vtk; DIR/snapshots/*.vtp and
-snapshots.pvd, ParaView's time series, with output.snapshot_interval). With
---checkpoint, resumes from FILE when it exists and writes it every S wall
-seconds (the way a cluster job runs); SIGTERM writes it and stops. With
---status, keeps FILE (JSON, replaced atomically, at most every S wall seconds,
-default 2) saying how far the run got and how it ended: RUNNING, COMPLETED
-(after DIR is complete, with the bed's SHA-256), FAILED or STOPPED; this is
-what a Slurm job tells the daemon (deploy/slurm/README.md).
-Before it runs, the scene is admitted as the daemon admits it
-(docs/operations.md): every problem is printed with its field path, and a
-run above a --max-* limit is refused (defaults: 2e7 particles, 1e5 s
-simulated, 2e10 steps, 1e15 particle-steps, 256 GiB, 100000 files).
-Exit: 0 completed, 1 the run failed or was refused, 2 usage.
-)";
+// text as a number >= min into *out; false after printing the usage error
+bool NumberFlag(const cli::ParsedArgs& args, const std::string& name, double min, double* out) {
+  if (!args.Has(name)) return true;
+  const std::string text = args.Get(name);
+  char* end = nullptr;
+  const double x = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || !(x >= min) || !(x < 9e18)) {
+    std::fprintf(stderr, "segfilld run: --%s: expected a number >= %g, got %s\n", name.c_str(), min,
+                 text.c_str());
+    return false;
+  }
+  *out = x;
+  return true;
+}
 
 // SIGTERM/SIGINT: checkpoint (when there is a checkpoint file) and stop.
 std::atomic<bool> g_stop_request{false};
@@ -82,6 +108,7 @@ class StatusFile {
     out->set_particles_total(p.particles_total);
     out->set_steps_per_second(p.steps_per_second);
     out->set_eta_seconds(p.eta_seconds);
+    out->set_phase(p.phase);
     Write(server::RunnerStatus::RUNNING);
     last_ = now;
   }
@@ -116,58 +143,45 @@ class StatusFile {
 }  // namespace
 
 int RunMain(int argc, char** argv) {
-  std::string scene_path, out, checkpoint, status_path;
-  int threads = 0;
+  const std::vector<std::string> args(argv, argv + argc);
+  const cli::CommandSpec spec = RunSpec();
+  cli::ParsedArgs parsed;
+  int exit = kExitOk;
+  if (!cli::ParseOrExit(args, spec, std::cout, std::cerr, &parsed, &exit, "segfilld")) {
+    return exit;
+  }
+  if (!parsed.Has("out")) {
+    std::fprintf(stderr, "segfilld run: --out DIR is required\n\n%s",
+                 cli::Usage(spec, "segfilld").c_str());
+    return kExitUsage;
+  }
+  const std::string scene_path = parsed.positional[0];
+  const std::string out = parsed.Get("out");
+  const std::string checkpoint = parsed.Get("checkpoint");
+  const std::string status_path = parsed.Get("status");
+  double threads = 0.0;
   double interval = 0.0;
   double status_interval = 2.0;
   AdmissionLimits limits = RunCommandLimits();
-  // --max-* flags: a number >= 1 into its limit
-  const std::map<std::string, std::function<void(double)>> limit_flags = {
-      {"--max-particles", [&](double v) { limits.max_particles = static_cast<int64_t>(v); }},
-      {"--max-simulated-time", [&](double v) { limits.max_simulated_time = v; }},
-      {"--max-steps", [&](double v) { limits.max_steps = static_cast<int64_t>(v); }},
-      {"--max-particle-steps", [&](double v) { limits.max_particle_steps = v; }},
-      {"--max-memory", [&](double v) { limits.max_memory_bytes = static_cast<int64_t>(v); }},
-      {"--max-output-files", [&](double v) { limits.max_output_files = static_cast<int64_t>(v); }},
-  };
-  for (int k = 0; k < argc; ++k) {
-    const std::string arg = argv[k];
-    auto value = [&]() -> const char* { return k + 1 < argc ? argv[++k] : nullptr; };
-    const char* v = nullptr;
-    if (arg == "--help" || arg == "-h") {
-      std::fputs(kUsage, stdout);
-      return kExitOk;
-    } else if (arg == "--out" && (v = value())) {
-      out = v;
-    } else if (arg == "--threads" && (v = value())) {
-      threads = std::atoi(v);
-    } else if (arg == "--checkpoint" && (v = value())) {
-      checkpoint = v;
-    } else if (arg == "--checkpoint-interval" && (v = value())) {
-      interval = std::atof(v);
-    } else if (arg == "--status" && (v = value())) {
-      status_path = v;
-    } else if (arg == "--status-interval" && (v = value())) {
-      status_interval = std::atof(v);
-    } else if (limit_flags.count(arg) && (v = value())) {
-      char* end = nullptr;
-      const double x = std::strtod(v, &end);
-      if (*end != '\0' || !(x >= 1.0) || !(x < 9e18)) {
-        std::fprintf(stderr, "segfilld run: %s: expected a number >= 1, got %s\n", arg.c_str(), v);
-        return kExitUsage;
-      }
-      limit_flags.at(arg)(x);
-    } else if (!arg.starts_with("--") && scene_path.empty()) {
-      scene_path = arg;
-    } else {
-      std::fprintf(stderr, "segfilld run: unexpected argument %s\n%s", arg.c_str(), kUsage);
-      return kExitUsage;
-    }
-  }
-  if (scene_path.empty() || out.empty()) {
-    std::fputs(kUsage, stderr);
+  double max_particles = static_cast<double>(limits.max_particles);
+  double max_steps = static_cast<double>(limits.max_steps);
+  double max_memory = static_cast<double>(limits.max_memory_bytes);
+  double max_files = static_cast<double>(limits.max_output_files);
+  if (!NumberFlag(parsed, "threads", 0, &threads) ||
+      !NumberFlag(parsed, "checkpoint-interval", 0, &interval) ||
+      !NumberFlag(parsed, "status-interval", 0, &status_interval) ||
+      !NumberFlag(parsed, "max-particles", 1, &max_particles) ||
+      !NumberFlag(parsed, "max-simulated-time", 1, &limits.max_simulated_time) ||
+      !NumberFlag(parsed, "max-steps", 1, &max_steps) ||
+      !NumberFlag(parsed, "max-particle-steps", 1, &limits.max_particle_steps) ||
+      !NumberFlag(parsed, "max-memory", 1, &max_memory) ||
+      !NumberFlag(parsed, "max-output-files", 1, &max_files)) {
     return kExitUsage;
   }
+  limits.max_particles = static_cast<int64_t>(max_particles);
+  limits.max_steps = static_cast<int64_t>(max_steps);
+  limits.max_memory_bytes = static_cast<int64_t>(max_memory);
+  limits.max_output_files = static_cast<int64_t>(max_files);
   StatusFile status(status_path, status_interval);
   v1::Scene scene;
   std::string error;
@@ -195,11 +209,11 @@ int RunMain(int argc, char** argv) {
     }
   }
   status.status().set_scene_sha256(server::Sha256Hex(CanonicalSceneJson(scene)));
-  status.status().set_threads(threads);
+  status.status().set_threads(static_cast<int>(threads));
   status.status().set_resumed(!checkpoint.empty() && std::filesystem::exists(checkpoint));
   status.Write(server::RunnerStatus::RUNNING);
   RunControl control;
-  control.threads = threads;
+  control.threads = static_cast<int>(threads);
   control.scene_dir = std::filesystem::path(scene_path).parent_path();
   control.checkpoint_path = checkpoint;
   control.checkpoint_interval_s = interval;
@@ -215,11 +229,11 @@ int RunMain(int argc, char** argv) {
   const bool tty = isatty(STDERR_FILENO);
   control.on_progress = [tty, &status](const Progress& p) {
     status.Progress(p);
-    std::fprintf(stderr, "%st = %.4f s  %5.1f %%  %lld/%lld released  %.0f steps/s  ~%.0f s left%s",
-                 tty ? "\r" : "", p.simulated_time, 100.0 * p.fraction,
-                 static_cast<long long>(p.particles_released),
-                 static_cast<long long>(p.particles_total), p.steps_per_second, p.eta_seconds,
-                 tty ? "   " : "\n");
+    std::fprintf(
+        stderr, "%s%-8s t = %.4f s  %5.1f %%  %lld/%lld released  %.0f steps/s  ~%.0f s left%s",
+        tty ? "\r" : "", p.phase.c_str(), p.simulated_time, 100.0 * p.fraction,
+        static_cast<long long>(p.particles_released), static_cast<long long>(p.particles_total),
+        p.steps_per_second, p.eta_seconds, tty ? "   " : "\n");
   };
   const RunOutcome outcome = RunScene(scene, control);
   if (tty) std::fputs("\n", stderr);
@@ -257,6 +271,7 @@ int RunMain(int argc, char** argv) {
     status.status().set_bed_sha256(bed_hash.value_or(""));
     status.status().set_bed_particles(static_cast<int64_t>(outcome.bed.size()));
     status.status().mutable_progress()->set_fraction(1.0);
+    status.status().mutable_progress()->set_phase("finished");
     status.status().mutable_progress()->set_simulated_time(outcome.summary.simulated_time());
     status.Write(server::RunnerStatus::COMPLETED);
   }

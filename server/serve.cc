@@ -83,7 +83,7 @@ Status MakeSlurmSetup(ServeConfig* cfg, std::unique_ptr<SlurmClient>* slurm,
 int ServeMain(int argc, char** argv) {
   for (int k = 0; k < argc; ++k) {
     if (std::string(argv[k]) == "--help" || std::string(argv[k]) == "-h") {
-      std::fputs(ServeUsage(), stdout);
+      std::fputs(ServeUsage().c_str(), stdout);
       return kExitOk;
     }
   }

@@ -1,11 +1,16 @@
-# Offline commands (no server): segfill analyze, segfill report; plus the
-# option parser and exit codes every command shares (cli.h).
+# The option parser (CLI11) and exit codes every command of segfill and
+# segfilld shares (cli.h).
+add_library(segfill_cli_args STATIC cli.cc)
+target_include_directories(segfill_cli_args PUBLIC ${PROJECT_SOURCE_DIR}/client)
+target_link_libraries(segfill_cli_args PRIVATE CLI11::CLI11 segfill_warnings)
+
+# Offline commands (no server): segfill analyze, segfill report.
 add_library(segfill_cli_offline STATIC
     analysis_options.cc
     analyze.cc
-    cli.cc
     report.cc
     report_figures.cc
     svg.cc)
 target_include_directories(segfill_cli_offline PUBLIC ${PROJECT_SOURCE_DIR}/client)
-target_link_libraries(segfill_cli_offline PUBLIC segfill_analysis PRIVATE segfill_warnings)
+target_link_libraries(segfill_cli_offline PUBLIC segfill_cli_args segfill_analysis
+                      PRIVATE segfill_warnings)

@@ -1,5 +1,6 @@
 #include "offline/cli.h"
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <charconv>
 #include <sstream>
@@ -21,7 +22,36 @@ bool ParseDouble(const std::string& s, double* v) {
   return !s.empty() && ec == std::errc() && ptr == s.data() + s.size();
 }
 
+size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1 : 0)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
 }  // namespace
+
+std::string NearestName(const std::string& name, const std::vector<std::string>& candidates) {
+  std::string best;
+  size_t best_distance = std::max<size_t>(2, name.size() / 3) + 1;
+  for (const std::string& c : candidates) {
+    // a prefix of a long name is as good as a near miss ("--lab" for "--label")
+    const size_t d = c.starts_with(name) && name.size() >= 3 ? 1 : EditDistance(name, c);
+    if (d < best_distance) {
+      best_distance = d;
+      best = c;
+    }
+  }
+  return best;
+}
 
 std::string ParsedArgs::Get(const std::string& name, const std::string& fallback) const {
   const auto it = values.find(name);
@@ -30,65 +60,96 @@ std::string ParsedArgs::Get(const std::string& name, const std::string& fallback
 
 bool ParseArgs(std::span<const std::string> args, const CommandSpec& spec, ParsedArgs* parsed,
                std::string* error) {
-  bool options_done = false;
-  for (size_t k = 0; k < args.size(); ++k) {
-    const std::string& a = args[k];
-    if (options_done || a.size() < 2 || a[0] != '-' || (a[1] != '-' && a != "-h")) {
-      parsed->positional.push_back(a);
-      continue;
-    }
-    if (a == "--") {
-      options_done = true;
-      continue;
-    }
+  for (const std::string& a : args) {
+    if (a == "--") break;
     if (a == "--help" || a == "-h") {
       parsed->help = true;
       return true;
     }
-    std::string name = a.substr(2);
-    std::string value;
-    const size_t eq = name.find('=');
-    const bool inline_value = eq != std::string::npos;
-    if (inline_value) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-    }
-    const auto it = std::find_if(spec.options.begin(), spec.options.end(),
-                                 [&](const OptionSpec& o) { return o.name == name; });
-    if (it == spec.options.end()) {
-      *error = "unknown option --" + name;
-      return false;
-    }
-    if (it->value_name.empty()) {
-      if (inline_value) {
-        *error = "--" + name + " takes no value";
-        return false;
-      }
-    } else if (!inline_value) {
-      if (k + 1 >= args.size()) {
-        *error = "--" + name + " needs a value (" + it->value_name + ")";
-        return false;
-      }
-      value = args[++k];
-    }
-    auto& slot = parsed->values[name];
-    if (!slot.empty() && !it->repeated) {
-      *error = "--" + name + " given more than once";
-      return false;
-    }
-    slot.push_back(value);
   }
+  CLI::App app(spec.description, spec.name);
+  app.set_help_flag();  // --help is found above, before any other error
+  app.allow_extras(true);
+  std::vector<std::vector<std::string>> values(spec.options.size());
+  std::vector<CLI::Option*> options;
+  std::vector<std::string> names;
+  for (size_t k = 0; k < spec.options.size(); ++k) {
+    const OptionSpec& o = spec.options[k];
+    names.push_back(o.name);
+    if (o.value_name.empty()) {
+      options.push_back(app.add_flag("--" + o.name)->disable_flag_override());
+    } else {
+      options.push_back(app.add_option("--" + o.name, values[k])
+                            ->type_name(o.value_name)
+                            ->expected(1)
+                            ->allow_extra_args(false)
+                            ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll));
+    }
+  }
+  std::vector<std::string> positional;
+  if (spec.max_positional != 0) app.add_option("args", positional)->expected(0, 1 << 30);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // what CLI11 reads
+  try {
+    app.parse(reversed);
+  } catch (const CLI::ParseError& e) {
+    // name the option CLI11 complains about in our words
+    const std::string what = e.what();
+    const OptionSpec* about = nullptr;
+    for (const OptionSpec& o : spec.options) {
+      const bool named = what.find("--" + o.name + ":") != std::string::npos ||
+                         what.starts_with(o.name + " ") || what.starts_with("--" + o.name + " ");
+      if (named && (!about || o.name.size() > about->name.size())) about = &o;
+    }
+    if (!about) {
+      *error = what;
+    } else if (about->value_name.empty()) {
+      *error = "--" + about->name + " takes no value";
+    } else {
+      *error = "--" + about->name + " needs a value (" + about->value_name + ")";
+    }
+    return false;
+  }
+  for (const std::string& extra : app.remaining()) {
+    if (extra == "--") continue;
+    if (extra.size() > 1 && extra[0] == '-') {
+      std::string name = extra.substr(extra.starts_with("--") ? 2 : 1);
+      name = name.substr(0, name.find('='));
+      *error = "unknown option " + extra.substr(0, extra.find('='));
+      if (const std::string near = NearestName(name, names); !near.empty()) {
+        *error += "; did you mean --" + near + "?";
+      }
+      return false;
+    }
+    positional.push_back(extra);
+  }
+  for (size_t k = 0; k < spec.options.size(); ++k) {
+    const OptionSpec& o = spec.options[k];
+    const size_t given = options[k]->count();
+    if (given == 0) continue;
+    if (given > 1 && !o.repeated) {
+      *error = "--" + o.name + " given more than once";
+      return false;
+    }
+    auto& slot = parsed->values[o.name];
+    if (o.value_name.empty()) {
+      slot.assign(given, "");
+    } else {
+      slot = values[k];
+    }
+  }
+  parsed->positional = std::move(positional);
   const int n = static_cast<int>(parsed->positional.size());
   if (n < spec.min_positional || (spec.max_positional >= 0 && n > spec.max_positional)) {
-    *error = n < spec.min_positional ? "missing argument" : "too many arguments";
+    *error = n < spec.min_positional ? "missing argument"
+                                     : "too many arguments (" + parsed->positional.back() + ")";
     return false;
   }
   return true;
 }
 
-std::string Usage(const CommandSpec& spec) {
-  std::string u = "usage: segfill " + spec.name + " " + spec.synopsis + "\n\n" + spec.description +
-                  "\n\noptions:\n";
+std::string Usage(const CommandSpec& spec, const std::string& program) {
+  std::string u = "usage: " + program + " " + spec.name + " " + spec.synopsis + "\n\n" +
+                  spec.description + "\n\noptions:\n";
   std::vector<std::pair<std::string, std::string>> rows;
   for (const OptionSpec& o : spec.options) {
     rows.emplace_back("--" + o.name + (o.value_name.empty() ? "" : " " + o.value_name),
@@ -98,21 +159,25 @@ std::string Usage(const CommandSpec& spec) {
   size_t width = 0;
   for (const auto& r : rows) width = std::max(width, r.first.size());
   for (const auto& [left, right] : rows) {
-    u += "  " + left + std::string(width - left.size() + 2, ' ') + right + "\n";
+    std::string text = right;  // a help text's further lines under its first
+    for (size_t at = text.find('\n'); at != std::string::npos; at = text.find('\n', at + 1)) {
+      text.insert(at + 1, std::string(width + 4, ' '));
+    }
+    u += "  " + left + std::string(width - left.size() + 2, ' ') + text + "\n";
   }
   return u;
 }
 
 bool ParseOrExit(std::span<const std::string> args, const CommandSpec& spec, std::ostream& out,
-                 std::ostream& err, ParsedArgs* parsed, int* exit) {
+                 std::ostream& err, ParsedArgs* parsed, int* exit, const std::string& program) {
   std::string error;
   if (!ParseArgs(args, spec, parsed, &error)) {
-    err << "segfill " << spec.name << ": " << error << "\n\n" << Usage(spec);
+    err << program << " " << spec.name << ": " << error << "\n\n" << Usage(spec, program);
     *exit = kExitUsage;
     return false;
   }
   if (parsed->help) {
-    out << Usage(spec);
+    out << Usage(spec, program);
     *exit = kExitOk;
     return false;
   }

@@ -1,5 +1,6 @@
-// What every `segfill` subcommand shares: its signature, the exit codes and
-// a small option parser that also writes the --help text.
+// What every `segfill` and `segfilld` subcommand shares: its signature, the
+// exit codes and the option parser (CLI11 over a declarative CommandSpec)
+// that also writes the --help text.
 #pragma once
 
 #include <map>
@@ -46,20 +47,22 @@ struct ParsedArgs {
 };
 
 // Parses "--name value", "--name=value", flags and positionals ("--" ends
-// options). False with *error set on an unknown option, a missing value, a
-// repeated single option or a wrong number of positionals; --help always
-// parses (help = true).
+// options) with CLI11. False with *error set on an unknown option (with the
+// nearest known name), a missing value, a value given to a flag, a repeated
+// single option or a wrong number of positionals; --help (or -h) before "--"
+// always parses (help = true).
 bool ParseArgs(std::span<const std::string> args, const CommandSpec& spec, ParsedArgs* parsed,
                std::string* error);
 
-// "usage: segfill NAME SYNOPSIS", the description and one line per option.
-std::string Usage(const CommandSpec& spec);
+// "usage: PROGRAM NAME SYNOPSIS", the description and one line per option.
+std::string Usage(const CommandSpec& spec, const std::string& program = "segfill");
 
 // Parses args for spec; on --help prints the usage to out and sets *exit to
 // kExitOk, on a usage error prints the message and usage to err and sets
 // *exit to kExitUsage. Returns whether the command should go on.
 bool ParseOrExit(std::span<const std::string> args, const CommandSpec& spec, std::ostream& out,
-                 std::ostream& err, ParsedArgs* parsed, int* exit);
+                 std::ostream& err, ParsedArgs* parsed, int* exit,
+                 const std::string& program = "segfill");
 
 // "0,4.5,8" -> {0, 4.5, 8}; false on anything that is not a number list.
 bool ParseDoubleList(const std::string& text, std::vector<double>* out);
@@ -68,5 +71,9 @@ bool ParseIntPairs(const std::string& text, bool allow_single,
                    std::vector<std::pair<int, int>>* out);
 // a whole-string integer
 bool ParseInt(const std::string& text, int* out);
+
+// The candidate nearest to name by edit distance, or "" when none is close
+// (more than a third of the name's letters, at least 2, would change).
+std::string NearestName(const std::string& name, const std::vector<std::string>& candidates);
 
 }  // namespace segfill::cli
