@@ -6,11 +6,13 @@
 #include <sys/socket.h>
 #include <sys/stat.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 
+#include "server/log.h"
 #include "server/sha256.h"
 
 namespace segfill::server {
@@ -91,15 +93,16 @@ std::string TokensFileWarning(const std::filesystem::path& path) {
   if (stat(path.c_str(), &st) != 0 || (st.st_mode & 007) == 0) return "";
   char mode[8];
   std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
-  return "tokens file " + path.string() + " is open to every user (mode " + mode + "); chmod o-rwx " +
-         path.string();
+  return "tokens file " + path.string() + " is open to every user (mode " + mode +
+         "); chmod o-rwx " + path.string();
 }
 
 Status Authenticator::FromTokensFile(const std::string& path, Authenticator* out) {
   std::ifstream in(path);
-  if (!in) return FailedPrecondition("cannot read tokens file " + path);
+  if (!in)
+    return FailedPrecondition("cannot read tokens file " + path + ": " + std::strerror(errno));
   if (const std::string warning = TokensFileWarning(path); !warning.empty()) {
-    std::fprintf(stderr, "segfilld: warning: %s\n", warning.c_str());
+    LogWarning(warning);
   }
   Authenticator auth;
   std::string line;

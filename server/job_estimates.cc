@@ -4,13 +4,9 @@
 #include <cstdio>
 
 #include "server/job_manager.h"
+#include "server/log.h"
 
 namespace segfill::server {
-namespace {
-
-void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.c_str()); }
-
-}  // namespace
 
 void JobManager::Calibrate() {
   RunControl control;
@@ -20,7 +16,7 @@ void JobManager::Calibrate() {
   if (!scene.has_chute() && scene.particles_size() == 0) return;
   RunOutcome out = engine_->Run(scene, control);
   if (out.status != RunStatus::kCompleted || !(out.summary.particle_steps_per_second() > 0)) {
-    if (!stopping_) Log("throughput calibration did not complete: " + out.error.message());
+    if (!stopping_) LogWarning("throughput calibration did not complete: " + out.error.message());
     return;
   }
   const v1::RunSummary& sum = out.summary;
@@ -29,7 +25,7 @@ void JobManager::Calibrate() {
   if (Status s = store_->PutCalibration(control.threads, sum.particles(),
                                         sum.particle_steps_per_second(), sum.wall_time());
       !s.ok()) {
-    Log("calibration: " + s.message());
+    LogError("calibration: " + s.message());
   }
   {
     std::lock_guard lock(mu_);
@@ -43,7 +39,7 @@ void JobManager::Calibrate() {
   std::snprintf(line, sizeof line,
                 "throughput calibration: %.3g particle-steps/s on %d thread(s) (%.1f s)",
                 sum.particle_steps_per_second(), control.threads, sum.wall_time());
-  Log(line);
+  LogInfo(line);
 }
 
 Status JobManager::Estimate(const v1::Scene& scene, v1::JobEstimate* out) {
@@ -73,7 +69,7 @@ void JobManager::EstimateFrom(const RunEstimate& e, const v1::Scene& scene, v1::
   if (Status s = store_->RecentThroughput(threads, mean_particles, e.energy_ledger, 20, &pss, &jobs,
                                           &measured_on);
       !s.ok()) {
-    Log("estimate: " + s.message());
+    LogWarning("estimate: " + s.message());
     jobs = 0;
   }
   if (jobs > 0) {

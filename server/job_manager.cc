@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <numbers>
 
+#include "server/log.h"
 #include "server/sha256.h"
 
 namespace segfill::server {
@@ -31,8 +32,6 @@ double EstimateParticles(const v1::Scene& scene) {
                  (std::numbers::pi / 6.0 * d * d * d);
 }
 
-void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.c_str()); }
-
 }  // namespace
 
 JobManager::JobManager(Store* store, EnginePort* engine, CoreOptions options, Executor* executor)
@@ -53,7 +52,7 @@ Status JobManager::Start() {
   if (executor_) executor_->Recover();
   int64_t requeued = 0;
   if (Status s = store_->RequeueRunning(&requeued); !s.ok()) return s;
-  if (requeued > 0) Log(std::to_string(requeued) + " interrupted job(s) back in the queue");
+  if (requeued > 0) LogInfo(std::to_string(requeued) + " interrupted job(s) back in the queue");
   if (options_.calibrate) calibration_ = std::thread([this] { Calibrate(); });
   for (int k = 0; k < options_.workers; ++k) {
     workers_.emplace_back([this] { WorkerLoop(); });
@@ -199,7 +198,7 @@ Status JobManager::Submit(const std::vector<v1::SubmitJobRequest>& requests, boo
       v1::JobEstimate estimate;
       EstimateFrom(needs[k].estimate, requests[k].scene(), &estimate);
       if (Status s = store_->PutEstimate(o.job.id(), estimate); !s.ok())
-        Log("estimate: " + s.message());
+        LogWarning("estimate: " + s.message());
       *r.mutable_estimate() = std::move(estimate);
     }
     *r.mutable_job() = std::move(o.job);
@@ -349,7 +348,7 @@ void JobManager::WorkerLoop() {
       std::lock_guard lock(mu_);
       if (stopping_) return;
       seen = submitted_;
-      if (Status s = store_->ClaimNext(&claimed); !s.ok()) Log("claim: " + s.message());
+      if (Status s = store_->ClaimNext(&claimed); !s.ok()) LogError("claim: " + s.message());
       if (claimed) {
         live = std::make_shared<Live>();
         live->progress = claimed->job.progress();
@@ -409,8 +408,7 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
     outcome.error.set_message(e.what());
     outcome.error.set_particle(-1);
   }
-  if (!outcome.discarded_checkpoint.empty())
-    Log("job " + std::to_string(id) + ": " + outcome.discarded_checkpoint);
+  if (!outcome.discarded_checkpoint.empty()) LogWarning(id, outcome.discarded_checkpoint);
   double fraction = 0;
   {
     std::lock_guard lock(mu_);
@@ -440,15 +438,15 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
     case RunStatus::kFailed:
       if (done.retry) {
         final = false;
-        Log("job " + std::to_string(id) + ": " + outcome.error.message() +
-            "; back in the queue, resumes from its checkpoint");
+        LogWarning(id,
+                   outcome.error.message() + "; back in the queue, resumes from its checkpoint");
         s = store_->Requeue(id, fraction);
       } else {
         s = store_->FinishFailed(id, outcome.error, fraction);
       }
       break;
   }
-  if (!s.ok()) Log("job " + std::to_string(id) + ": " + s.message());
+  if (!s.ok()) LogError(id, s.message());
   if (final && s.ok()) {
     std::error_code ec;
     fs::remove(CheckpointPath(id), ec);

@@ -17,6 +17,7 @@
 #include <limits>
 #include <thread>
 
+#include "server/log.h"
 #include "server/runner_files.h"
 
 namespace segfill::server {
@@ -28,8 +29,6 @@ using Clock = std::chrono::steady_clock;
 constexpr auto kPoll = std::chrono::milliseconds(50);
 constexpr auto kOrphanWait = std::chrono::seconds(30);  // a checkpoint of a large bed
 constexpr int kExternalDeathsAllowed = 1;               // requeues after outside kills
-
-void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.c_str()); }
 
 std::string SignalName(int sig) {
   const char* abbrev = sigabbrev_np(sig);
@@ -292,13 +291,13 @@ void ProcessExecutor::Recover() {
     if (pid > 0 && IsRunIn(pid, entry.path())) {
       // its daemon died: the child got SIGTERM from PR_SET_PDEATHSIG and is
       // writing its checkpoint; wait for it, then make sure it is gone
-      Log("a run of the previous daemon (pid " + std::to_string(pid) + ", " +
-          entry.path().filename().string() + ") is still stopping; waiting for it");
+      LogWarning("a run of the previous daemon (pid " + std::to_string(pid) + ", " +
+                 entry.path().filename().string() + ") is still stopping; waiting for it");
       kill(pid, SIGTERM);
       const auto until = Clock::now() + kOrphanWait;
       while (IsRunIn(pid, entry.path()) && Clock::now() < until) std::this_thread::sleep_for(kPoll);
       if (IsRunIn(pid, entry.path())) {
-        Log("stopping pid " + std::to_string(pid) + " with SIGKILL");
+        LogWarning("stopping pid " + std::to_string(pid) + " with SIGKILL");
         kill(pid, SIGKILL);
         while (IsRunIn(pid, entry.path())) std::this_thread::sleep_for(kPoll);
       }

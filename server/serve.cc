@@ -13,6 +13,7 @@
 
 #include "server/config.h"
 #include "server/daemon_guard.h"
+#include "server/log.h"
 #include "server/process_executor.h"
 #include "server/service.h"
 #include "server/slurm_executor.h"
@@ -35,7 +36,7 @@ bool ReadFile(const std::string& path, std::string* out) {
 }
 
 int Fail(const std::string& message) {
-  std::fprintf(stderr, "segfilld: %s\n", message.c_str());
+  LogError(message);
   return kExitFailure;
 }
 
@@ -169,27 +170,28 @@ int ServeMain(int argc, char** argv) {
       cfg.executor == "slurm" ? "Slurm job(s) at once, shared dir " + cfg.slurm.shared_dir.string()
       : cfg.executor == "local" ? "worker(s), each job a child process"
                                 : "worker(s), jobs in the worker threads";
-  std::fprintf(stderr,
-               "segfilld: serving on %s (port %d), database %s, %d %s%s, OMP_WAIT_POLICY=%s\n",
-               cfg.listen.c_str(), port, cfg.db.c_str(), cfg.core.workers, workers.c_str(),
-               auth.requires_tokens() ? ", tokens required" : "",
-               wait_policy ? wait_policy : "(OpenMP default)");
+  LogInfo("serving on " + cfg.listen + " (port " + std::to_string(port) + "), database " + cfg.db +
+          ", " + std::to_string(cfg.core.workers) + " " + workers +
+          (auth.requires_tokens() ? ", tokens required" : "") +
+          ", OMP_WAIT_POLICY=" + (wait_policy ? wait_policy : "(OpenMP default)"));
 
   int sig = 0;
   sigwait(&signals, &sig);
-  std::fprintf(stderr, "segfilld: %s: checkpointing running jobs and stopping\n",
-               sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  LogInfo(std::string(sig == SIGTERM ? "SIGTERM" : "SIGINT") +
+          ": checkpointing running jobs and stopping");
   const auto t0 = std::chrono::steady_clock::now();
   if (auto* health = server->GetHealthCheckService()) health->SetServingStatus(false);
   core.BeginShutdown();  // watch streams see it within a second
-  if (!service.WaitIdle(kShutdownGrace)) std::fprintf(stderr, "segfilld: cancelling calls\n");
+  if (!service.WaitIdle(kShutdownGrace)) LogWarning("cancelling calls");
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(100));
   const auto t1 = std::chrono::steady_clock::now();
   core.Shutdown();
   const auto t2 = std::chrono::steady_clock::now();
-  std::fprintf(stderr, "segfilld: stopped (rpcs %.2f s, workers %.2f s)\n",
-               std::chrono::duration<double>(t1 - t0).count(),
-               std::chrono::duration<double>(t2 - t1).count());
+  char took[96];
+  std::snprintf(took, sizeof took, "stopped (rpcs %.2f s, workers %.2f s)",
+                std::chrono::duration<double>(t1 - t0).count(),
+                std::chrono::duration<double>(t2 - t1).count());
+  LogInfo(took);
   return kExitOk;
 }
 

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "server/log.h"
 #include "server/runner_files.h"
 #include "server/sha256.h"
 
@@ -36,8 +37,6 @@ bool SleepUnlessInterrupted(std::chrono::system_clock::duration wait, const RunC
   }
   return !Interrupted(control);
 }
-
-void Log(const std::string& line) { std::fprintf(stderr, "segfilld: %s\n", line.c_str()); }
 
 Status WriteAtomically(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.string() + ".tmp";
@@ -144,7 +143,7 @@ Status SlurmExecutor::Submit(const ClaimedJob& job, const RunControl& control,
     Status s = slurm_->Submit(q, &slurm_id);
     if (s.ok()) break;
     if (s.code() != ErrorCode::kUnavailable || attempt == kSubmitTries) return s;
-    Log("job " + std::to_string(id) + ": " + s.message() + " (trying again)");
+    LogWarning(id, s.message() + " (trying again)");
     const auto retry = std::chrono::duration_cast<SystemClock::duration>(
         std::chrono::duration<double>(5 * options_.poll_interval_s));
     if (!SleepUnlessInterrupted(retry, control)) return {ErrorCode::kUnavailable, "interrupted"};
@@ -184,8 +183,8 @@ std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, const Ru
   SystemClock::time_point as_of;
   if (f->end_state != "VANISHED" && slurm_->Query(r.slurm_job_id, &info, &found, &as_of).ok() &&
       found && !IsSlurmEndState(info.state)) {
-    Log("job " + std::to_string(id) + ": Slurm job " + std::to_string(r.slurm_job_id) +
-        " is back (" + info.state + "), following it on");
+    LogInfo(id, "Slurm job " + std::to_string(r.slurm_job_id) + " is back (" + info.state +
+                    "), following it on");
     r.state = info.state;
     store_->UpdateSlurmState(r.id, info.state, info.node);
     f->end_state.clear();
@@ -216,7 +215,7 @@ std::optional<Execution> SlurmExecutor::AfterEnd(const ClaimedJob& job, const Ru
     return FailedExecution("slurm", reason);
   }
   store_->EndSlurmJob(r.id, f->end_state, "resubmitted", reason);
-  Log("job " + std::to_string(id) + ": " + reason + "; submitting it again");
+  LogWarning(id, reason + "; submitting it again");
   // never two runs in one job dir: the old id must not come back (a no-op when it is gone)
   (void)slurm_->Cancel(r.slurm_job_id);
   if (Status s = Submit(job, control, &r); !s.ok()) {
@@ -244,8 +243,8 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
   f.submitted_at = SystemClock::now();
   if (!records.empty() && records.back().active) {
     f.record = records.back();  // a restarted daemon: the job is still Slurm's
-    Log("job " + std::to_string(id) + ": following Slurm job " +
-        std::to_string(f.record.slurm_job_id) + " again (" + f.record.state + ")");
+    LogInfo(id, "following Slurm job " + std::to_string(f.record.slurm_job_id) + " again (" +
+                    f.record.state + ")");
   } else {
     std::error_code ec;
     if (records.empty()) fs::remove_all(JobDir(id), ec);  // nothing of another run survives
@@ -289,7 +288,7 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
     SystemClock::time_point as_of;
     if (Status s = slurm_->Query(f.record.slurm_job_id, &info, &found, &as_of); !s.ok()) {
       if (SystemClock::now() - last_error_log > std::chrono::minutes(1)) {
-        Log("job " + std::to_string(id) + ": " + s.message() + " (still waiting)");
+        LogWarning(id, s.message() + " (still waiting)");
         last_error_log = SystemClock::now();
       }
     } else if (found) {
@@ -307,7 +306,7 @@ Execution SlurmExecutor::Run(const ClaimedJob& job, const RunControl& control) {
     if (!f.end_state.empty()) continue;
     if (SleepUnlessInterrupted(poll, control)) continue;
     if (control.cancel && control.cancel->load()) {
-      if (Status s = slurm_->Cancel(f.record.slurm_job_id); !s.ok()) Log(s.message());
+      if (Status s = slurm_->Cancel(f.record.slurm_job_id); !s.ok()) LogWarning(s.message());
       store_->EndSlurmJob(f.record.id, "CANCELLED", "cancelled", "cancelled through segfill");
     }
     return CancelledExecution();  // or shutdown: the Slurm job runs on; the next start follows it

@@ -14,7 +14,7 @@ target_link_libraries(segfill_server_unit_tests PRIVATE segfill_server_core GTes
 gtest_discover_tests(segfill_server_unit_tests PROPERTIES TIMEOUT 60)
 
 add_executable(segfill_server_integration_tests daemon_test.cc estimate_daemon_test.cc
-               admission_corpus_test.cc process_executor_test.cc)
+               admission_corpus_test.cc flags_test.cc process_executor_test.cc)
 target_link_libraries(segfill_server_integration_tests PRIVATE segfill_test_daemon
                       segfill_server_core segfill_health_grpc GTest::gtest_main segfill_warnings)
 target_compile_definitions(segfill_server_integration_tests PRIVATE

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
 
 namespace segfill::server {
 namespace {
@@ -88,7 +89,11 @@ TEST(Auth, TokensFileReadableByOthersWarns) {
   Authenticator auth;
   ::testing::internal::CaptureStderr();
   EXPECT_TRUE(Authenticator::FromTokensFile(path.string(), &auth).ok());
-  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "segfilld: warning: " + expected + "\n");
+  const std::string log = ::testing::internal::GetCapturedStderr();
+  EXPECT_TRUE(std::regex_match(log, std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z segfilld )"
+                                               R"(warning: [^\n]*\n)")))
+      << log;
+  EXPECT_NE(log.find(expected), std::string::npos) << log;
 
   // the lab install: readable by the daemon's group, not by every user
   std::filesystem::permissions(path, std::filesystem::perms(0640));
