@@ -79,7 +79,7 @@ bool ReadParticlesCsv(const std::filesystem::path& path, const std::string& defa
                       std::vector<v1::Particle>* out, std::string* error) {
   std::ifstream in(path);
   if (!in) {
-    *error = path.string() + ": cannot open particle file";
+    *error = path.string() + ": cannot open particle file: " + std::strerror(errno);
     return false;
   }
   std::string line;

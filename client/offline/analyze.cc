@@ -94,7 +94,7 @@ int RunAnalyze(std::span<const std::string> args, std::ostream& out, std::ostrea
   }
   const v1::Segregation seg = analysis::Analyze(bed, settings);
   if (parsed.Has("json")) {
-    out << analysis::AnalyzeJson(seg);
+    out << analysis::SegregationJson(seg) << "\n";
   } else {
     PrintTables(parsed.positional[0], bed.size(), seg, out);
   }

@@ -19,7 +19,7 @@ CommandSpec EstimateSpec() {
                    "and wall time on its workers (from the throughput of past jobs there, or\n"
                    "its start calibration), and the accuracy of the scene's preset from the\n"
                    "accuracy/cost study. Queues nothing.",
-                   {{"json", "", "print the estimates as JSON"}},
+                   {{"json", "", "one JSON object per scene and line (JSON Lines)"}},
                    1,
                    -1};
   return WithConnection(spec);
@@ -86,26 +86,29 @@ int RunEstimate(std::span<const std::string> args, std::ostream& out, std::ostre
   ParsedArgs parsed;
   int exit = kExitOk;
   if (!ParseOrExit(args, EstimateSpec(), out, err, &parsed, &exit)) return exit;
-  Connection conn;
-  std::string error;
-  if (!conn.Open(parsed, &error)) {
-    err << "segfill estimate: " << error << "\n";
-    return kExitUsage;
-  }
-  for (const std::string& path : parsed.positional) {
-    v1::EstimateJobRequest req;
-    if (!LoadSceneForSubmit(path, req.mutable_scene(), &error)) {
+  std::vector<v1::EstimateJobRequest> requests(parsed.positional.size());
+  for (size_t k = 0; k < requests.size(); ++k) {
+    std::string error;
+    if (!LoadSceneForSubmit(parsed.positional[k], requests[k].mutable_scene(), &error)) {
       err << "segfill estimate: " << error << "\n";
       return kExitUsage;
     }
+  }
+  Connection conn;
+  if (const int code = conn.Connect(parsed, "estimate", err); code != kExitOk) return code;
+  for (size_t k = 0; k < requests.size(); ++k) {
+    const std::string& path = parsed.positional[k];
+    const v1::EstimateJobRequest& req = requests[k];
     grpc::ClientContext ctx;
     conn.Prepare(&ctx, 120.0);
     v1::JobEstimate estimate;
     if (grpc::Status s = conn.stub()->EstimateJob(&ctx, req, &estimate); !s.ok()) {
       return ReportRpcError(conn, s, err);
     }
-    if (parsed.Has("json")) {
-      out << ToJson(estimate) << "\n";
+    if (parsed.Has("json")) {  // JSON Lines: the scene file, then the estimate's fields
+      const std::string json = ToJson(estimate);
+      out << "{\"scene\":" << analysis::JsonString(path) << (json.size() > 2 ? "," : "")
+          << json.substr(1) << "\n";
     } else {
       out << path << ":\n";
       PrintEstimate(estimate, out);

@@ -11,17 +11,12 @@
 namespace segfill::cli {
 namespace {
 
-// Parses args, opens the connection; false with *exit set when it cannot.
+// Parses args, reaches segfilld; false with *exit set when it cannot.
 bool Begin(std::span<const std::string> args, const CommandSpec& spec, std::ostream& out,
            std::ostream& err, ParsedArgs* parsed, Connection* conn, int* exit) {
   if (!ParseOrExit(args, spec, out, err, parsed, exit)) return false;
-  std::string error;
-  if (!conn->Open(*parsed, &error)) {
-    err << "segfill " << spec.name << ": " << error << "\n";
-    *exit = kExitUsage;
-    return false;
-  }
-  return true;
+  *exit = conn->Connect(*parsed, spec.name, err);
+  return *exit == kExitOk;
 }
 
 bool JobArg(const std::string& text, const std::string& command, std::ostream& err, int64_t* id) {
@@ -107,7 +102,7 @@ int RunList(std::span<const std::string> args, std::ostream& out, std::ostream& 
                        {"owner", "USER", "only jobs of this owner"},
                        {"limit", "N", "at most N jobs (default 50)"},
                        {"all", "", "every matching job (pages through)"},
-                       {"json", "", "one JSON object per job"}},
+                       {"json", "", "one JSON object per job and line (JSON Lines)"}},
                       0,
                       0});
   ParsedArgs parsed;
@@ -138,11 +133,14 @@ int RunList(std::span<const std::string> args, std::ostream& out, std::ostream& 
   }
   const bool all = parsed.Has("all");
   const bool json = parsed.Has("json");
-  if (!json) {
+  bool header = json;  // printed once the first page arrived
+  const auto print_header = [&] {
+    if (header) return;
+    header = true;
     out << std::left << std::setw(7) << "JOB" << std::setw(11) << "STATE" << std::setw(7) << "PRI"
         << std::setw(12) << "OWNER" << std::setw(8) << "DONE" << std::setw(21) << "SUBMITTED"
         << "NAME\n";
-  }
+  };
   int shown = 0;
   while (all || shown < limit) {
     req.set_page_size(all ? 1000 : std::min(1000, limit - shown));
@@ -151,6 +149,7 @@ int RunList(std::span<const std::string> args, std::ostream& out, std::ostream& 
     v1::ListJobsResponse resp;
     const grpc::Status s = conn.stub()->ListJobs(&ctx, req, &resp);
     if (!s.ok()) return ReportRpcError(conn, s, err);
+    print_header();
     for (const v1::Job& job : resp.jobs()) {
       ++shown;
       if (json) {
@@ -170,15 +169,15 @@ int RunList(std::span<const std::string> args, std::ostream& out, std::ostream& 
 }
 
 int RunResult(std::span<const std::string> args, std::ostream& out, std::ostream& err) {
-  const CommandSpec spec =
-      WithConnection({"result",
-                      "JOB [--json|--csv]",
-                      "The segregation result of a completed job: I_seg per size class, the\n"
-                      "percolation indices a_ij and the run statistics.",
-                      {{"json", "", "the whole result (indices, maps, statistics) as JSON"},
-                       {"csv", "", "quantity,i,j,first,last,d_low,d_high,count,value rows"}},
-                      1,
-                      1});
+  const CommandSpec spec = WithConnection(
+      {"result",
+       "JOB [--json|--csv]",
+       "The segregation result of a completed job: I_seg per size class, the\n"
+       "percolation indices a_ij and the run statistics.",
+       {{"json", "", "the whole result (indices, maps, statistics) as JSON"},
+        {"csv", "", "key,quantity,i,j,first,last,d_low,d_high,count,low_count,value rows"}},
+       1,
+       1});
   ParsedArgs parsed;
   Connection conn;
   int exit = kExitOk;

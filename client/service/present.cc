@@ -1,6 +1,6 @@
 #include "service/present.h"
 
-#include <google/protobuf/util/json_util.h>
+#include <google/protobuf/stubs/strutil.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -29,19 +29,6 @@ std::string Duration(double seconds) {
   return std::to_string(s / 3600) + " h " + std::to_string(s / 60 % 60) + " min";
 }
 
-std::string ProgressText(const v1::JobProgress& p) {
-  std::ostringstream s;
-  s << Fixed(100.0 * p.fraction(), 1) << " %  t = " << Fixed(p.simulated_time(), 4) << " s";
-  if (p.particles_total() > 0) {
-    s << "  " << p.particles_released() << "/" << p.particles_total() << " released";
-  }
-  if (p.steps_per_second() > 0) {
-    s << "  " << Fixed(p.steps_per_second(), 0) << " steps/s  " << Duration(p.eta_seconds())
-      << " left";
-  }
-  return s.str();
-}
-
 std::string Bar(double fraction) {
   constexpr int kWidth = 30;
   const int full = std::clamp(static_cast<int>(fraction * kWidth + 0.5), 0, kWidth);
@@ -52,7 +39,141 @@ std::string Bar(double fraction) {
   return bar;
 }
 
+// "  (12 particles: low count)" for a flagged class
+std::string LowCountNote(const v1::SizeClass& k) {
+  return k.low_count() ? "  (" + std::to_string(k.count()) + " particles: low count)" : "";
+}
+
+using google::protobuf::FieldDescriptor;
+using google::protobuf::Message;
+using google::protobuf::Reflection;
+
+void AppendMessage(const Message& m, std::string* out);
+
+// element index of a repeated field, or the field itself when index < 0
+void AppendValue(const Message& m, const FieldDescriptor* f, int index, std::string* out) {
+  const Reflection* r = m.GetReflection();
+  const bool rep = index >= 0;
+  switch (f->cpp_type()) {
+    case FieldDescriptor::CPPTYPE_INT32:
+      *out += std::to_string(rep ? r->GetRepeatedInt32(m, f, index) : r->GetInt32(m, f));
+      break;
+    case FieldDescriptor::CPPTYPE_INT64:
+      *out += std::to_string(rep ? r->GetRepeatedInt64(m, f, index) : r->GetInt64(m, f));
+      break;
+    case FieldDescriptor::CPPTYPE_UINT32:
+      *out += std::to_string(rep ? r->GetRepeatedUInt32(m, f, index) : r->GetUInt32(m, f));
+      break;
+    case FieldDescriptor::CPPTYPE_UINT64:
+      *out += std::to_string(rep ? r->GetRepeatedUInt64(m, f, index) : r->GetUInt64(m, f));
+      break;
+    case FieldDescriptor::CPPTYPE_DOUBLE:
+      *out += analysis::JsonNumber(rep ? r->GetRepeatedDouble(m, f, index) : r->GetDouble(m, f));
+      break;
+    case FieldDescriptor::CPPTYPE_FLOAT:
+      *out += analysis::JsonNumber(rep ? r->GetRepeatedFloat(m, f, index) : r->GetFloat(m, f));
+      break;
+    case FieldDescriptor::CPPTYPE_BOOL:
+      *out += (rep ? r->GetRepeatedBool(m, f, index) : r->GetBool(m, f)) ? "true" : "false";
+      break;
+    case FieldDescriptor::CPPTYPE_ENUM:
+      *out +=
+          analysis::JsonString(EnumWord(rep ? r->GetRepeatedEnum(m, f, index) : r->GetEnum(m, f)));
+      break;
+    case FieldDescriptor::CPPTYPE_STRING: {
+      const std::string s = rep ? r->GetRepeatedString(m, f, index) : r->GetString(m, f);
+      if (f->type() == FieldDescriptor::TYPE_BYTES) {
+        std::string b64;
+        google::protobuf::Base64Escape(s, &b64);
+        *out += analysis::JsonString(b64);
+      } else {
+        *out += analysis::JsonString(s);
+      }
+      break;
+    }
+    case FieldDescriptor::CPPTYPE_MESSAGE:
+      AppendMessage(rep ? r->GetRepeatedMessage(m, f, index) : r->GetMessage(m, f), out);
+      break;
+  }
+}
+
+void AppendMessage(const Message& m, std::string* out) {
+  if (m.GetDescriptor() == v1::Segregation::descriptor()) {
+    *out += analysis::SegregationJson(static_cast<const v1::Segregation&>(m));
+    return;
+  }
+  const Reflection* r = m.GetReflection();
+  *out += "{";
+  bool first = true;
+  for (int k = 0; k < m.GetDescriptor()->field_count(); ++k) {
+    const FieldDescriptor* f = m.GetDescriptor()->field(k);
+    const bool unset = !f->is_repeated() && f->has_presence() && !r->HasField(m, f);
+    if (unset && f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) continue;
+    *out += first ? "" : ",";
+    first = false;
+    *out += analysis::JsonString(f->name()) + ":";
+    if (unset) {
+      *out += "null";
+    } else if (f->is_map()) {
+      *out += "{";
+      const int n = r->FieldSize(m, f);
+      for (int e = 0; e < n; ++e) {
+        const Message& entry = r->GetRepeatedMessage(m, f, e);
+        const FieldDescriptor* key = entry.GetDescriptor()->field(0);
+        std::string key_text;
+        AppendValue(entry, key, -1, &key_text);
+        if (key_text.empty() || key_text.front() != '"') key_text = "\"" + key_text + "\"";
+        *out += (e ? "," : "") + key_text + ":";
+        AppendValue(entry, entry.GetDescriptor()->field(1), -1, out);
+      }
+      *out += "}";
+    } else if (f->is_repeated()) {
+      *out += "[";
+      const int n = r->FieldSize(m, f);
+      for (int e = 0; e < n; ++e) {
+        *out += e ? "," : "";
+        AppendValue(m, f, e, out);
+      }
+      *out += "]";
+    } else {
+      AppendValue(m, f, -1, out);
+    }
+  }
+  *out += "}";
+}
+
 }  // namespace
+
+std::string EnumWord(const google::protobuf::EnumValueDescriptor* value) {
+  const google::protobuf::EnumDescriptor* type = value->type();
+  std::string prefix = type->value(0)->name();  // the values' common prefix, to an '_'
+  for (int k = 1; k < type->value_count(); ++k) {
+    const std::string& name = type->value(k)->name();
+    size_t n = 0;
+    while (n < prefix.size() && n < name.size() && prefix[n] == name[n]) ++n;
+    prefix.resize(n);
+  }
+  const size_t cut = prefix.rfind('_');
+  std::string word = value->name().substr(cut == std::string::npos ? 0 : cut + 1);
+  for (char& c : word) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return word;
+}
+
+std::string ProgressText(const v1::JobProgress& p) {
+  std::ostringstream s;
+  s << Fixed(100.0 * p.fraction(), 1) << " %";
+  if (!p.phase().empty()) s << "  " << p.phase();
+  s << "  t = " << Fixed(p.simulated_time(), 4) << " s";
+  if (p.particles_total() > 0) {
+    s << "  " << p.particles_released() << "/" << p.particles_total() << " released";
+  }
+  if (p.steps_per_second() > 0) s << "  " << Fixed(p.steps_per_second(), 0) << " steps/s";
+  // an unknown time left (0 or less, or past the estimate) is not shown as "0 s"
+  if (p.eta_seconds() >= 0.5 && std::isfinite(p.eta_seconds()) && p.fraction() < 1.0) {
+    s << "  ~" << Duration(p.eta_seconds()) << " left";
+  }
+  return s.str();
+}
 
 std::string StateText(v1::JobState state) {
   if (state == v1::JOB_STATE_UNSPECIFIED || !v1::JobState_IsValid(state)) return "unknown";
@@ -84,10 +205,33 @@ void PrintJobDetails(const v1::Job& job, std::ostream& out) {
       << "priority:   " << job.priority() << "\n";
   for (const auto& [key, value] : job.labels())
     out << "label:      " << key << "=" << value << "\n";
+  if (!job.note().empty()) out << "note:       " << job.note() << "\n";
+  if (job.result_job_id() > 0) {
+    out << "result of:  job " << job.result_job_id() << " (an identical scene)\n";
+  }
+  if (job.has_client()) {
+    const v1::ClientInfo& c = job.client();
+    std::string who = c.os_user();
+    if (!c.host().empty()) who += (who.empty() ? "" : "@") + c.host();
+    if (!c.version().empty()) who += (who.empty() ? "" : ", ") + c.version();
+    if (!who.empty()) out << "client:     " << who << "\n";
+    if (!c.command_line().empty()) out << "command:    " << c.command_line() << "\n";
+  }
   out << "progress:   " << ProgressText(job.progress()) << "\n"
       << "attempts:   " << job.attempts() << "\n"
       << "scene:      " << job.scene_sha256() << "\n"
       << "engine:     " << job.engine_version() << "\n";
+  if (job.has_provenance()) {
+    const v1::Provenance& p = job.provenance();
+    if (!p.engine_commit().empty() || !p.host().empty()) {
+      out << "ran:        " << (p.host().empty() ? "" : "on " + p.host())
+          << (p.engine_commit().empty()
+                  ? ""
+                  : (p.host().empty() ? "" : ", ") + std::string("commit ") + p.engine_commit())
+          << "\n";
+    }
+    if (p.parent_job_id() > 0) out << "bed from:   job " << p.parent_job_id() << "\n";
+  }
   if (job.state() == v1::JOB_STATE_FAILED) {
     const v1::RunError& e = job.error();
     out << "error:      " << e.code() << ": " << e.message() << "\n";
@@ -117,51 +261,56 @@ void PrintResult(const v1::Result& result, std::ostream& out) {
     range << Fixed(k.d_low() * 1e3, 2) << "-" << Fixed(k.d_high() * 1e3, 2);
     out << "Dp" << std::left << std::setw(4) << c + 1 << std::setw(14) << range.str() << std::right
         << std::setw(7) << k.count() << "  " << std::setw(11)
-        << (k.has_segregation_index() ? Fixed(k.segregation_index(), 3) : "-") << "\n";
+        << (k.has_segregation_index() ? Fixed(k.segregation_index(), 3) : "-") << LowCountNote(k)
+        << "\n";
+  }
+  if (g.min_class_count() > 0 &&
+      std::any_of(g.classes().begin(), g.classes().end(),
+                  [](const v1::SizeClass& k) { return k.low_count(); })) {
+    out << "low count: fewer than " << g.min_class_count()
+        << " particles; I_seg and a_ij of such a class are noise\n";
   }
   if (g.percolation_size() > 0) {
-    out << "\npercolation  positions        a      points\n";
+    out << "\npercolation            a      points\n";
     for (const auto& p : g.percolation()) {
-      std::ostringstream name, pos;
-      name << "a" << p.i() << p.j();
-      pos << p.first() << "-" << p.last();
-      out << std::left << std::setw(13) << name.str() << std::setw(10) << pos.str() << std::right
-          << std::setw(10) << (p.has_a() ? Fixed(p.a(), 4) : "-") << std::setw(8) << p.points();
+      out << std::left << std::setw(16) << PercolationKey(p) << std::right << std::setw(9)
+          << (p.has_a() ? Fixed(p.a(), 4) : "-") << std::setw(8) << p.points();
       if (!p.has_a() && !p.reason().empty()) out << "  " << p.reason();
+      if (p.low_count()) out << "  (low count)";
       out << "\n";
     }
   }
 }
 
+std::string CsvNumber(double v) {
+  const std::string s = analysis::JsonNumber(v);
+  return s == "null" ? "" : s;
+}
+
 void PrintResultCsv(const v1::Result& result, std::ostream& out) {
-  out << std::setprecision(17);
-  out << "quantity,i,j,first,last,d_low,d_high,count,value\n";
+  out << "key,quantity,i,j,first,last,d_low,d_high,count,low_count,value\n";
   for (int c = 0; c < result.segregation().classes_size(); ++c) {
     const auto& k = result.segregation().classes(c);
-    out << "I_seg," << c + 1 << ",,,," << k.d_low() << "," << k.d_high() << "," << k.count() << ",";
-    if (k.has_segregation_index()) out << k.segregation_index();
-    out << "\n";
+    out << SegregationKey(c + 1) << ",I_seg," << c + 1 << ",,,," << CsvNumber(k.d_low()) << ","
+        << CsvNumber(k.d_high()) << "," << k.count() << "," << (k.low_count() ? "true" : "false")
+        << "," << (k.has_segregation_index() ? CsvNumber(k.segregation_index()) : "") << "\n";
   }
   for (const auto& p : result.segregation().percolation()) {
-    out << "a," << p.i() << "," << p.j() << "," << p.first() << "," << p.last() << ",,,"
-        << p.points() << ",";
-    if (p.has_a()) out << p.a();
-    out << "\n";
+    out << "\"" << PercolationKey(p) << "\",a," << p.i() << "," << p.j() << "," << p.first() << ","
+        << p.last() << ",,," << p.points() << "," << (p.low_count() ? "true" : "false") << ","
+        << (p.has_a() ? CsvNumber(p.a()) : "") << "\n";
   }
 }
 
 std::string ToJson(const google::protobuf::Message& message) {
-  google::protobuf::util::JsonPrintOptions options;
-  options.add_whitespace = true;
-  options.preserve_proto_field_names = true;
   std::string json;
-  (void)google::protobuf::util::MessageToJsonString(message, &json, options);
+  AppendMessage(message, &json);
   return json;
 }
 
 v1::JobState WatchUntilDone(const Connection& conn, int64_t job_id, bool quiet, std::ostream& out,
                             std::ostream& err) {
-  const bool tty = !quiet && isatty(STDOUT_FILENO);
+  const bool tty = !quiet && isatty(STDERR_FILENO);
   grpc::ClientContext ctx;
   conn.Prepare(&ctx, 0);
   v1::WatchJobRequest request;
@@ -173,13 +322,13 @@ v1::JobState WatchUntilDone(const Connection& conn, int64_t job_id, bool quiet, 
     last_state = p.state();
     if (quiet) continue;
     if (tty) {
-      out << "\r\033[Kjob " << job_id << " " << StateText(p.state()) << " " << Bar(p.fraction())
+      err << "\r\033[Kjob " << job_id << " " << StateText(p.state()) << " " << Bar(p.fraction())
           << " " << ProgressText(p) << std::flush;
     } else if (!IsFinalState(p.state())) {
-      out << "job " << job_id << " " << StateText(p.state()) << " " << ProgressText(p) << "\n";
+      err << "job " << job_id << " " << StateText(p.state()) << " " << ProgressText(p) << "\n";
     }
   }
-  if (tty) out << "\n";
+  if (tty) err << "\n";
   const grpc::Status status = reader->Finish();
   if (!status.ok()) {
     ReportRpcError(conn, status, err);

@@ -5,10 +5,16 @@
 #include <ostream>
 #include <string>
 
+#include "analysis/json_report.h"
 #include "segfill/v1/service.pb.h"
 #include "service/connection.h"
 
 namespace segfill::cli {
+
+// The names of the indices in tables, CSV headers and JSON "key" fields:
+// "I_seg_3" (class 3), "a_1_2[1-7]" (classes 1 and 2 over positions 1..7).
+using analysis::PercolationKey;
+using analysis::SegregationKey;
 
 std::string StateText(v1::JobState state);  // "queued", "running", ...
 bool IsFinalState(v1::JobState state);
@@ -21,14 +27,25 @@ void PrintJobLine(const v1::Job& job, std::ostream& out);
 void PrintJobDetails(const v1::Job& job, std::ostream& out);
 // the run statistics, I_seg per class and a_ij
 void PrintResult(const v1::Result& result, std::ostream& out);
-// long format: quantity,i,j,first,last,d_low,d_high,count,value
+// long format: key,quantity,i,j,first,last,d_low,d_high,count,low_count,value
 void PrintResultCsv(const v1::Result& result, std::ostream& out);
-// protobuf JSON, proto field names
+// the shortest decimal that reads back as v (std::to_chars); "" for NaN
+std::string CsvNumber(double v);
+// One line of JSON for programs: the proto's field names, every scalar field
+// (defaults too; an unset optional one as null), integers as numbers, enums
+// as lowercase words without their prefix ("completed"), a Segregation in
+// the layout of analysis::SegregationJson, unset messages left out.
 std::string ToJson(const google::protobuf::Message& message);
+// "completed" for JOB_STATE_COMPLETED, "fine" for ACCURACY_FINE
+std::string EnumWord(const google::protobuf::EnumValueDescriptor* value);
 
-// Follows the job until it ends: a progress bar on a terminal, plain lines
-// otherwise. Returns the final state, or UNSPECIFIED after printing an RPC
-// error (the server went away, no such job, ...).
+// "42.0 %  settling  t = 0.1200 s  ..." for a progress line
+std::string ProgressText(const v1::JobProgress& p);
+
+// Follows the job until it ends: progress on err (a bar on a terminal, plain
+// lines otherwise), then "job N STATE" on out. Returns the final state, or
+// UNSPECIFIED after printing an RPC error (the server went away, no such
+// job, ...).
 v1::JobState WatchUntilDone(const Connection& conn, int64_t job_id, bool quiet, std::ostream& out,
                             std::ostream& err);
 

@@ -20,8 +20,8 @@ CommandSpec SubmitSpec() {
                     {"force", "", "run even if an identical scene was computed"},
                     {"request-id", "ID", "idempotency key: a retry with it returns the same job"},
                     {"wait", "", "follow the jobs to the end and print their results"},
-                    {"quiet", "", "with --wait: no progress output"},
-                    {"json", "", "print the responses as JSON"}},
+                    {"quiet", "", "with --wait: no progress output (progress goes to stderr)"},
+                    {"json", "", "one JSON object per job and line (JSON Lines)"}},
                    1,
                    -1};
   return WithConnection(spec);
@@ -30,8 +30,9 @@ CommandSpec SubmitSpec() {
 CommandSpec WatchSpec() {
   CommandSpec spec{"watch",
                    "JOB",
-                   "Follows a job's progress until it ends: a progress bar with rate and\n"
-                   "time left on a terminal, one line per update otherwise.\n"
+                   "Follows a job's progress until it ends, on stderr: a progress bar with\n"
+                   "phase, rate and time left on a terminal, one line per update otherwise;\n"
+                   "then \"job N STATE\" on stdout.\n"
                    "Exit 0 when it completed, 3 when it failed or was cancelled.",
                    {},
                    1,
@@ -102,11 +103,7 @@ int RunSubmit(std::span<const std::string> args, std::ostream& out, std::ostream
     }
   }
   Connection conn;
-  std::string error;
-  if (!conn.Open(parsed, &error)) {
-    err << "segfill submit: " << error << "\n";
-    return kExitUsage;
-  }
+  if (const int code = conn.Connect(parsed, "submit", err); code != kExitOk) return code;
   v1::SubmitJobsResponse responses;
   grpc::ClientContext ctx;
   conn.Prepare(&ctx);
@@ -126,7 +123,7 @@ int RunSubmit(std::span<const std::string> args, std::ostream& out, std::ostream
     if (r.cached()) out << "  (cached: identical scene)";
     if (r.duplicate_request()) out << "  (same request id as before)";
     out << "\n";
-    if (r.has_estimate()) PrintEstimate(r.estimate(), out);
+    if (r.has_estimate()) PrintEstimate(r.estimate(), err);
   }
   if (!parsed.Has("wait")) return kExitOk;
   int worst = kExitOk;
@@ -146,11 +143,7 @@ int RunWatch(std::span<const std::string> args, std::ostream& out, std::ostream&
     return kExitUsage;
   }
   Connection conn;
-  std::string error;
-  if (!conn.Open(parsed, &error)) {
-    err << "segfill watch: " << error << "\n";
-    return kExitUsage;
-  }
+  if (const int code = conn.Connect(parsed, "watch", err); code != kExitOk) return code;
   return FollowJob(conn, id, false, false, out, err);
 }
 

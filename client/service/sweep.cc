@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -14,9 +16,11 @@
 
 #include "engine/scene_io.h"
 #include "service/commands.h"
+#include "service/client_info.h"
 #include "service/connection.h"
 #include "service/present.h"
 #include "service/scene_input.h"
+#include "service/scene_paths.h"
 
 namespace segfill::cli {
 namespace {
@@ -44,65 +48,12 @@ struct Variant {
   v1::Scene scene;
 };
 
-std::string JsonOf(const google::protobuf::Message& m) {
-  std::string json;
-  (void)google::protobuf::util::MessageToJsonString(m, &json);
-  return json;
-}
-
-// a label value: strings bare, anything else as JSON
-std::string ValueText(const Value& v) {
-  return v.kind_case() == Value::kStringValue ? v.string_value() : JsonOf(v);
-}
-
-bool ParseJson(const std::string& text, Value* value, std::string* error) {
-  const auto status = google::protobuf::util::JsonStringToMessage(text, value);
-  if (!status.ok()) *error = std::string(status.message());
-  return status.ok();
-}
-
-// Sets root.PATH = value; PATH like "chute.feed_velocity" or "materials[1].density".
-bool SetPath(Value* root, const std::string& path, const Value& value, std::string* error) {
-  Value* cur = root;
-  size_t pos = 0;
-  while (pos < path.size()) {
-    if (path[pos] == '[') {
-      const size_t close = path.find(']', pos);
-      int index = -1;
-      if (close == std::string::npos || !ParseInt(path.substr(pos + 1, close - pos - 1), &index)) {
-        *error = path + ": bad index";
-        return false;
-      }
-      if (cur->kind_case() != Value::kListValue || index < 0 ||
-          index >= cur->list_value().values_size()) {
-        *error = path + ": no entry [" + std::to_string(index) + "] in the base scene";
-        return false;
-      }
-      cur = cur->mutable_list_value()->mutable_values(index);
-      pos = close + 1;
-      if (pos < path.size() && path[pos] == '.') ++pos;
-      continue;
-    }
-    const size_t end = path.find_first_of(".[", pos);
-    const std::string name = path.substr(pos, end == std::string::npos ? end : end - pos);
-    if (name.empty()) {
-      *error = path + ": empty field name";
-      return false;
-    }
-    if (cur->kind_case() != Value::kStructValue) cur->mutable_struct_value();
-    cur = &(*cur->mutable_struct_value()->mutable_fields())[name];
-    pos = end == std::string::npos ? path.size() : end + (path[end] == '.' ? 1 : 0);
-  }
-  *cur = value;
-  return true;
-}
-
 // The variants of the sweep file, scenes built; false with *error.
 bool ExpandSweep(const fs::path& file, std::string* name, std::vector<Variant>* variants,
                  std::string* error) {
   std::ifstream in(file);
   if (!in) {
-    *error = file.string() + ": cannot open sweep file";
+    *error = "cannot open sweep file " + file.string() + ": " + std::strerror(errno);
     return false;
   }
   std::stringstream text;
@@ -193,7 +144,7 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
   CommandSpec spec{"sweep",
                    "SWEEP.json [options]",
                    kDescription,
-                   {{"json", "", "print the table as JSON (for scripts)"},
+                   {{"json", "", "one JSON object per variant (JSON Lines, for scripts)"},
                     {"force", "", "run even scenes computed before"},
                     {"priority", "P", "priority of every job (default 0)"},
                     {"no-wait", "", "submit and print the job numbers only"}},
@@ -215,14 +166,12 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
     return kExitUsage;
   }
   Connection conn;
-  if (!conn.Open(parsed, &error)) {
-    err << "segfill sweep: " << error << "\n";
-    return kExitUsage;
-  }
+  if (const int code = conn.Connect(parsed, "sweep", err); code != kExitOk) return code;
   v1::SubmitJobsRequest batch;
   for (size_t k = 0; k < variants.size(); ++k) {
     v1::SubmitJobRequest& r = *batch.add_jobs();
     *r.mutable_scene() = variants[k].scene;
+    *r.mutable_client() = ThisClient();
     r.set_name(name + "[" + std::to_string(k + 1) + "]");
     (*r.mutable_labels())["sweep"] = name;
     for (const auto& [path, v] : variants[k].values) (*r.mutable_labels())[path] = ValueText(v);
@@ -278,47 +227,22 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
     results[k] = std::move(result);
   }
 
-  if (parsed.Has("json")) {
-    Value table;
-    auto* rows = table.mutable_list_value();
+  if (parsed.Has("json")) {  // JSON Lines: one object per variant
     for (size_t k = 0; k < jobs.size(); ++k) {
-      auto& row = *rows->add_values()->mutable_struct_value()->mutable_fields();
-      row["variant"].set_number_value(static_cast<double>(k + 1));
-      row["job_id"].set_number_value(static_cast<double>(jobs[k].id()));
-      row["state"].set_string_value(StateText(jobs[k].state()));
-      row["cached"].set_bool_value(submitted.jobs(static_cast<int>(k)).cached());
-      auto& values = *row["values"].mutable_struct_value()->mutable_fields();
-      for (const auto& [path, v] : variants[k].values) values[path] = v;
-      auto* iseg = row["segregation_index"].mutable_list_value();
-      auto* perc = row["percolation"].mutable_list_value();
-      if (!results[k]) {
-        if (jobs[k].state() == v1::JOB_STATE_FAILED) {
-          row["error"].set_string_value(jobs[k].error().code() + ": " + jobs[k].error().message());
-        }
-        continue;
+      google::protobuf::Struct values;
+      for (const auto& [path, v] : variants[k].values) (*values.mutable_fields())[path] = v;
+      out << "{\"variant\":" << k + 1 << ",\"job_id\":" << jobs[k].id()
+          << ",\"state\":" << analysis::JsonString(StateText(jobs[k].state()))
+          << ",\"cached\":" << (submitted.jobs(static_cast<int>(k)).cached() ? "true" : "false")
+          << ",\"values\":" << JsonOf(values);
+      if (results[k]) {
+        out << ",\"segregation\":" << analysis::SegregationJson(results[k]->segregation());
+      } else if (jobs[k].state() == v1::JOB_STATE_FAILED) {
+        out << ",\"error\":"
+            << analysis::JsonString(jobs[k].error().code() + ": " + jobs[k].error().message());
       }
-      for (const auto& c : results[k]->segregation().classes()) {
-        Value* v = iseg->add_values();
-        if (c.has_segregation_index()) {
-          v->set_number_value(c.segregation_index());
-        } else {
-          v->set_null_value({});
-        }
-      }
-      for (const auto& p : results[k]->segregation().percolation()) {
-        auto& f = *perc->add_values()->mutable_struct_value()->mutable_fields();
-        f["i"].set_number_value(p.i());
-        f["j"].set_number_value(p.j());
-        f["first"].set_number_value(p.first());
-        f["last"].set_number_value(p.last());
-        if (p.has_a()) {
-          f["a"].set_number_value(p.a());
-        } else {
-          f["a"].set_null_value({});
-        }
-      }
+      out << "}\n";
     }
-    out << JsonOf(table) << "\n";
     return exit;
   }
 
@@ -333,12 +257,9 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
   }
   if (first) {
     for (int c = 0; c < first->segregation().classes_size(); ++c) {
-      header.push_back("I_seg" + std::to_string(c + 1));
+      header.push_back(SegregationKey(c + 1));
     }
-    for (const auto& p : first->segregation().percolation()) {
-      header.push_back("a" + std::to_string(p.i()) + std::to_string(p.j()) + "[" +
-                       std::to_string(p.first()) + "-" + std::to_string(p.last()) + "]");
-    }
+    for (const auto& p : first->segregation().percolation()) header.push_back(PercolationKey(p));
   }
   std::vector<std::vector<std::string>> cells;
   for (size_t k = 0; k < jobs.size(); ++k) {
@@ -349,10 +270,13 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
     row.push_back(StateText(jobs[k].state()));
     if (!results[k]) continue;
     for (const auto& c : results[k]->segregation().classes()) {
-      row.push_back(c.has_segregation_index() ? Number(c.segregation_index(), 2) : "-");
+      // a low-count class's index is noise: marked with '*'
+      row.push_back(c.has_segregation_index()
+                        ? Number(c.segregation_index(), 2) + (c.low_count() ? "*" : "")
+                        : "-");
     }
     for (const auto& p : results[k]->segregation().percolation()) {
-      row.push_back(p.has_a() ? Number(p.a(), 4) : "-");
+      row.push_back(p.has_a() ? Number(p.a(), 4) + (p.low_count() ? "*" : "") : "-");
     }
   }
   // leave out index columns without a single value (empty classes)
@@ -383,6 +307,11 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
   out << "sweep " << name << ": " << jobs.size() << " variants\n";
   print_row(header);
   for (const auto& row : cells) print_row(row);
+  const bool any_low = std::any_of(results.begin(), results.end(), [](const auto& r) {
+    return r && std::any_of(r->segregation().classes().begin(), r->segregation().classes().end(),
+                            [](const v1::SizeClass& c) { return c.low_count(); });
+  });
+  if (any_low) out << "* low count: too few particles in the class for a meaningful index\n";
   for (size_t k = 0; k < jobs.size(); ++k) {
     if (jobs[k].state() == v1::JOB_STATE_FAILED) {
       err << "segfill: variant " << k + 1 << " (job " << jobs[k].id()

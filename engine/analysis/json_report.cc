@@ -1,25 +1,55 @@
 #include "analysis/json_report.h"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
-#include <optional>
 
 #include "analysis/segregation.h"
 
 namespace segfill::analysis {
 namespace {
 
-// shortest round-trip form; null for NaN and infinities
-std::string Number(double v) {
+// "[a,b,...]" from n items produced by item(k)
+template <typename F>
+std::string Array(int n, F item) {
+  std::string out = "[";
+  for (int k = 0; k < n; ++k) {
+    if (k > 0) out += ",";
+    out += item(k);
+  }
+  return out + "]";
+}
+
+std::string Bool(bool b) { return b ? "true" : "false"; }
+
+// "NORMALIZATION_ROW" -> "row"
+std::string NormalizationWord(const std::string& name) {
+  std::string word = name.starts_with("NORMALIZATION_") ? name.substr(14) : name;
+  for (char& c : word) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return word;
+}
+
+}  // namespace
+
+std::string SegregationKey(int k) { return "I_seg_" + std::to_string(k); }
+
+std::string PercolationKey(int i, int j, int first, int last) {
+  return "a_" + std::to_string(i) + "_" + std::to_string(j) + "[" + std::to_string(first) + "-" +
+         std::to_string(last) + "]";
+}
+
+std::string PercolationKey(const v1::PercolationIndex& p) {
+  return PercolationKey(p.i(), p.j(), p.first(), p.last());
+}
+
+std::string JsonNumber(double v) {
   if (!std::isfinite(v)) return "null";
   char buf[32];
   const auto [ptr, ec] = std::to_chars(buf, buf + sizeof(buf), v);
   return ec == std::errc() ? std::string(buf, ptr) : "null";
 }
 
-std::string Optional(std::optional<double> v) { return v ? Number(*v) : "null"; }
-
-std::string Quoted(const std::string& s) {
+std::string JsonString(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
     if (c == '"' || c == '\\') {
@@ -37,86 +67,46 @@ std::string Quoted(const std::string& s) {
   return out + "\"";
 }
 
-// "[a, b, ...]" from n items produced by item(k)
-template <typename F>
-std::string Array(int n, F item, const char* sep = ", ") {
-  std::string out = "[";
-  for (int k = 0; k < n; ++k) {
-    if (k > 0) out += sep;
-    out += item(k);
-  }
-  return out + "]";
-}
-
-}  // namespace
-
-std::string AnalyzeJson(const v1::Segregation& seg) {
+std::string SegregationJson(const v1::Segregation& seg) {
   const int nx = seg.x_sections();
   const int nz = seg.z_sections();
-  const int nc = seg.classes_size();
-  const auto cls = [&](int c) -> const v1::SizeClass& { return seg.classes(c); };
-  std::string j = "{\n";
-  j += "  \"x_range\": [" + Number(seg.x_min()) + ", " + Number(seg.x_max()) + "],\n";
-  j += "  \"z_bottom\": " + Number(seg.z_bottom()) + ",\n";
-  j += "  \"z_top\": " + Number(seg.z_top()) + ",\n";
-  j += "  \"x_sections\": " + std::to_string(nx) + ",\n";
-  j += "  \"z_sections\": " + std::to_string(nz) + ",\n";
-  j += "  \"normalization\": " + Quoted(seg.normalization()) + ",\n";
-  j += "  \"classes\": " +
-       Array(
-           nc,
-           [&](int c) {
-             return "{\"i\": " + std::to_string(c + 1) + ", \"d_low\": " + Number(cls(c).d_low()) +
-                    ", \"d_high\": " + Number(cls(c).d_high()) +
-                    ", \"count\": " + std::to_string(cls(c).count()) +
-                    ", \"rows_used\": " + std::to_string(cls(c).rows_used()) + "}";
-           },
-           ",\n    ") +
-       ",\n";
-  j += "  \"segregation_index\": " +
-       Array(nc,
-             [&](int c) {
-               return cls(c).has_segregation_index() ? Number(cls(c).segregation_index()) : "null";
-             }) +
-       ",\n";
-  j += "  \"mean_concentration\": " +
-       Array(
-           nc,
-           [&](int c) {
-             const auto& m = cls(c).mean_concentration();
-             return Array(nx,
-                          [&](int x) { return x < m.size() ? Number(m[x]) : std::string("null"); });
-           },
-           ",\n    ") +
-       ",\n";
-  j += "  \"counts\": " +
-       Array(
-           nc,
-           [&](int c) {
-             return Array(nx, [&](int x) {
-               return Array(nz, [&](int z) {
-                 const int k = CountIndex(x, z, nz);
-                 return std::to_string(k < cls(c).counts_size() ? cls(c).counts(k) : 0);
-               });
-             });
-           },
-           ",\n    ") +
-       ",\n";
-  j += "  \"percolation\": " +
-       Array(
-           seg.percolation_size(),
-           [&](int k) {
-             const v1::PercolationIndex& p = seg.percolation(k);
-             return "{\"i\": " + std::to_string(p.i()) + ", \"j\": " + std::to_string(p.j()) +
-                    ", \"range\": [" + std::to_string(p.first()) + ", " + std::to_string(p.last()) +
-                    "], \"a\": " +
-                    Optional(p.has_a() ? std::optional<double>(p.a()) : std::nullopt) +
-                    ", \"points\": " + std::to_string(p.points()) +
-                    ", \"reason\": " + (p.has_a() ? std::string("null") : Quoted(p.reason())) + "}";
-           },
-           ",\n    ") +
-       "\n}\n";
-  return j;
+  const auto size_class = [&](int c) {
+    const v1::SizeClass& k = seg.classes(c);
+    const auto& mean = k.mean_concentration();
+    return "{\"class\":" + std::to_string(c + 1) + ",\"key\":" + JsonString(SegregationKey(c + 1)) +
+           ",\"d_low\":" + JsonNumber(k.d_low()) + ",\"d_high\":" + JsonNumber(k.d_high()) +
+           ",\"count\":" + std::to_string(k.count()) + ",\"low_count\":" + Bool(k.low_count()) +
+           ",\"rows_used\":" + std::to_string(k.rows_used()) + ",\"segregation_index\":" +
+           (k.has_segregation_index() ? JsonNumber(k.segregation_index()) : "null") +
+           ",\"mean_concentration\":" +
+           Array(nx, [&](int x) { return x < mean.size() ? JsonNumber(mean[x]) : "null"; }) +
+           ",\"counts\":" +
+           Array(nx,
+                 [&](int x) {
+                   return Array(nz, [&](int z) {
+                     const int at = CountIndex(x, z, nz);
+                     return std::to_string(at < k.counts_size() ? k.counts(at) : 0);
+                   });
+                 }) +
+           "}";
+  };
+  const auto percolation = [&](int n) {
+    const v1::PercolationIndex& p = seg.percolation(n);
+    return "{\"key\":" + JsonString(PercolationKey(p)) + ",\"i\":" + std::to_string(p.i()) +
+           ",\"j\":" + std::to_string(p.j()) + ",\"first\":" + std::to_string(p.first()) +
+           ",\"last\":" + std::to_string(p.last()) +
+           ",\"a\":" + (p.has_a() ? JsonNumber(p.a()) : "null") +
+           ",\"points\":" + std::to_string(p.points()) +
+           ",\"reason\":" + (p.has_a() ? "null" : JsonString(p.reason())) +
+           ",\"low_count\":" + Bool(p.low_count()) + "}";
+  };
+  return "{\"x_sections\":" + std::to_string(nx) + ",\"z_sections\":" + std::to_string(nz) +
+         ",\"x_min\":" + JsonNumber(seg.x_min()) + ",\"x_max\":" + JsonNumber(seg.x_max()) +
+         ",\"z_bottom\":" + JsonNumber(seg.z_bottom()) + ",\"z_top\":" + JsonNumber(seg.z_top()) +
+         ",\"normalization\":" + JsonString(NormalizationWord(seg.normalization())) +
+         ",\"min_class_count\":" + std::to_string(seg.min_class_count()) +
+         ",\"classes\":" + Array(seg.classes_size(), size_class) +
+         ",\"percolation\":" + Array(seg.percolation_size(), percolation) + "}";
 }
 
 }  // namespace segfill::analysis

@@ -71,11 +71,16 @@ TEST_F(SegfillCli, AnalyzeJsonOnACsv) {
   ASSERT_EQ(r.code, 0) << r.err;
   google::protobuf::Struct j;
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(r.out, &j).ok()) << r.out;
-  const auto& iseg = j.fields().at("segregation_index").list_value();
-  ASSERT_EQ(iseg.values_size(), 5);
-  EXPECT_NEAR(iseg.values(0).number_value(), 2.0 * (100.0 - 100.0 / 9.0) / 9.0, 1e-9);
-  EXPECT_TRUE(iseg.values(1).has_null_value());
-  EXPECT_NEAR(iseg.values(2).number_value(), 0.0, 1e-9);
+  const auto& classes = j.fields().at("classes").list_value();
+  ASSERT_EQ(classes.values_size(), 5);
+  const auto iseg = [&](int c) -> const google::protobuf::Value& {
+    return classes.values(c).struct_value().fields().at("segregation_index");
+  };
+  EXPECT_NEAR(iseg(0).number_value(), 2.0 * (100.0 - 100.0 / 9.0) / 9.0, 1e-9);
+  EXPECT_TRUE(iseg(1).has_null_value());
+  EXPECT_NEAR(iseg(2).number_value(), 0.0, 1e-9);
+  EXPECT_EQ(classes.values(0).struct_value().fields().at("count").kind_case(),
+            google::protobuf::Value::kNumberValue);
   EXPECT_NEAR(j.fields().at("z_top").number_value(), 0.7, 1e-12);
 }
 
