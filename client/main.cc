@@ -7,6 +7,7 @@
 
 #include "offline/cli.h"
 #include "offline/commands.h"
+#include "service/client_info.h"
 #include "service/commands.h"
 
 namespace {
@@ -20,9 +21,10 @@ struct Command {
 };
 
 constexpr Command kCommands[] = {
-    {"analyze", "segregation analysis of a particle file (CSV or LAMMPS dump)",
-     &segfill::cli::RunAnalyze},
-    {"report", "SVG figures and an HTML page for one or several results", &segfill::cli::RunReport},
+    {"analyze", "segregation analysis of a particle file (CSV or LAMMPS dump) or a job's bed",
+     &segfill::cli::RunAnalyzeAnywhere},
+    {"report", "SVG figures and an HTML page for results, files or jobs",
+     &segfill::cli::RunReportAnywhere},
     {"submit", "queue scenes on segfilld [--wait for the result]", &segfill::cli::RunSubmit},
     {"watch", "follow a job's progress", &segfill::cli::RunWatch},
     {"status", "the server, or one job", &segfill::cli::RunStatus},
@@ -32,6 +34,11 @@ constexpr Command kCommands[] = {
     {"sweep", "a parameter grid over a scene: submit, wait, tabulate", &segfill::cli::RunSweep},
     {"estimate", "steps, particle-steps, wall time and accuracy of a scene on segfilld",
      &segfill::cli::RunEstimate},
+    {"fetch", "download a job's files (bed, summary, scene, VTK, snapshots), checked",
+     &segfill::cli::RunFetch},
+    {"label", "set or remove a job's labels and its note", &segfill::cli::RunLabel},
+    {"resubmit", "submit a copy of a job's scene with --set changes", &segfill::cli::RunResubmit},
+    {"table", "mean, sd and count of I_seg and a_ij over jobs, grouped", &segfill::cli::RunTable},
 };
 
 void PrintUsage(std::ostream& os) {
@@ -47,6 +54,7 @@ void PrintUsage(std::ostream& os) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  segfill::cli::RecordCommandLine(argc, argv);
   const std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) {
     PrintUsage(std::cerr);

@@ -60,6 +60,7 @@ AdmissionLimits RunCommandLimits() {
   l.max_particle_steps = 1e15;
   l.max_memory_bytes = int64_t{256} << 30;
   l.max_output_files = 100'000;
+  l.max_output_bytes = int64_t{1} << 40;
   return l;
 }
 
@@ -156,9 +157,10 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
                " particles, " + Count(bins) + " analysis bins), above the limit of " +
                Bytes(static_cast<double>(limits.max_memory_bytes)));
   }
-  // files: bed.csv, scene.json, summary.json, bed.vtp; snapshots and their .pvd
-  double files = 3.0 + (n.write_vtk ? 1.0 : 0.0);
-  if (n.snapshot_interval > 0.0) files += std::floor(e.simulated_time / n.snapshot_interval) + 2.0;
+  // files: bed.csv, scene.json, summary.json; bed.vtp, geometry.vtp and bed.pvd;
+  // the snapshots, their geometry.vtp and snapshots.pvd
+  double files = 3.0 + (n.write_vtk ? 3.0 : 0.0);
+  if (n.snapshot_interval > 0.0) files += std::floor(e.simulated_time / n.snapshot_interval) + 3.0;
   out.output_files = static_cast<int64_t>(std::min(files, 9e18));
   if (!(files <= static_cast<double>(limits.max_output_files))) {
     refuse("output.snapshot_interval", Count(files) + " files (a snapshot every " +
@@ -168,6 +170,19 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   }
   out.largest_file_bytes =
       static_cast<int64_t>(std::min(kFileBytesBase + kFileBytesPerParticle * particles, 9e18));
+  // bytes: the bed (CSV, and VTK when asked) and every snapshot, each at most
+  // the largest file's size
+  const double snapshots =
+      n.snapshot_interval > 0.0 ? std::floor(e.simulated_time / n.snapshot_interval) + 1.0 : 0.0;
+  const double bytes = (1.0 + (n.write_vtk ? 1.0 : 0.0) + snapshots) *
+                       static_cast<double>(out.largest_file_bytes);
+  out.output_bytes = static_cast<int64_t>(std::min(bytes, 9e18));
+  if (!(bytes <= static_cast<double>(limits.max_output_bytes))) {
+    refuse(snapshots > 0.0 ? "output.snapshot_interval" : "output.write_vtk",
+           "the run's files come to about " + Bytes(bytes) + " (" + Count(snapshots) +
+               " snapshots of " + Count(particles) + " particles), above the output quota of " +
+               Bytes(static_cast<double>(limits.max_output_bytes)));
+  }
   *needs = out;
   return issues->empty();
 }

@@ -25,6 +25,7 @@ struct AdmissionLimits {
   double max_particle_steps = 1e13;
   int64_t max_memory_bytes = int64_t{8} << 30;  // the run's estimated peak
   int64_t max_output_files = 10'000;            // snapshots and result files
+  int64_t max_output_bytes = int64_t{16} << 30;  // the files a run keeps, together
 };
 
 // Generous limits for one scene run by hand on the user's own machine.
@@ -36,6 +37,7 @@ struct ResourceNeeds {
   int64_t memory_bytes = 0;        // estimated peak of the run's process
   int64_t output_files = 0;        // files the run writes (snapshots included)
   int64_t largest_file_bytes = 0;  // bed, snapshot or checkpoint, the largest
+  int64_t output_bytes = 0;        // the files the run keeps, together (its output quota)
 };
 
 // Bytes the engine holds per particle of a run (state, contact list, ledger,

@@ -1,15 +1,20 @@
 # segfilld: `run` (one scene locally), `serve` (the gRPC daemon), `backup`.
 # Layers: store (SQLite) <- core (queue, workers) <- service (gRPC) <- serve.
-add_library(segfill_store STATIC sha256.cc store.cc store_estimates.cc store_jobs.cc store_results.cc
+# SHA-256 of files and strings (OpenSSL EVP), shared with the CLI.
+add_library(segfill_sha256 STATIC sha256.cc)
+target_include_directories(segfill_sha256 PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(segfill_sha256 PRIVATE OpenSSL::Crypto segfill_warnings)
+
+add_library(segfill_store STATIC artifacts.cc store.cc store_estimates.cc store_jobs.cc store_results.cc
             store_schema.cc store_slurm.cc)
 target_include_directories(segfill_store PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(segfill_store PUBLIC segfill_grpc SQLite::SQLite3
-                      PRIVATE OpenSSL::Crypto segfill_warnings)
+target_link_libraries(segfill_store PUBLIC segfill_grpc segfill_sha256 SQLite::SQLite3
+                      PRIVATE segfill_warnings)
 
 # The core and the service see the engine through EnginePort (engine_port.h);
 # only segfill_engine_port and segfilld link the engine itself.
 add_library(segfill_server_core STATIC auth.cc daemon_guard.cc grpc_status.cc job_estimates.cc
-            job_manager.cc log.cc service.cc)
+            job_artifacts.cc job_manager.cc log.cc service.cc)
 target_link_libraries(segfill_server_core PUBLIC segfill_store Threads::Threads
                       PRIVATE segfill_warnings)
 target_compile_definitions(segfill_server_core PRIVATE SEGFILL_VERSION="${PROJECT_VERSION}")

@@ -25,6 +25,10 @@ struct Execution {
   // empty = run.bed, written by the engine port.
   std::filesystem::path bed_csv;
   int64_t bed_particles = 0;  // with bed_csv
+  // kCompleted: the folder of every file the run wrote (bed_csv among them),
+  // kept as the job's artifacts; empty = the engine port writes them.
+  std::filesystem::path output_dir;
+  std::string run_host;  // the host whose process ran it; empty = this one
   // kFailed runs only: the job goes back to the queue and resumes from its
   // checkpoint (the run was killed from outside, not by its own fault)
   bool retry = false;

@@ -6,6 +6,9 @@
 #include <cstdio>
 #include <numbers>
 
+#include <unistd.h>
+
+#include "server/artifacts.h"
 #include "server/log.h"
 #include "server/sha256.h"
 
@@ -32,7 +35,29 @@ double EstimateParticles(const v1::Scene& scene) {
                  (std::numbers::pi / 6.0 * d * d * d);
 }
 
+std::string HostName() {
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) != 0) return "";
+  return name;
+}
+
 }  // namespace
+
+int64_t RunJobId(const v1::Job& job) {
+  return job.result_job_id() && job.state() != v1::JOB_STATE_CANCELLED ? job.result_job_id()
+                                                                        : job.id();
+}
+
+std::string PhaseOf(v1::JobState state) {
+  switch (state) {
+    case v1::JOB_STATE_QUEUED:
+      return "queued";
+    case v1::JOB_STATE_RUNNING:
+      return "running";
+    default:
+      return IsFinal(state) ? "finished" : "";
+  }
+}
 
 JobManager::JobManager(Store* store, EnginePort* engine, CoreOptions options, Executor* executor)
     : store_(store),
@@ -87,6 +112,10 @@ void JobManager::Shutdown() {
 void JobManager::Bump() {
   ++version_;
   changed_.notify_all();
+}
+
+fs::path JobManager::RunDir(int64_t id) const {
+  return options_.data_dir / "jobs" / ("job-" + std::to_string(id)) / "out";
 }
 
 fs::path JobManager::CheckpointPath(int64_t id) const {
@@ -179,6 +208,8 @@ Status JobManager::Submit(const std::vector<v1::SubmitJobRequest>& requests, boo
     j.priority = r.priority();
     j.client_request_id = r.client_request_id();
     j.force = r.force();
+    j.client = r.client();
+    j.particles_sha256 = r.particles_sha256();
   }
   std::vector<SubmitOutcome> outcomes;
   if (Status s = store_->Submit(jobs, &outcomes); !s.ok()) return s;
@@ -210,9 +241,12 @@ Status JobManager::Submit(const std::vector<v1::SubmitJobRequest>& requests, boo
 
 Status JobManager::GetJob(int64_t id, v1::Job* job) {
   if (Status s = store_->GetJob(id, job); !s.ok()) return s;
+  // a submission the cache answered shows its job's live progress
+  const int64_t run_id = RunJobId(*job);
   std::lock_guard lock(mu_);
-  if (auto it = live_.find(id); it != live_.end()) {
+  if (auto it = live_.find(run_id); it != live_.end()) {
     *job->mutable_progress() = it->second->progress;
+    job->mutable_progress()->set_job_id(id);
     job->mutable_progress()->set_state(job->state());
   }
   return OkStatus();
@@ -287,7 +321,7 @@ Status JobManager::GetResult(int64_t id, v1::Result* result) {
   if (Status s = store_->GetResult(id, result); !s.ok()) return s;
   bool found = false;
   v1::JobEstimate estimate;
-  if (Status s = store_->GetEstimate(id, &estimate, &found); !s.ok()) return s;
+  if (Status s = store_->GetEstimate(result->run_job_id(), &estimate, &found); !s.ok()) return s;
   if (found) *result->mutable_estimate() = std::move(estimate);
   return OkStatus();
 }
@@ -333,8 +367,9 @@ Status JobManager::WaitProgress(int64_t id, uint64_t* version, std::chrono::mill
     }
   }
   v1::Job job;
-  if (Status s = store_->GetJob(id, &job); !s.ok()) return s;
+  if (Status s = GetJob(id, &job); !s.ok()) return s;
   *progress = job.progress();
+  if (progress->phase().empty()) progress->set_phase(PhaseOf(job.state()));
   return OkStatus();
 }
 
@@ -389,8 +424,15 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
     out.set_particles_total(p.particles_total);
     out.set_steps_per_second(p.steps_per_second);
     out.set_eta_seconds(p.eta_seconds);
+    out.set_phase(p.phase);
     Bump();
   };
+  if (!executor_) {
+    // the engine in this thread writes its snapshots where a child process would
+    control.snapshot_dir = RunDir(id) / "snapshots";
+    std::error_code ec;
+    if (!fs::exists(control.checkpoint_path, ec)) fs::remove_all(RunDir(id), ec);
+  }
   if (stopping_) live->checkpoint_request = true;
 
   Execution done;
@@ -464,35 +506,43 @@ Status JobManager::StoreCompleted(int64_t id, const Execution& done) {
   fs::remove_all(tmp, ec);
   fs::create_directories(tmp, ec);
   if (ec) return Internal("cannot create " + tmp.string() + ": " + ec.message());
-  fs::path bed = tmp / "bed.csv";
-  int64_t bed_particles = static_cast<int64_t>(outcome.bed.size());
-  if (!done.bed_csv.empty()) {
-    // written by the run elsewhere (a Slurm job): copied in, so a failed move
-    // never leaves half a bed under its final name
-    fs::copy_file(done.bed_csv, bed, ec);
-    if (ec) return Internal("cannot copy " + done.bed_csv.string() + ": " + ec.message());
-    bed_particles = done.bed_particles;
-  } else {
+  CompletedRun run;
+  run.bed_particles = static_cast<int64_t>(outcome.bed.size());
+  fs::path files = done.output_dir;  // written by a runner process (a child, a Slurm job)
+  if (files.empty()) {
+    files = RunDir(id);
+    fs::create_directories(files, ec);
     try {
-      engine_->WriteOutputs(tmp, outcome);
+      engine_->WriteOutputs(files, outcome);
     } catch (const std::exception& e) {
       return Internal(std::string("writing the run's files: ") + e.what());
     }
+  } else {
+    run.bed_particles = done.bed_particles;
   }
-  const auto hash = Sha256FileHex(bed);
-  if (!hash) return Internal("no bed.csv in " + tmp.string());
-  CompletedRun run;
+  // every file the run wrote is kept (the scene's VTK and snapshots among them)
+  const fs::path kept = ArtifactDir(options_.data_dir, id);
+  fs::create_directories(kept.parent_path(), ec);
+  if (Status s = KeepRunFiles(files, kept, &run.artifacts); !s.ok()) return s;
+  const auto hash = Sha256FileHex(kept / "bed.csv");
+  if (!hash) return Internal("no bed.csv in " + files.string());
   run.summary = outcome.summary;
   run.segregation = outcome.segregation;
   run.bed_sha256 = *hash;
   run.bed_file = "beds/" + *hash + ".csv";
-  run.bed_particles = bed_particles;
+  run.run_host = done.run_host.empty() ? HostName() : done.run_host;
   const fs::path dest = options_.data_dir / run.bed_file;
   if (!fs::exists(dest)) {
-    fs::rename(bed, dest, ec);
-    if (ec) return Internal("cannot move the bed to " + dest.string() + ": " + ec.message());
+    // the content-addressed bed shares the kept file's bytes
+    fs::create_hard_link(kept / "bed.csv", dest, ec);
+    if (ec) {
+      ec.clear();
+      fs::copy_file(kept / "bed.csv", dest, ec);
+    }
+    if (ec) return Internal("cannot keep the bed as " + dest.string() + ": " + ec.message());
   }
   fs::remove_all(tmp, ec);
+  if (!done.output_dir.empty() || !executor_) fs::remove_all(files, ec);
   return store_->FinishCompleted(id, run);
 }
 

@@ -31,6 +31,20 @@ struct Limits {
   int32_t max_batch_jobs = 10'000;
 };
 
+// The job whose run answers job: its result_job_id (a submission the cache
+// answered, unless its owner cancelled it), else job itself.
+int64_t RunJobId(const v1::Job& job);
+// JobProgress.phase of a job that is not running: "queued", "finished".
+std::string PhaseOf(v1::JobState state);
+
+// A file of a job's run, opened for streaming: a kept file, or the stored
+// scene of a job that has none (the scene of a queued job).
+struct ArtifactSource {
+  v1::Artifact artifact;
+  std::filesystem::path file;  // empty: the bytes are in content
+  std::string content;
+};
+
 struct CoreOptions {
   std::filesystem::path data_dir;       // beds/, checkpoints/, tmp/
   int workers = 1;                      // 0 = queue only: accept and store jobs, run none
@@ -69,6 +83,13 @@ class JobManager {
   // A running job stops within about a second; returns the job afterwards.
   Status Cancel(int64_t id, const Caller& caller, v1::Job* job);
   Status GetResult(int64_t id, v1::Result* result);
+  // Labels and note of a job (a submission); its owner or an admin.
+  Status UpdateJob(const v1::UpdateJobRequest& request, const Caller& caller, v1::Job* job);
+  // The files of a job's run (a submission the cache answered: its job's);
+  // before a run completed, its scene alone.
+  Status ListArtifacts(int64_t id, v1::ListArtifactsResponse* out);
+  // One of them by path (NOT_FOUND for any path ListArtifacts does not give).
+  Status OpenArtifact(int64_t id, const std::string& path, ArtifactSource* source);
   Status Info(const Caller& caller, v1::ServerInfo* info);
   // Steps, particle-steps and wall time on this daemon's workers (throughput
   // of past jobs on the same threads, else the start calibration), and the
@@ -98,6 +119,8 @@ class JobManager {
   void RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& live);
   Status StoreCompleted(int64_t id, const Execution& done);
   std::filesystem::path CheckpointPath(int64_t id) const;
+  // Where a job's run writes its files until they are kept (jobs/job-N/out).
+  std::filesystem::path RunDir(int64_t id) const;
   void Bump();             // under mu_: version_ + 1 and wake every waiter
   int JobThreads() const;  // threads a worker gives one job
   void Calibrate();

@@ -190,7 +190,9 @@ Execution ProcessExecutor::Run(const ClaimedJob& job, const RunControl& control)
   fs::create_directories(dir, ec);
   if (ec) return FailedExecution("io", "cannot create " + dir.string() + ": " + ec.message());
   fs::remove(dir / "status.json", ec);
-  fs::remove_all(dir / "out", ec);
+  // a resumed run keeps the snapshots it wrote before its checkpoint
+  if (control.checkpoint_path.empty() || !fs::exists(control.checkpoint_path, ec))
+    fs::remove_all(dir / "out", ec);
   google::protobuf::util::JsonPrintOptions json;
   json.preserve_proto_field_names = true;
   std::string scene;
@@ -274,7 +276,8 @@ Execution ProcessExecutor::Run(const ClaimedJob& job, const RunControl& control)
 }
 
 void ProcessExecutor::Cleanup(int64_t job_id) {
-  // scene.json, status.json and run.log stay for the record; the bed is in beds/
+  // scene.json, status.json and run.log stay for the record; the run's files
+  // are in results/
   std::error_code ec;
   fs::remove_all(JobDir(job_id) / "out", ec);
   fs::remove(JobDir(job_id) / "signal_deaths", ec);

@@ -90,6 +90,8 @@ Execution CollectRunnerOutput(const ClaimedJob& job, const RunnerStatus& status,
   e.run.summary = report.summary();
   e.run.segregation = report.segregation();
   e.bed_csv = out_dir / "bed.csv";
+  e.output_dir = out_dir;
+  e.run_host = status.host();
   e.bed_particles = status.bed_particles();
   return e;
 }

@@ -2,6 +2,9 @@
 
 #include <google/protobuf/util/message_differencer.h>
 
+#include <fstream>
+
+#include "server/artifacts.h"
 #include "server/grpc_status.h"
 
 namespace segfill::server {
@@ -133,6 +136,64 @@ grpc::Status FillingServiceImpl::EstimateJob(grpc::ServerContext* ctx,
     if (!issues.empty()) return InvalidArgument("invalid scene", std::move(issues));
     return core_->Estimate(req->scene(), resp);
   });
+}
+
+grpc::Status FillingServiceImpl::ListArtifacts(grpc::ServerContext* ctx,
+                                               const v1::ListArtifactsRequest* req,
+                                               v1::ListArtifactsResponse* resp) {
+  return Handle(ctx, [&](const Caller&) { return core_->ListArtifacts(req->job_id(), resp); });
+}
+
+grpc::Status FillingServiceImpl::FetchArtifact(grpc::ServerContext* ctx,
+                                               const v1::FetchArtifactRequest* req,
+                                               grpc::ServerWriter<v1::ArtifactChunk>* writer) {
+  const InFlight counted(this);
+  Caller caller;
+  if (Status s = Authenticate(ctx, &caller); !s.ok()) return ToGrpcStatus(s);
+  ArtifactSource source;
+  if (Status s = core_->OpenArtifact(req->job_id(), req->path(), &source); !s.ok())
+    return ToGrpcStatus(s);
+  const int64_t size = source.artifact.size_bytes();
+  if (req->offset() < 0 || req->offset() > size) {
+    return ToGrpcStatus(InvalidArgument(
+        "invalid offset", {{"offset", std::to_string(req->offset()) + " is outside the file's " +
+                                          std::to_string(size) + " bytes"}}));
+  }
+  std::ifstream file;
+  if (!source.file.empty()) {
+    file.open(source.file, std::ios::binary);
+    if (!file) return ToGrpcStatus(Internal("cannot open " + source.file.string()));
+    file.seekg(req->offset());
+  }
+  // chunks of at most kArtifactChunkBytes; the first names the file, even when empty
+  int64_t offset = req->offset();
+  bool first = true;
+  std::string buffer;
+  while (first || offset < size) {
+    if (ctx->IsCancelled()) return grpc::Status::CANCELLED;
+    const int64_t n = std::min<int64_t>(kArtifactChunkBytes, size - offset);
+    v1::ArtifactChunk chunk;
+    if (first) *chunk.mutable_artifact() = source.artifact;
+    chunk.set_offset(offset);
+    if (source.file.empty()) {
+      chunk.set_data(source.content.substr(static_cast<size_t>(offset), static_cast<size_t>(n)));
+    } else {
+      buffer.resize(static_cast<size_t>(n));
+      if (n > 0 && !file.read(buffer.data(), n)) {
+        return ToGrpcStatus(Internal(source.file.string() + " ended early (changed on disk?)"));
+      }
+      chunk.set_data(buffer);
+    }
+    if (!writer->Write(chunk)) return grpc::Status::CANCELLED;
+    offset += n;
+    first = false;
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status FillingServiceImpl::UpdateJob(grpc::ServerContext* ctx,
+                                           const v1::UpdateJobRequest* req, v1::Job* resp) {
+  return Handle(ctx, [&](const Caller& caller) { return core_->UpdateJob(*req, caller, resp); });
 }
 
 }  // namespace segfill::server

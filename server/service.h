@@ -35,6 +35,12 @@ class FillingServiceImpl final : public v1::FillingService::Service {
                              v1::ServerInfo* resp) override;
   grpc::Status EstimateJob(grpc::ServerContext* ctx, const v1::EstimateJobRequest* req,
                            v1::JobEstimate* resp) override;
+  grpc::Status ListArtifacts(grpc::ServerContext* ctx, const v1::ListArtifactsRequest* req,
+                             v1::ListArtifactsResponse* resp) override;
+  grpc::Status FetchArtifact(grpc::ServerContext* ctx, const v1::FetchArtifactRequest* req,
+                             grpc::ServerWriter<v1::ArtifactChunk>* writer) override;
+  grpc::Status UpdateJob(grpc::ServerContext* ctx, const v1::UpdateJobRequest* req,
+                         v1::Job* resp) override;
 
   // Waits until no handler runs (after JobManager::BeginShutdown they all
   // end within about a second); false on timeout. grpc::Server::Shutdown

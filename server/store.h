@@ -45,6 +45,10 @@ struct NewJob {
   int32_t priority = 0;
   std::string client_request_id;
   bool force = false;
+  v1::ClientInfo client;
+  // SHA-256 of the particles file the scene's particles came from; the job
+  // whose bed has it becomes the parent
+  std::string particles_sha256;
 };
 
 struct SubmitOutcome {
@@ -75,6 +79,8 @@ struct CompletedRun {
   std::string bed_sha256;
   std::string bed_file;  // relative to the data dir
   int64_t bed_particles = 0;
+  std::string run_host;                 // the host whose process ran it
+  std::vector<v1::Artifact> artifacts;  // the files kept under ArtifactDir
 };
 
 // One Slurm job that ran (part of) a job: a row of slurm_jobs.
@@ -101,10 +107,19 @@ class Store {
 
   // Inserts the jobs in one transaction, in order. For each: a known
   // (owner, client_request_id) returns that job; unless force, a queued,
-  // running or completed job with the same cache key is returned as cached.
+  // running or completed job with the same cache key answers it: the new
+  // row is a submission of its own (name, labels, owner, client) whose
+  // result_job_id names that job, and it follows that job's state.
   Status Submit(const std::vector<NewJob>& jobs, std::vector<SubmitOutcome>* out);
 
   Status GetJob(int64_t id, v1::Job* job);
+  // Labels set (replaced) and removed, and the note when given, in one write.
+  Status UpdateJob(int64_t id, const std::map<std::string, std::string>& set_labels,
+                   const std::vector<std::string>& remove_labels, const std::string* note);
+  // The files a completed run kept (artifacts table), sorted by path.
+  Status ListArtifacts(int64_t run_job_id, std::vector<v1::Artifact>* artifacts);
+  // The canonical scene JSON of a job.
+  Status GetSceneJson(int64_t job_id, std::string* json);
   Status GetScene(int64_t job_id, v1::Scene* scene);
   // Newest first; *next_before_id is 0 on the last page.
   Status ListJobs(const ListFilter& filter, std::vector<v1::Job>* jobs, int64_t* next_before_id);
@@ -119,7 +134,8 @@ class Store {
   // A running job that stopped for shutdown goes back to the queue.
   Status Requeue(int64_t id, double fraction);
 
-  // Cancels a queued job; false when it was not queued.
+  // Cancels a queued job, or a submission the cache answered that has not
+  // ended (its job runs on for the others); false otherwise.
   Status CancelIfQueued(int64_t id, bool* cancelled);
   Status FinishCompleted(int64_t id, const CompletedRun& run);
   Status FinishFailed(int64_t id, const v1::RunError& error, double fraction);

@@ -33,7 +33,9 @@ int64_t ParseTime(const std::string& text) {
 const char* const kJobColumns =
     "id, name, owner, priority, state, scene_sha256, cache_key, engine_version, "
     "client_request_id, forced, submitted_at, started_at, finished_at, attempts, fraction, "
-    "simulated_time, error_code, error_message, error_step, error_particle, error_quantity";
+    "simulated_time, error_code, error_message, error_step, error_particle, error_quantity, "
+    "note, result_job_id, client_version, client_command, client_host, client_os_user, "
+    "run_host, parent_job_id";
 
 void JobFromRow(const Stmt& q, v1::Job* job) {
   job->set_id(q.Int(0));
@@ -63,6 +65,27 @@ void JobFromRow(const Stmt& q, v1::Job* job) {
     error->set_particle(q.Int(19));
     error->set_quantity(q.Text(20));
   }
+  job->set_note(q.Text(21));
+  if (!q.IsNull(22)) job->set_result_job_id(q.Int(22));
+  auto* client = job->mutable_client();
+  client->set_version(q.Text(23));
+  client->set_command_line(q.Text(24));
+  client->set_host(q.Text(25));
+  client->set_os_user(q.Text(26));
+  auto* provenance = job->mutable_provenance();
+  provenance->set_engine_version(job->engine_version());
+  if (const auto plus = job->engine_version().find('+'); plus != std::string::npos)
+    provenance->set_engine_commit(job->engine_version().substr(plus + 1));
+  provenance->set_host(q.Text(27));
+  if (!q.IsNull(28)) provenance->set_parent_job_id(q.Int(28));
+}
+
+// Labels of a job into *job; the statement is reused across jobs.
+Status ReadLabels(Stmt& labels, v1::Job* job) {
+  labels.Reset();
+  labels.Bind(1, job->id());
+  while (labels.Step()) (*job->mutable_labels())[labels.Text(0)] = labels.Text(1);
+  return labels.status();
 }
 
 }  // namespace
@@ -96,9 +119,7 @@ Status Store::ReadJobRow(sqlite3* db, int64_t id, v1::Job* job) {
   job->Clear();
   JobFromRow(q, job);
   Stmt labels(db, "SELECT key, value FROM labels WHERE job_id = ?;");
-  labels.Bind(1, id);
-  while (labels.Step()) (*job->mutable_labels())[labels.Text(0)] = labels.Text(1);
-  return labels.status();
+  return ReadLabels(labels, job);
 }
 
 Status Store::SubmitOne(const NewJob& job, SubmitOutcome* out) {
@@ -112,20 +133,19 @@ Status Store::SubmitOne(const NewJob& job, SubmitOutcome* out) {
     }
     if (!q.status().ok()) return q.status();
   }
+  int64_t cached_job = 0;
   if (!job.force) {
     // a completed job first, then the newest queued or running one
     Stmt q(writer_,
-           "SELECT id FROM jobs WHERE cache_key = ? AND state IN ('queued', 'running', "
-           "'completed') ORDER BY state = 'completed' DESC, id DESC LIMIT 1;");
+           "SELECT id FROM jobs WHERE cache_key = ? AND result_job_id IS NULL AND state IN "
+           "('queued', 'running', 'completed') ORDER BY state = 'completed' DESC, id DESC "
+           "LIMIT 1;");
     q.Bind(1, job.cache_key);
-    if (q.Step()) {
-      out->cached = true;
-      return ReadJobRow(writer_, q.Int(0), &out->job);
-    }
+    if (q.Step()) cached_job = q.Int(0);
     if (!q.status().ok()) return q.status();
   }
   const std::string now = FormatTime(NowMs());
-  {
+  if (!cached_job) {
     const v1::Scene& sc = job.scene;
     Stmt q(writer_,
            "INSERT OR IGNORE INTO scenes (sha256, name, description, chute_material, "
@@ -153,16 +173,35 @@ Status Store::SubmitOne(const NewJob& job, SubmitOutcome* out) {
     q.Bind(13, job.canonical_scene_json).BindBlob(14, blob).Bind(15, now);
     if (Status s = q.Run(); !s.ok()) return s;
   }
+  int64_t parent = 0;
+  if (!job.particles_sha256.empty()) {
+    Stmt q(writer_, "SELECT min(job_id) FROM results WHERE bed_sha256 = ?;");
+    q.Bind(1, job.particles_sha256);
+    if (q.Step() && !q.IsNull(0)) parent = q.Int(0);
+    if (!q.status().ok()) return q.status();
+  }
   {
+    // a cache hit copies its job's state and progress (the trigger
+    // jobs_shared_state keeps them in step from then on)
     Stmt q(writer_,
            "INSERT INTO jobs (name, owner, priority, state, scene_sha256, cache_key, "
-           "engine_version, client_request_id, forced, submitted_at) "
-           "VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?);");
+           "engine_version, client_request_id, forced, submitted_at, client_version, "
+           "client_command, client_host, client_os_user, parent_job_id, result_job_id, "
+           "started_at, finished_at, attempts, fraction, simulated_time, run_host) "
+           "SELECT ?1, ?2, ?3, coalesce(r.state, 'queued'), ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
+           "?12, ?13, ?14, r.id, r.started_at, r.finished_at, coalesce(r.attempts, 0), "
+           "coalesce(r.fraction, 0), r.simulated_time, r.run_host "
+           "FROM (SELECT 1) LEFT JOIN jobs r ON r.id = ?15;");
     q.Bind(1, job.name).Bind(2, job.owner).Bind(3, job.priority).Bind(4, job.scene_sha256);
     q.Bind(5, job.cache_key).Bind(6, job.engine_version).BindTextOrNull(7, job.client_request_id);
     q.Bind(8, job.force ? 1 : 0).Bind(9, now);
+    q.BindTextOrNull(10, job.client.version()).BindTextOrNull(11, job.client.command_line());
+    q.BindTextOrNull(12, job.client.host()).BindTextOrNull(13, job.client.os_user());
+    if (parent) q.Bind(14, parent); else q.BindNull(14);
+    if (cached_job) q.Bind(15, cached_job); else q.BindNull(15);
     if (Status s = q.Run(); !s.ok()) return s;
   }
+  out->cached = cached_job != 0;
   const int64_t id = sqlite3_last_insert_rowid(writer_);
   Stmt label(writer_, "INSERT INTO labels (job_id, key, value) VALUES (?, ?, ?);");
   for (const auto& [key, value] : job.labels) {
@@ -188,6 +227,65 @@ Status Store::Submit(const std::vector<NewJob>& jobs, std::vector<SubmitOutcome>
 Status Store::GetJob(int64_t id, v1::Job* job) {
   std::lock_guard lock(read_mu_);
   return ReadJobRow(reader_, id, job);
+}
+
+Status Store::UpdateJob(int64_t id, const std::map<std::string, std::string>& set_labels,
+                        const std::vector<std::string>& remove_labels, const std::string* note) {
+  return Write([&]() {
+    Stmt exists(writer_, "SELECT 1 FROM jobs WHERE id = ?;");
+    exists.Bind(1, id);
+    if (!exists.Step()) {
+      return exists.status().ok() ? NotFound("job " + std::to_string(id) + " not found")
+                                  : exists.status();
+    }
+    Stmt remove(writer_, "DELETE FROM labels WHERE job_id = ? AND key = ?;");
+    for (const std::string& key : remove_labels) {
+      remove.Reset();
+      remove.Bind(1, id).Bind(2, key);
+      if (Status s = remove.Run(); !s.ok()) return s;
+    }
+    Stmt set(writer_, "INSERT OR REPLACE INTO labels (job_id, key, value) VALUES (?, ?, ?);");
+    for (const auto& [key, value] : set_labels) {
+      set.Reset();
+      set.Bind(1, id).Bind(2, key).Bind(3, value);
+      if (Status s = set.Run(); !s.ok()) return s;
+    }
+    if (note) {
+      Stmt u(writer_, "UPDATE jobs SET note = ? WHERE id = ?;");
+      u.Bind(1, *note).Bind(2, id);
+      if (Status s = u.Run(); !s.ok()) return s;
+    }
+    return OkStatus();
+  });
+}
+
+Status Store::ListArtifacts(int64_t run_job_id, std::vector<v1::Artifact>* artifacts) {
+  std::lock_guard lock(read_mu_);
+  Stmt q(reader_,
+         "SELECT path, kind, size_bytes, sha256, content_type FROM artifacts WHERE job_id = ? "
+         "ORDER BY path;");
+  q.Bind(1, run_job_id);
+  artifacts->clear();
+  while (q.Step()) {
+    v1::Artifact& a = artifacts->emplace_back();
+    a.set_path(q.Text(0));
+    a.set_kind(q.Text(1));
+    a.set_size_bytes(q.Int(2));
+    a.set_sha256(q.Text(3));
+    a.set_content_type(q.Text(4));
+  }
+  return q.status();
+}
+
+Status Store::GetSceneJson(int64_t job_id, std::string* json) {
+  std::lock_guard lock(read_mu_);
+  Stmt q(reader_,
+         "SELECT s.scene_json FROM jobs j JOIN scenes s ON s.sha256 = j.scene_sha256 "
+         "WHERE j.id = ?;");
+  q.Bind(1, job_id);
+  if (!q.Step()) return q.status().ok() ? NotFound("job " + std::to_string(job_id)) : q.status();
+  *json = q.Text(0);
+  return OkStatus();
 }
 
 Status Store::GetScene(int64_t job_id, v1::Scene* scene) {
@@ -241,17 +339,16 @@ Status Store::ListJobs(const ListFilter& filter, std::vector<v1::Job>* jobs,
     }
     v1::Job& job = jobs->emplace_back();
     JobFromRow(q, &job);
-    labels.Reset();
-    labels.Bind(1, job.id());
-    while (labels.Step()) (*job.mutable_labels())[labels.Text(0)] = labels.Text(1);
-    if (!labels.status().ok()) return labels.status();
+    if (Status s = ReadLabels(labels, &job); !s.ok()) return s;
   }
   return q.status();
 }
 
 Status Store::CountByState(std::map<v1::JobState, int64_t>* counts) {
   std::lock_guard lock(read_mu_);
-  Stmt q(reader_, "SELECT state, count(*) FROM jobs GROUP BY state;");
+  // runs, not submissions the cache answered
+  Stmt q(reader_,
+         "SELECT state, count(*) FROM jobs WHERE result_job_id IS NULL GROUP BY state;");
   counts->clear();
   while (q.Step()) (*counts)[StateFromName(q.Text(0))] = q.Int(1);
   return q.status();
@@ -261,7 +358,7 @@ Status Store::ClaimNext(std::optional<ClaimedJob>* claimed) {
   claimed->reset();
   return Write([&]() {
     Stmt q(writer_,
-           "SELECT id FROM jobs WHERE state = 'queued' ORDER BY EXISTS (SELECT 1 FROM slurm_jobs s "
+           "SELECT id FROM jobs WHERE state = 'queued' AND result_job_id IS NULL ORDER BY EXISTS (SELECT 1 FROM slurm_jobs s "
            "WHERE s.job_id = jobs.id AND s.active = 1) DESC, priority DESC, id LIMIT 1;");
     if (!q.Step()) return q.status();
     const int64_t id = q.Int(0);
@@ -286,7 +383,9 @@ Status Store::ClaimNext(std::optional<ClaimedJob>* claimed) {
 
 Status Store::RequeueRunning(int64_t* requeued) {
   return Write([&]() {
-    Status s = Exec(writer_, "UPDATE jobs SET state = 'queued' WHERE state = 'running';");
+    Status s = Exec(writer_,
+                    "UPDATE jobs SET state = 'queued' WHERE state = 'running' AND "
+                    "result_job_id IS NULL;");
     *requeued = sqlite3_changes(writer_);
     return s;
   });
@@ -306,7 +405,7 @@ Status Store::CancelIfQueued(int64_t id, bool* cancelled) {
   return Write([&]() {
     Stmt u(writer_,
            "UPDATE jobs SET state = 'cancelled', finished_at = ? WHERE id = ? AND "
-           "state = 'queued';");
+           "(state = 'queued' OR (result_job_id IS NOT NULL AND state = 'running'));");
     u.Bind(1, FormatTime(NowMs())).Bind(2, id);
     Status s = u.Run();
     *cancelled = sqlite3_changes(writer_) > 0;

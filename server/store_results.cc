@@ -33,9 +33,21 @@ Status Store::FinishCompleted(int64_t id, const CompletedRun& run) {
     {
       Stmt u(writer_,
              "UPDATE jobs SET state = 'completed', finished_at = ?, fraction = 1, "
-             "simulated_time = ? WHERE id = ?;");
-      u.Bind(1, FormatTime(NowMs())).Bind(2, sum.simulated_time()).Bind(3, id);
+             "simulated_time = ?, run_host = ? WHERE id = ?;");
+      u.Bind(1, FormatTime(NowMs())).Bind(2, sum.simulated_time());
+      u.BindTextOrNull(3, run.run_host).Bind(4, id);
       if (Status s = u.Run(); !s.ok()) return s;
+    }
+    {
+      Stmt a(writer_,
+             "INSERT OR REPLACE INTO artifacts (job_id, path, kind, size_bytes, sha256, "
+             "content_type) VALUES (?, ?, ?, ?, ?, ?);");
+      for (const v1::Artifact& artifact : run.artifacts) {
+        a.Reset();
+        a.Bind(1, id).Bind(2, artifact.path()).Bind(3, artifact.kind());
+        a.Bind(4, artifact.size_bytes()).Bind(5, artifact.sha256()).Bind(6, artifact.content_type());
+        if (Status s = a.Run(); !s.ok()) return s;
+      }
     }
     {
       // the estimate made at submission, if any, learns what the run took
@@ -72,7 +84,7 @@ Status Store::FinishCompleted(int64_t id, const CompletedRun& run) {
     }
     Stmt cls(writer_,
              "INSERT INTO class_indices (job_id, class_index, d_low, d_high, count, "
-             "segregation_index, rows_used) VALUES (?, ?, ?, ?, ?, ?, ?);");
+             "segregation_index, rows_used, low_count) VALUES (?, ?, ?, ?, ?, ?, ?, ?);");
     Stmt map(writer_,
              "INSERT INTO maps (job_id, class_index, x_section, z_section, count, "
              "concentration) VALUES (?, ?, ?, ?, ?, ?);");
@@ -86,6 +98,7 @@ Status Store::FinishCompleted(int64_t id, const CompletedRun& run) {
       cls.Reset();
       cls.Bind(1, id).Bind(2, c + 1).Bind(3, k.d_low()).Bind(4, k.d_high()).Bind(5, k.count());
       cls.BindOptional(6, k.has_segregation_index(), k.segregation_index()).Bind(7, k.rows_used());
+      cls.Bind(8, k.low_count() ? 1 : 0);
       if (Status s = cls.Run(); !s.ok()) return s;
       if (k.counts_size() == nx * nz) {
         for (int x = 0; x < nx; ++x) {
@@ -124,14 +137,20 @@ Status Store::GetResult(int64_t job_id, v1::Result* result) {
     if (job.state() == v1::JOB_STATE_FAILED) why += ": " + job.error().message();
     return FailedPrecondition(why + "; a result exists only for a completed job");
   }
+  // a submission the cache answered reads its job's result
+  const int64_t run_id = job.result_job_id() ? job.result_job_id() : job_id;
+  std::vector<v1::Artifact> artifacts;
+  if (Status s = ListArtifacts(run_id, &artifacts); !s.ok()) return s;
   std::lock_guard lock(read_mu_);
   Stmt q(reader_,
          "SELECT summary, segregation, bed_sha256, bed_file, bed_particles FROM results "
          "WHERE job_id = ?;");
-  q.Bind(1, job_id);
+  q.Bind(1, run_id);
   if (!q.Step()) return q.status().ok() ? Internal("result row missing") : q.status();
   result->Clear();
   result->set_job_id(job_id);
+  result->set_run_job_id(run_id);
+  for (v1::Artifact& a : artifacts) *result->add_artifacts() = std::move(a);
   if (!result->mutable_summary()->ParseFromString(q.Blob(0)) ||
       !result->mutable_segregation()->ParseFromString(q.Blob(1))) {
     return Internal("stored result does not parse");

@@ -191,6 +191,44 @@ CREATE TABLE slurm_jobs (
 CREATE INDEX slurm_jobs_by_job ON slurm_jobs(job_id, id);
 CREATE INDEX slurm_jobs_active ON slurm_jobs(active, job_id);
 )sql",
+      // 4: submissions as records (a cache hit is a row of its own pointing at
+      // the job that ran), who submitted from where, provenance, the files a
+      // run kept, low-count classes
+      R"sql(
+ALTER TABLE jobs ADD COLUMN note TEXT NOT NULL DEFAULT '';
+ALTER TABLE jobs ADD COLUMN result_job_id INTEGER REFERENCES jobs(id);  -- the job whose run answers this one
+ALTER TABLE jobs ADD COLUMN client_version TEXT;   -- the submitting client, as it described itself
+ALTER TABLE jobs ADD COLUMN client_command TEXT;
+ALTER TABLE jobs ADD COLUMN client_host TEXT;
+ALTER TABLE jobs ADD COLUMN client_os_user TEXT;
+ALTER TABLE jobs ADD COLUMN run_host TEXT;         -- the host whose process ran the job
+ALTER TABLE jobs ADD COLUMN parent_job_id INTEGER REFERENCES jobs(id);  -- whose bed its particles are
+CREATE INDEX jobs_by_result_job ON jobs(result_job_id);
+
+-- a submission the cache answered follows its job's state, unless cancelled by its owner
+CREATE TRIGGER jobs_shared_state AFTER UPDATE OF state, fraction ON jobs
+WHEN NEW.result_job_id IS NULL
+BEGIN
+  UPDATE jobs SET state = NEW.state, started_at = NEW.started_at,
+    finished_at = NEW.finished_at, fraction = NEW.fraction, simulated_time = NEW.simulated_time,
+    attempts = NEW.attempts, error_code = NEW.error_code, error_message = NEW.error_message,
+    error_step = NEW.error_step, error_particle = NEW.error_particle,
+    error_quantity = NEW.error_quantity, run_host = NEW.run_host
+  WHERE result_job_id = NEW.id AND state <> 'cancelled';
+END;
+
+ALTER TABLE class_indices ADD COLUMN low_count INTEGER NOT NULL DEFAULT 0;  -- count below the minimum
+
+CREATE TABLE artifacts (
+  job_id       INTEGER NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
+  path         TEXT NOT NULL,     -- relative to DATA_DIR/results/job-<job_id>/
+  kind         TEXT NOT NULL,     -- bed, summary, scene, vtk, snapshot, collection, geometry, figure, log
+  size_bytes   INTEGER NOT NULL,
+  sha256       TEXT NOT NULL,
+  content_type TEXT NOT NULL,
+  PRIMARY KEY (job_id, path)
+);
+)sql",
   };
   return kMigrations;
 }

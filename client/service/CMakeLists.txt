@@ -1,14 +1,21 @@
 # The service commands of segfill (submit, watch, status, list, result,
 # cancel, sweep): a thin gRPC client of segfilld. client/main.cc dispatches.
 add_library(segfill_cli_service STATIC
+    client_info.cc
     connection.cc
     estimate.cc
+    group_stats.cc
+    job_files.cc
     jobs.cc
     present.cc
+    records.cc
+    remote_inputs.cc
     scene_input.cc
+    scene_paths.cc
     submit.cc
-    sweep.cc)
+    sweep.cc
+    table.cc)
 target_include_directories(segfill_cli_service PUBLIC ${PROJECT_SOURCE_DIR}/client ${PROJECT_SOURCE_DIR})
 target_link_libraries(segfill_cli_service
     PUBLIC segfill_cli_offline segfill_grpc
-    PRIVATE segfill_engine segfill_warnings)
+    PRIVATE segfill_engine segfill_sha256 segfill_warnings)

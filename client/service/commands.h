@@ -28,4 +28,16 @@ void PrintEstimate(const v1::JobEstimate& estimate, std::ostream& out);
 // segfill sweep SWEEP.json [--json]
 int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream& err);
 
+// segfill fetch JOB [--out DIR] [--kind K]... [--path P]... [--list]
+int RunFetch(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill label JOB [K=V]... [--remove K]... [--note TEXT]
+int RunLabel(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill resubmit JOB [--set PATH=VALUE]...
+int RunResubmit(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill table [--label K=V]... [--group-by FIELD]...
+int RunTable(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill analyze and report on files, or on a daemon's jobs (fetched)
+int RunAnalyzeAnywhere(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+int RunReportAnywhere(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+
 }  // namespace segfill::cli

@@ -1,10 +1,13 @@
 #include "service/scene_input.h"
 
 #include "engine/scene_io.h"
+#include "server/sha256.h"
 
 namespace segfill::cli {
 
-bool InlineParticles(const std::filesystem::path& dir, v1::Scene* scene, std::string* error) {
+bool InlineParticles(const std::filesystem::path& dir, v1::Scene* scene, std::string* error,
+                     std::string* particles_sha256) {
+  if (particles_sha256) particles_sha256->clear();
   if (scene->particles_csv().empty()) return true;
   std::filesystem::path csv = scene->particles_csv();
   if (csv.is_relative()) csv = dir / csv;
@@ -15,14 +18,17 @@ bool InlineParticles(const std::filesystem::path& dir, v1::Scene* scene, std::st
     *error = "particles_csv: " + *error;
     return false;
   }
+  // the daemon names the job whose bed this is (its parent)
+  if (particles_sha256) *particles_sha256 = server::Sha256FileHex(csv).value_or("");
   for (auto& p : particles) *scene->add_particles() = std::move(p);
   scene->clear_particles_csv();
   return true;
 }
 
-bool LoadSceneForSubmit(const std::filesystem::path& path, v1::Scene* scene, std::string* error) {
+bool LoadSceneForSubmit(const std::filesystem::path& path, v1::Scene* scene, std::string* error,
+                        std::string* particles_sha256) {
   if (!LoadSceneFile(path, scene, error)) return false;
-  return InlineParticles(path.parent_path(), scene, error);
+  return InlineParticles(path.parent_path(), scene, error, particles_sha256);
 }
 
 }  // namespace segfill::cli

@@ -9,8 +9,11 @@
 
 namespace segfill::cli {
 
-bool LoadSceneForSubmit(const std::filesystem::path& path, v1::Scene* scene, std::string* error);
+// *particles_sha256 (when given): SHA-256 of the particles_csv file, "" without one
+bool LoadSceneForSubmit(const std::filesystem::path& path, v1::Scene* scene, std::string* error,
+                        std::string* particles_sha256 = nullptr);
 // particles_csv resolved against dir, appended to particles and cleared
-bool InlineParticles(const std::filesystem::path& dir, v1::Scene* scene, std::string* error);
+bool InlineParticles(const std::filesystem::path& dir, v1::Scene* scene, std::string* error,
+                     std::string* particles_sha256 = nullptr);
 
 }  // namespace segfill::cli

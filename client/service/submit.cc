@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "service/commands.h"
+#include "service/client_info.h"
 #include "service/connection.h"
 #include "service/present.h"
 #include "service/scene_input.h"
@@ -88,7 +89,9 @@ int RunSubmit(std::span<const std::string> args, std::ostream& out, std::ostream
   for (size_t k = 0; k < parsed.positional.size(); ++k) {
     v1::SubmitJobRequest& r = *batch.add_jobs();
     std::string error;
-    if (!LoadSceneForSubmit(parsed.positional[k], r.mutable_scene(), &error)) {
+    *r.mutable_client() = ThisClient();
+    if (!LoadSceneForSubmit(parsed.positional[k], r.mutable_scene(), &error,
+                            r.mutable_particles_sha256())) {
       err << "segfill submit: " << error << "\n";
       return kExitUsage;
     }

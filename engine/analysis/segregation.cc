@@ -200,6 +200,7 @@ v1::Segregation Analyze(std::span<const BedParticle> bed, const Settings& settin
   out.set_z_bottom(settings.z_bottom);
   out.set_z_top(z_top);
   out.set_normalization(v1::Normalization_Name(normalization));
+  out.set_min_class_count(settings.min_class_count);
   for (int c = 0; c < n_classes; ++c) {
     v1::SizeClass* sc = out.add_classes();
     sc->set_d_low(edges[c]);
@@ -226,6 +227,7 @@ v1::Segregation Analyze(std::span<const BedParticle> bed, const Settings& settin
     sc->set_rows_used(rows_used);
     sc->mutable_mean_concentration()->Add(cbar[c].begin(), cbar[c].end());
     if (!cbar[c].empty()) sc->set_segregation_index(SegregationIndex(cbar[c]));
+    sc->set_low_count(sc->count() < settings.min_class_count);
   }
 
   // a_ij for every range and every pair i < j (Eq. 4)
@@ -237,6 +239,7 @@ v1::Segregation Analyze(std::span<const BedParticle> bed, const Settings& settin
         pi->set_j(j + 1);
         pi->set_first(first);
         pi->set_last(last);
+        pi->set_low_count(out.classes(i).low_count() || out.classes(j).low_count());
         if (cbar[i].empty() || cbar[j].empty()) {
           pi->set_reason("class " + std::to_string(cbar[i].empty() ? i + 1 : j + 1) +
                          " has no particles");

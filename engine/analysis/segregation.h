@@ -30,6 +30,10 @@ struct Settings {
   double x_min = 0.0;     // m
   double x_max = 0.0;     // m
   double z_bottom = 0.0;  // m, the container floor
+  // a class with fewer particles is flagged low_count: with n particles in
+  // 9 columns, a column's concentration scatters by about 1/sqrt(n/9), so
+  // below 30 particles (about 3 per column) I_seg is dominated by counting noise
+  int min_class_count = 30;
 };
 
 // The paper's defaults: classes 0,4,8,12,16,20 mm, 9 x 8 sections, a over

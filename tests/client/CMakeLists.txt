@@ -5,6 +5,17 @@ target_link_libraries(segfill_cli_service_tests PRIVATE segfill_test_daemon GTes
                       segfill_warnings)
 gtest_discover_tests(segfill_cli_service_tests PROPERTIES TIMEOUT 180)
 
+# A second user against a real segfilld: files over the API, submissions as
+# records, remote analyze/report, resubmit, grouped tables (reads the VTK with
+# the engine tests' expat reader).
+find_package(EXPAT REQUIRED)
+add_executable(segfill_remote_tests remote_commands_test.cc
+               ${PROJECT_SOURCE_DIR}/tests/engine/vtk_xml.cc)
+target_include_directories(segfill_remote_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/engine)
+target_link_libraries(segfill_remote_tests PRIVATE segfill_test_daemon segfill_sha256
+                      EXPAT::EXPAT GTest::gtest_main segfill_warnings)
+gtest_discover_tests(segfill_remote_tests PROPERTIES TIMEOUT 300)
+
 # The option parser every command shares (client/offline/cli.h).
 add_executable(segfill_cli_args_tests args_test.cc)
 target_link_libraries(segfill_cli_args_tests PRIVATE segfill_cli_args GTest::gtest_main

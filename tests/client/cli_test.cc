@@ -108,9 +108,10 @@ TEST_F(CliTest, SubmitWaitStatusListResult) {
   EXPECT_NE(r.out.find("job " + std::to_string(id) + " completed"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("I_seg"), std::string::npos) << r.out;
 
+  // the same scene again: a submission of its own, answered by the first job's run
   r = Run({"submit", scene.string()});
   EXPECT_EQ(r.exit_code, 0);
-  EXPECT_EQ(JobIdOf(r.out), id);
+  EXPECT_GT(JobIdOf(r.out), id);
   EXPECT_NE(r.out.find("cached"), std::string::npos) << r.out;
 
   r = Run({"status"});

@@ -1,0 +1,46 @@
+// A job's files from segfilld (ListArtifacts, FetchArtifact): streamed in
+// chunks, checked against their SHA-256, written under a temporary name and
+// renamed, so a file on disk is always whole. The commands that read a
+// remote job's bed (analyze JOB, report JOB) keep what they fetch in a cache
+// per server and run: ~/.cache/segfill/HOST_PORT/job-N/.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "segfill/v1/service.pb.h"
+#include "service/connection.h"
+
+namespace segfill::cli {
+
+// The files of a job's run (or, before it completed, its scene).
+grpc::Status ListJobFiles(const Connection& conn, int64_t job_id, v1::ListArtifactsResponse* out);
+
+// One file into target; a target that already has the artifact's SHA-256 is
+// kept as it is. *error is set (and the status OK) when the bytes do not
+// check out or cannot be written.
+grpc::Status FetchJobFile(const Connection& conn, int64_t job_id, const v1::Artifact& artifact,
+                          const std::filesystem::path& target, std::string* error);
+
+// Every listed file for which want(artifact) holds, into dir/PATH. On
+// progress, a line per file to progress (nullptr: quiet).
+grpc::Status FetchJobFiles(const Connection& conn, int64_t job_id, const std::filesystem::path& dir,
+                           const std::function<bool(const v1::Artifact&)>& want,
+                           std::vector<v1::Artifact>* fetched, std::string* error,
+                           std::ostream* progress);
+
+// ~/.cache/segfill/ADDRESS/job-N ($XDG_CACHE_HOME when set).
+std::filesystem::path JobCacheDir(const Connection& conn, int64_t run_job_id);
+
+// Fetches bed.csv, scene.json and summary.json of a completed job into its
+// cache folder; *dir is that folder. A job that has not completed is an
+// error naming its state.
+grpc::Status FetchResultFiles(const Connection& conn, int64_t job_id, std::filesystem::path* dir,
+                              std::string* error);
+
+// "42" names a job unless a file or folder of that name exists here.
+bool NamesJob(const std::string& arg, int64_t* job_id);
+
+}  // namespace segfill::cli
