@@ -37,7 +37,7 @@ class ClientTest(harness.DaemonTestCase):
         # the identical scene again: served from the cache
         again = self.client.submit(harness.small_scene(0.3, seed=11))
         self.assertTrue(again.cached)
-        self.assertEqual(again.id, job.id)
+        self.assertEqual(again.run_job_id, job.id)  # its own record, the same run
 
     def test_many_in_submission_order_with_failures_as_data(self):
         base = harness.small_scene(0.2)

@@ -107,12 +107,22 @@ class ConfigTest(DeployTestCase):
         with open(os.path.join(harness.SOURCE_DIR, "server", "config.cc")) as f:
             source = f.read()
         import re
-        options = re.findall(r'\{"([a-z-]+)", (?:Text|Number|LimitNumber)\(', source)
+        # {"name", "METAVAR", "help", ...} entries of the option tables; --config
+        # itself names the file
+        options = [o for o in re.findall(r'\{"([a-z][a-z-]*)", "[A-Z0-9|_]+",', source)
+                   if o != "config"]
         self.assertGreater(len(options), 10)
-        with open(os.path.join(DEPLOY, "segfilld.conf")) as f:
-            conf = f.read()
+        docs = {}
+        for name in ("segfilld.conf", os.path.join("slurm", "segfilld-slurm.conf")):
+            with open(os.path.join(DEPLOY, name)) as f:
+                docs[name] = f.read()
+        missing = []
         for o in options:
-            self.assertRegex(conf, r"(?m)^#? ?%s = " % re.escape(o), o)
+            conf = os.path.join("slurm", "segfilld-slurm.conf") if o.startswith("slurm-") \
+                else "segfilld.conf"
+            if not re.search(r"(?m)^#? ?%s = " % re.escape(o), docs[conf]):
+                missing.append("%s (deploy/%s)" % (o, conf))
+        self.assertEqual(missing, [], "options of server/config.cc not in the example configs")
 
     def test_off_loopback_needs_tls_and_tokens(self):
         d = self.daemon("open", listen="0.0.0.0:0")
