@@ -336,6 +336,18 @@ class FakeServerTest(unittest.TestCase):
         self.assertAlmostEqual(seen[-1].fraction, 1.0)
         self.assertIsInstance(seen[-1], sf.WaitProgress)
 
+    def test_progress_line(self):
+        import io
+
+        self.service.add_job(1, 0.2)
+        out = io.StringIO()
+        self.client.wait_all([self.client.get(1)],
+                             progress=lambda p: sf.print_progress(p, out), timeout=20)
+        lines = out.getvalue().splitlines()
+        self.assertTrue(lines)
+        self.assertIn("1/1 done (1 completed", lines[-1])
+        self.assertTrue(lines[-1].endswith("100 %"), lines[-1])
+
     def test_wait_first_and_timeout(self):
         self.service.add_job(1, 0.2)
         self.service.add_job(2, 60)
