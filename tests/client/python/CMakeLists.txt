@@ -31,8 +31,9 @@ set_tests_properties(python_client.install PROPERTIES
 set(_labels_test_package "client;python")
 set(_labels_test_scene "client;python")
 set(_labels_test_client "client;python")
+set(_labels_test_remote "client;python")
 set(_labels_test_deploy "deploy;python")
-foreach(module test_package test_scene test_client test_deploy)
+foreach(module test_package test_scene test_client test_remote test_deploy)
   add_test(NAME python_client.${module}
            # (through cmake -E env: the venv's python exists only once the fixture ran)
            COMMAND ${CMAKE_COMMAND} -E env ${_venv}/bin/python -m pytest -p no:cacheprovider -v
