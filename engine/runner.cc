@@ -3,6 +3,7 @@
 #include <google/protobuf/util/json_util.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -43,6 +44,100 @@ double ExpectedDuration(const Model& model) {
       std::sqrt(2.0 * model.feeder.exit_height / std::max(model.gravity.norm(), 1e-9));
   return std::min(model.numerics.max_time, feed + fall + 0.5);
 }
+
+// The progress bar (see Progress): the feed's share of the expected time
+// while particles remain in the chute, then the rest of the bar on a log
+// scale from the settling's peak mean kinetic energy down to the rest
+// threshold. It reads only the energy the end check measures anyway.
+class ProgressBar {
+ public:
+  ProgressBar(const Model& model, double expected)
+      : model_(model),
+        expected_(expected),
+        feed_end_(model.feeder.release_time.empty() ? 0.0 : model.feeder.release_time.back()),
+        feed_share_(std::clamp(feed_end_ / std::max(expected, 1e-12), 0.0, 1.0)) {}
+
+  // A mean kinetic energy (J per particle) the end check measured after the
+  // last release.
+  void Settling(double kinetic) {
+    peak_ = std::max(peak_, kinetic);
+    kinetic_ = kinetic;
+  }
+
+  // A run resumed while settling: the log scale starts from the energy it
+  // resumes with, its base from where the simulated time puts the run (at
+  // most 90 %), as the energy at the settling's start is not in the checkpoint.
+  void Resumed(const State& s) {
+    if (Feeding(s)) return;
+    base_ = std::max(feed_share_, std::min(0.9, s.time / std::max(expected_, 1e-12)));
+  }
+
+  // interval_s: wall s since the last report; rate: steps per wall s over it.
+  Progress Report(const State& s, double rate, double interval_s) {
+    const Numerics& n = model_.numerics;
+    const double dt = n.time_step;
+    Progress p;
+    p.phase = Feeding(s) ? "feeding" : "settling";
+    p.simulated_time = s.time;
+    p.step = s.step;
+    p.particles_released = s.next_feed;
+    p.particles_total = static_cast<int64_t>(model_.feeder.column.size());
+    p.steps_per_second = rate;
+    double f = 0.0;
+    if (Feeding(s)) {
+      f = feed_share_ * std::min(1.0, s.feed_clock / std::max(feed_end_, 1e-12));
+    } else {
+      const double base = std::max(base_, feed_share_);
+      f = base + (1.0 - base) * SettledShare();
+    }
+    f = std::min(0.999, std::max({f, s.time / std::max(n.max_time, 1e-12), fraction_}));
+    fraction_ = f;
+    p.fraction = f;
+    if (!Feeding(s)) {
+      if (settle_from_ < 0.0) settle_from_ = f;
+      settle_wall_ += interval_s;
+    }
+    const double gained = f - settle_from_;
+    // wall s left: simulated time at the step rate while feeding; the bar's
+    // pace over the settling so far; never beyond max_time
+    const auto wall = [&](double sim_s) {
+      return rate > 0.0 ? std::max(0.0, sim_s) / dt / rate : 0.0;
+    };
+    const double bound = wall(n.max_time - s.time);
+    if (Feeding(s)) {
+      p.eta_seconds = wall(feed_end_ - s.feed_clock + std::max(0.0, expected_ - feed_end_));
+    } else if (s.rest_since >= 0.0) {
+      p.eta_seconds = wall(n.hold_time - (s.time - s.rest_since));
+    } else if (gained > 0.0 && settle_wall_ > 0.0) {
+      p.eta_seconds = (1.0 - f) * settle_wall_ / gained + wall(n.hold_time);
+    } else {
+      p.eta_seconds = bound;
+    }
+    p.eta_seconds = std::min(p.eta_seconds, bound);
+    return p;
+  }
+
+ private:
+  bool Feeding(const State& s) const {
+    return s.next_feed < static_cast<int64_t>(model_.feeder.column.size());
+  }
+  // log(peak / KE) / log(peak / KE_rest), in [0, 1]
+  double SettledShare() const {
+    const double rest = model_.numerics.rest_kinetic_energy;
+    if (peak_ <= 0.0 || rest <= 0.0) return 0.0;
+    if (peak_ <= rest || kinetic_ <= rest) return 1.0;
+    return std::clamp(std::log(peak_ / kinetic_) / std::log(peak_ / rest), 0.0, 1.0);
+  }
+
+  const Model& model_;
+  const double expected_, feed_end_, feed_share_;
+  double base_ = 0.0;     // - , where the settling's share begins
+  double peak_ = 0.0;     // J per particle, largest mean kinetic energy since the last release
+  double kinetic_ = 0.0;  // J per particle, the latest
+  double fraction_ = 0.0;
+  double settle_from_ = -1.0;  // -, the fraction at the first report while settling
+  double settle_wall_ = 0.0;   // wall s of reports while settling
+};
 
 v1::Segregation AnalyzeState(const Model& model, const State& s) {
   std::vector<analysis::BedParticle> bed(s.size());
@@ -129,17 +224,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     state.wall_time = wall_before + Seconds(Clock::now() - start);
     return WriteCheckpoint(control.checkpoint_path, model, state, &error);
   };
-  auto progress = [&](double rate) {
-    Progress p;
-    p.simulated_time = state.time;
-    p.step = state.step;
-    p.fraction = std::min(0.999, state.time / std::max(expected, 1e-12));
-    p.particles_released = state.next_feed;
-    p.particles_total = static_cast<int64_t>(model.feeder.column.size());
-    p.steps_per_second = rate;
-    p.eta_seconds = rate > 0.0 ? std::max(0.0, expected - state.time) / dt / rate : 0.0;
-    control.on_progress(p);
-  };
+  ProgressBar bar(model, expected);
+  if (resumed) bar.Resumed(state);
 
   while (true) {
     if (auto error = Step(model, &state, &ws)) {
@@ -160,7 +246,9 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     // end condition on the simulated-time grid, so resumed runs match
     if (state.step % check_every == 0) {
       const bool all_released = state.next_feed == static_cast<int64_t>(model.feeder.column.size());
-      if (all_released && MeanKineticEnergy(state) < model.numerics.rest_kinetic_energy) {
+      const double kinetic = all_released ? MeanKineticEnergy(state) : 0.0;
+      if (all_released) bar.Settling(kinetic);
+      if (all_released && kinetic < model.numerics.rest_kinetic_energy) {
         if (state.rest_since < 0.0) state.rest_since = state.time;
         if (state.time - state.rest_since >= model.numerics.hold_time) {
           end_reason = "at_rest";
@@ -180,9 +268,9 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     if (Seconds(now - last_poll) < 0.05) continue;
     last_poll = now;
     if (control.on_progress && Seconds(now - last_progress) >= control.progress_interval_s) {
-      const double rate =
-          static_cast<double>(state.step - steps_at_progress) / Seconds(now - last_progress);
-      progress(rate);
+      const double interval = Seconds(now - last_progress);
+      const double rate = static_cast<double>(state.step - steps_at_progress) / interval;
+      control.on_progress(bar.Report(state, rate, interval));
       last_progress = now;
       steps_at_progress = state.step;
     }
@@ -242,6 +330,16 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
                                        static_cast<double>(state.step - first_step));
   if (model.effects.energy_ledger) SummarizeEnergy(model, state, ws, &sum);
   if (!control.checkpoint_path.empty()) std::filesystem::remove(control.checkpoint_path);
+  if (control.on_progress) {
+    Progress done = bar.Report(state, 0.0, 0.0);
+    done.phase = "finished";
+    done.fraction = 1.0;
+    done.eta_seconds = 0.0;
+    const double interval = Seconds(Clock::now() - last_progress);
+    done.steps_per_second =
+        interval > 0.0 ? static_cast<double>(state.step - steps_at_progress) / interval : 0.0;
+    control.on_progress(done);
+  }
   return out;
 }
 

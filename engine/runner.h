@@ -15,9 +15,15 @@
 
 namespace segfill {
 
-// Progress of a run, reported at most every RunControl::progress_interval_s.
+// Progress of a run, reported at most every RunControl::progress_interval_s
+// and once more when it completes. fraction follows the phase: the chute's
+// travel (as a share of the expected simulated time) while feeding; then the
+// mean kinetic energy's way down to the rest threshold on a log scale; never
+// less than the share of max_time simulated, never decreasing, 1 only when
+// finished.
 struct Progress {
-  double fraction = 0.0;        // -, of the expected simulated time
+  std::string phase;            // "feeding", "settling" or "finished"
+  double fraction = 0.0;        // -
   double simulated_time = 0.0;  // s
   int64_t step = 0;
   int64_t particles_released = 0;

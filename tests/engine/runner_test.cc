@@ -280,5 +280,68 @@ TEST(Runner, OutputsRoundTripAndRestartFromTheBed) {
   std::filesystem::remove_all(dir);
 }
 
+// The progress bar of a small filling: the chute's travel while feeding,
+// then the kinetic energy's way to rest; it never goes back, and it reaches
+// 1 only with the phase "finished", in the last report.
+TEST(Runner, ProgressMovesThroughTheSettlingAndEndsFinished) {
+  std::vector<Progress> reports;
+  RunControl control;
+  control.threads = 2;
+  control.progress_interval_s = 0.0;  // every poll
+  control.on_progress = [&](const Progress& p) { reports.push_back(p); };
+  const RunOutcome out = RunScene(TinyFilling(), control);
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  ASSERT_GE(reports.size(), 3u);
+  EXPECT_EQ(reports.front().phase, "feeding");
+  EXPECT_EQ(reports.back().phase, "finished");
+  EXPECT_EQ(reports.back().fraction, 1.0);
+  EXPECT_EQ(reports.back().eta_seconds, 0.0);
+  std::vector<double> settling;
+  for (size_t i = 0; i < reports.size(); ++i) {
+    const Progress& p = reports[i];
+    if (i > 0) {
+      EXPECT_GE(p.fraction, reports[i - 1].fraction) << "report " << i;
+      // feeding, then settling, then finished
+      if (reports[i - 1].phase == "settling") {
+        EXPECT_NE(p.phase, "feeding") << i;
+      }
+    }
+    if (i + 1 < reports.size()) {
+      EXPECT_LT(p.fraction, 1.0) << i;
+      EXPECT_NE(p.phase, "finished") << i;
+    }
+    EXPECT_GE(p.eta_seconds, 0.0) << i;
+    if (p.phase == "feeding") {
+      EXPECT_LT(p.particles_released, p.particles_total) << i;
+    }
+    if (p.phase == "settling") settling.push_back(p.fraction);
+  }
+  ASSERT_GE(settling.size(), 2u) << "a report while settling";
+  EXPECT_GT(settling.back(), settling.front()) << "the bar moves while the bed settles";
+}
+
+// A run without a chute settles from its start; with max_time as its end
+// the bar is at least the share of max_time simulated.
+TEST(Runner, ProgressOfARunWithoutAChuteFollowsMaxTimeAtLeast) {
+  v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 0.0);
+  testing::AddParticle(&scene, 0.0, 0.0, 0.0, 0.01)->mutable_velocity()->set_x(1.0);
+  scene.mutable_numerics()->mutable_end()->set_max_time(0.05);
+  std::vector<Progress> reports;
+  RunControl control;
+  control.threads = 1;
+  control.progress_interval_s = 0.0;
+  control.on_progress = [&](const Progress& p) { reports.push_back(p); };
+  const RunOutcome out = RunScene(scene, control);
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  EXPECT_EQ(out.summary.end_reason(), "max_time");
+  ASSERT_FALSE(reports.empty());
+  for (size_t i = 0; i + 1 < reports.size(); ++i) {
+    EXPECT_EQ(reports[i].phase, "settling") << i;
+    EXPECT_GE(reports[i].fraction, std::min(0.999, reports[i].simulated_time / 0.05)) << i;
+  }
+  EXPECT_EQ(reports.back().phase, "finished");
+  EXPECT_EQ(reports.back().fraction, 1.0);
+}
+
 }  // namespace
 }  // namespace segfill
