@@ -213,7 +213,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   const double dt = model.numerics.time_step;
   const double expected = ExpectedDuration(model);
   const auto check_every = std::max<int64_t>(1, static_cast<int64_t>(std::llround(1e-3 / dt)));
-  std::vector<std::pair<double, std::string>> snapshots;
+  PvdSeries snapshots(control.snapshot_dir / "snapshots.pvd");
+  bool snapshots_open = false;
   std::string end_reason;
   const auto class_edges = std::vector<double>(model.scene.analysis().class_edges().begin(),
                                                model.scene.analysis().class_edges().end());
@@ -234,12 +235,17 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     // snapshots on the simulated-time grid
     if (model.numerics.snapshot_interval > 0.0 && !control.snapshot_dir.empty() &&
         state.time >= state.next_snapshot_time) {
-      std::filesystem::create_directories(control.snapshot_dir);
+      if (!snapshots_open) {
+        // the geometry once; a resumed run continues its collection
+        std::filesystem::create_directories(control.snapshot_dir);
+        WriteFileAtomically(control.snapshot_dir / "geometry.vtp", GeometryVtp(model));
+        snapshots.Open(state.snapshot_index);
+        snapshots_open = true;
+      }
       char name[64];
       std::snprintf(name, sizeof name, "snapshot_%04d.vtp", state.snapshot_index);
       WriteFileAtomically(control.snapshot_dir / name, StateVtp(model, state, class_edges));
-      snapshots.emplace_back(state.time, name);
-      WriteFileAtomically(control.snapshot_dir / "snapshots.pvd", PvdCollection(snapshots));
+      snapshots.Append({state.time, {name, "geometry.vtp"}});
       ++state.snapshot_index;
       state.next_snapshot_time += model.numerics.snapshot_interval;
     }
@@ -308,7 +314,10 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   out.normalized_scene = model.scene;
   out.bed = BedRecords(model, state);
   out.segregation = AnalyzeState(model, state);
-  if (model.numerics.write_vtk) out.final_vtp = StateVtp(model, state, class_edges);
+  if (model.numerics.write_vtk) {
+    out.final_vtp = StateVtp(model, state, class_edges);
+    out.geometry_vtp = GeometryVtp(model);
+  }
 
   v1::RunSummary& sum = out.summary;
   sum.set_engine_version(EngineVersion());
@@ -358,7 +367,13 @@ void WriteRunOutputs(const std::filesystem::path& dir, const RunOutcome& outcome
   std::string json;
   (void)google::protobuf::util::MessageToJsonString(report, &json, options);
   WriteFileAtomically(dir / "summary.json", json);
-  if (!outcome.final_vtp.empty()) WriteFileAtomically(dir / "bed.vtp", outcome.final_vtp);
+  if (!outcome.final_vtp.empty()) {
+    WriteFileAtomically(dir / "bed.vtp", outcome.final_vtp);
+    WriteFileAtomically(dir / "geometry.vtp", outcome.geometry_vtp);
+    WriteFileAtomically(
+        dir / "bed.pvd",
+        PvdCollection({{outcome.summary.simulated_time(), {"bed.vtp", "geometry.vtp"}}}));
+  }
 }
 
 }  // namespace segfill

@@ -51,8 +51,9 @@ struct RunControl {
   bool stop_after_checkpoint_request = false;
   // Scene file's folder: particles_csv is resolved against it.
   std::filesystem::path scene_dir;
-  // Where snapshots (snapshot_NNNN.vtp and snapshots.pvd) go when the scene
-  // asks for them (output.snapshot_interval > 0); empty = none.
+  // Where snapshots (snapshot_NNNN.vtp, geometry.vtp and snapshots.pvd) go
+  // when the scene asks for them (output.snapshot_interval > 0); empty = none.
+  // A resumed run continues the snapshots.pvd there.
   std::filesystem::path snapshot_dir;
 };
 
@@ -76,6 +77,7 @@ struct RunOutcome {
   std::vector<BedRecord> bed;   // final particles (kCompleted)
   v1::Scene normalized_scene;   // the scene with every default filled in
   std::string final_vtp;        // the final bed as .vtp when output.write_vtk
+  std::string geometry_vtp;     // the walls and the chute as .vtp when output.write_vtk
   bool resumed = false;         // started from a checkpoint
   // why a checkpoint of another engine was set aside (the run started again
   // from t = 0, with this engine); empty when none was
@@ -87,7 +89,9 @@ struct RunOutcome {
 RunOutcome RunScene(const v1::Scene& scene, const RunControl& control);
 
 // Writes bed.csv, scene.json (normalised) and summary.json (summary and
-// segregation) into dir, each atomically; nothing is written for a failed run.
+// segregation) into dir, each atomically, and with output.write_vtk bed.vtp,
+// geometry.vtp and bed.pvd (the two as one time); nothing is written for a
+// failed run.
 void WriteRunOutputs(const std::filesystem::path& dir, const RunOutcome& outcome);
 
 // The version that is part of every result and of the cache key.

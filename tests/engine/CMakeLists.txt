@@ -19,7 +19,10 @@ set(SEGFILL_ENGINE_TESTS
     size_distribution_test.cc
     step_test.cc
     validate_test.cc)
-add_executable(engine_tests ${SEGFILL_ENGINE_TESTS} test_scenes.cc)
-target_link_libraries(engine_tests PRIVATE segfill_engine segfill_warnings GTest::gtest_main)
+# output and runner tests read the VTK files with a real XML parser (expat)
+find_package(EXPAT REQUIRED)
+add_executable(engine_tests ${SEGFILL_ENGINE_TESTS} test_scenes.cc vtk_xml.cc)
+target_link_libraries(engine_tests PRIVATE segfill_engine segfill_warnings GTest::gtest_main
+                                           EXPAT::EXPAT)
 target_compile_definitions(engine_tests PRIVATE SEGFILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS engine)

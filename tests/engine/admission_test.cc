@@ -276,9 +276,10 @@ TEST(Admission, SnapshotsCountAsOutputFiles) {
   scene.mutable_output()->set_snapshot_interval(0.1);
   scene.mutable_output()->set_write_vtk(true);
   const ResourceNeeds needs = NeedsOf(scene);
-  // bed.vtp, a snapshot every 0.1 s and the first, and the .pvd
+  // bed.vtp, geometry.vtp and bed.pvd; a snapshot every 0.1 s and the
+  // first, their geometry.vtp and snapshots.pvd
   EXPECT_EQ(needs.output_files,
-            4 + static_cast<int64_t>(std::floor(needs.estimate.simulated_time / 0.1)) + 2);
+            6 + static_cast<int64_t>(std::floor(needs.estimate.simulated_time / 0.1)) + 3);
   AdmissionLimits limits;
   limits.max_output_files = needs.output_files;
   EXPECT_ADMITTED(Admit(scene, limits));

@@ -10,6 +10,7 @@
 #include "checkpoint.h"
 #include "scene_io.h"
 #include "test_scenes.h"
+#include "vtk_xml.h"
 
 namespace segfill {
 namespace {
@@ -341,6 +342,94 @@ TEST(Runner, ProgressOfARunWithoutAChuteFollowsMaxTimeAtLeast) {
   }
   EXPECT_EQ(reports.back().phase, "finished");
   EXPECT_EQ(reports.back().fraction, 1.0);
+}
+
+// The DataSets of the .pvd at path as "timestep part file" lines; fails the
+// test when it is not complete XML.
+std::vector<std::string> PvdDataSets(const std::filesystem::path& path) {
+  std::string error;
+  const auto doc = testing::ParseXmlFile(path, &error);
+  EXPECT_NE(doc, nullptr) << path << ": " << error;
+  std::vector<std::string> sets;
+  if (!doc) return sets;
+  for (const testing::XmlElement* e : doc->Find("DataSet"))
+    sets.push_back(e->Attribute("timestep") + " " + e->Attribute("part") + " " +
+                   e->Attribute("file"));
+  return sets;
+}
+
+v1::Scene TinyFillingWithSnapshots() {
+  v1::Scene scene = TinyFilling();
+  scene.mutable_output()->set_snapshot_interval(0.05);
+  scene.mutable_output()->set_write_vtk(true);
+  return scene;
+}
+
+// Snapshots: the collection is complete XML whenever a report sees it; a
+// run stopped at a checkpoint and resumed continues the same collection, to
+// the one an uninterrupted run writes; every file it names is there.
+TEST(Runner, SnapshotsFormOneCollectionAcrossAResume) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("segfill_snap_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  RunControl plain;
+  plain.threads = 2;
+  plain.snapshot_dir = dir / "plain";
+  plain.progress_interval_s = 0.0;
+  int parsed = 0;
+  plain.on_progress = [&](const Progress&) {
+    if (!std::filesystem::exists(plain.snapshot_dir / "snapshots.pvd")) return;
+    PvdDataSets(plain.snapshot_dir / "snapshots.pvd");
+    ++parsed;
+  };
+  const RunOutcome reference = RunScene(TinyFillingWithSnapshots(), plain);
+  ASSERT_EQ(reference.status, RunStatus::kCompleted) << reference.error.message();
+  EXPECT_GT(parsed, 3);
+  const auto expected = PvdDataSets(plain.snapshot_dir / "snapshots.pvd");
+  ASSERT_GE(expected.size(), 8u);
+  for (size_t i = 0; i < expected.size(); ++i) {
+    const std::string file = expected[i].substr(expected[i].rfind(' ') + 1);
+    char snapshot[32];
+    std::snprintf(snapshot, sizeof snapshot, "snapshot_%04zu.vtp", i / 2);
+    EXPECT_EQ(file, i % 2 ? "geometry.vtp" : snapshot);
+    EXPECT_TRUE(std::filesystem::exists(plain.snapshot_dir / file)) << file;
+  }
+
+  // stopped at a checkpoint after a few snapshots, then resumed
+  std::atomic<bool> request{false};
+  RunControl first;
+  first.threads = 2;
+  first.snapshot_dir = dir / "resumed";
+  first.checkpoint_path = dir / "run.ckpt";
+  first.checkpoint_request = &request;
+  first.stop_after_checkpoint_request = true;
+  first.progress_interval_s = 0.0;
+  first.on_progress = [&](const Progress& p) {
+    if (p.simulated_time > 0.17) request.store(true);
+  };
+  ASSERT_EQ(RunScene(TinyFillingWithSnapshots(), first).status, RunStatus::kCancelled);
+  const auto before = PvdDataSets(first.snapshot_dir / "snapshots.pvd");
+  EXPECT_GE(before.size(), 8u);
+  EXPECT_LT(before.size(), expected.size());
+  RunControl second;
+  second.threads = 1;
+  second.snapshot_dir = first.snapshot_dir;
+  second.checkpoint_path = first.checkpoint_path;
+  const RunOutcome resumed = RunScene(TinyFillingWithSnapshots(), second);
+  ASSERT_EQ(resumed.status, RunStatus::kCompleted) << resumed.error.message();
+  ASSERT_TRUE(resumed.resumed);
+  EXPECT_EQ(PvdDataSets(first.snapshot_dir / "snapshots.pvd"), expected);
+
+  // the final bed: bed.vtp and geometry.vtp as one time of bed.pvd
+  WriteRunOutputs(dir / "out", resumed);
+  const auto bed = PvdDataSets(dir / "out" / "bed.pvd");
+  ASSERT_EQ(bed.size(), 2u);
+  EXPECT_EQ(bed[0].substr(bed[0].find(' ')), " 0 bed.vtp");
+  EXPECT_EQ(bed[1].substr(bed[1].find(' ')), " 1 geometry.vtp");
+  std::string error;
+  EXPECT_NE(testing::ParseXmlFile(dir / "out" / "bed.vtp", &error), nullptr) << error;
+  EXPECT_NE(testing::ParseXmlFile(dir / "out" / "geometry.vtp", &error), nullptr) << error;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
