@@ -122,6 +122,8 @@ const std::vector<ServeFlag>& Flags() {
        RunLimitNumber(&AdmissionLimits::max_memory_bytes, int64_t{1} << 20)},
       {"max-output-files", "N", "per job, snapshots included (default 10000)",
        RunLimitNumber(&AdmissionLimits::max_output_files, int64_t{4})},
+      {"max-output-bytes", "BYTES", "per job, the files its run keeps (default 17179869184)",
+       RunLimitNumber(&AdmissionLimits::max_output_bytes, int64_t{1} << 20)},
       {"max-message-bytes", "N", "largest request (default 67108864)",
        LimitNumber(&Limits::max_message_bytes, int64_t{1024})},
       {"max-batch-jobs", "N", "jobs per SubmitJobs call (default 10000)",

@@ -346,6 +346,7 @@ Status JobManager::Info(const Caller& caller, v1::ServerInfo* info) {
   lim->set_max_particle_steps(options_.limits.run.max_particle_steps);
   lim->set_max_memory_bytes(options_.limits.run.max_memory_bytes);
   lim->set_max_output_files(options_.limits.run.max_output_files);
+  lim->set_max_output_bytes(options_.limits.run.max_output_bytes);
   lim->set_max_message_bytes(options_.limits.max_message_bytes);
   lim->set_max_batch_jobs(options_.limits.max_batch_jobs);
   info->set_user(caller.user);

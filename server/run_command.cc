@@ -55,7 +55,8 @@ cli::CommandSpec RunSpec() {
            {"max-steps", "N", "refuse a scene above this (default 2e10)"},
            {"max-particle-steps", "N", "refuse a scene above this (default 1e15)"},
            {"max-memory", "BYTES", "refuse a scene above this (default 256 GiB)"},
-           {"max-output-files", "N", "refuse a scene above this (default 100000)"}},
+           {"max-output-files", "N", "refuse a scene above this (default 100000)"},
+           {"max-output-bytes", "BYTES", "refuse a scene whose files come to more (default 2^40)"}},
           1,
           1};
 }
@@ -167,6 +168,7 @@ int RunMain(int argc, char** argv) {
   double max_steps = static_cast<double>(limits.max_steps);
   double max_memory = static_cast<double>(limits.max_memory_bytes);
   double max_files = static_cast<double>(limits.max_output_files);
+  double max_output_bytes = static_cast<double>(limits.max_output_bytes);
   if (!NumberFlag(parsed, "threads", 0, &threads) ||
       !NumberFlag(parsed, "checkpoint-interval", 0, &interval) ||
       !NumberFlag(parsed, "status-interval", 0, &status_interval) ||
@@ -175,13 +177,15 @@ int RunMain(int argc, char** argv) {
       !NumberFlag(parsed, "max-steps", 1, &max_steps) ||
       !NumberFlag(parsed, "max-particle-steps", 1, &limits.max_particle_steps) ||
       !NumberFlag(parsed, "max-memory", 1, &max_memory) ||
-      !NumberFlag(parsed, "max-output-files", 1, &max_files)) {
+      !NumberFlag(parsed, "max-output-files", 1, &max_files) ||
+      !NumberFlag(parsed, "max-output-bytes", 1, &max_output_bytes)) {
     return kExitUsage;
   }
   limits.max_particles = static_cast<int64_t>(max_particles);
   limits.max_steps = static_cast<int64_t>(max_steps);
   limits.max_memory_bytes = static_cast<int64_t>(max_memory);
   limits.max_output_files = static_cast<int64_t>(max_files);
+  limits.max_output_bytes = static_cast<int64_t>(max_output_bytes);
   StatusFile status(status_path, status_interval);
   v1::Scene scene;
   std::string error;

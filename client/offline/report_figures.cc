@@ -250,6 +250,7 @@ std::string SegregationIndexSvg(std::span<const Material> ms) {
   const Frame f{80, 60, pw, ph, 0, static_cast<double>(std::max(nc, 1)), lo, hi};
   svg::DrawFrame(c, f, {}, svg::NumberTicks(svg::NiceTicks(lo, hi, 5)), "", "I_seg (%)");
   const double slot = pw / std::max(nc, 1);
+  bool any_low = false;
   for (int k = 0; k < nc; ++k) {
     const double gx = f.left + k * slot + (slot - nm * bar) / 2;
     for (size_t s = 0; s < ms.size(); ++s) {
@@ -260,9 +261,11 @@ std::string SegregationIndexSvg(std::span<const Material> ms) {
         continue;
       }
       const double v = sc.segregation_index();
-      c.Rect(x + 1, f.Y(v), bar - 2, f.Y(0) - f.Y(v), svg::SeriesColor(static_cast<int>(s)), "#222",
-             0.6);
-      c.Text(x + bar / 2, f.Y(v) - 4, Fixed(v, 1), 9, "middle");
+      // a low-count class's bar is hatched-pale and its value starred: noise, not segregation
+      c.Rect(x + 1, f.Y(v), bar - 2, f.Y(0) - f.Y(v),
+             sc.low_count() ? "#dddddd" : svg::SeriesColor(static_cast<int>(s)), "#222", 0.6);
+      c.Text(x + bar / 2, f.Y(v) - 4, Fixed(v, 1) + (sc.low_count() ? "*" : ""), 9, "middle");
+      any_low = any_low || sc.low_count();
     }
     c.Text(f.left + (k + 0.5) * slot, f.top + ph + 17, ClassName(k), 12, "middle");
     c.Text(f.left + (k + 0.5) * slot, f.top + ph + 32, ClassRange(ms[0].seg.classes(k)), 10,
@@ -270,6 +273,11 @@ std::string SegregationIndexSvg(std::span<const Material> ms) {
   }
   c.Text(f.left + pw / 2, f.top + ph + 52, "size class", 12, "middle");
   svg::DrawLegend(c, f.left + pw + 16, f.top, MaterialLegend(ms, true));
+  if (any_low) {
+    c.Text(f.left + pw + 16, f.top + ph - 10,
+           "* grey: fewer than " + std::to_string(ms[0].seg.min_class_count()) + " particles", 10,
+           "start", 0, "#555");
+  }
   return c.Finish();
 }
 
@@ -490,8 +498,10 @@ std::vector<Figure> ReportFigures(std::span<const Material> ms,
       t += "<tr>" + Td(ClassName(k)) + Td(ClassRange(ms[0].seg.classes(k)));
       for (const Material& m : ms) {
         const v1::SizeClass& sc = m.seg.classes(k);
-        t += Td(std::to_string(sc.count())) +
-             Td(sc.has_segregation_index() ? Fixed(sc.segregation_index(), 2) : "–");
+        t += Td(std::to_string(sc.count()) + (sc.low_count() ? " (low)" : "")) +
+             Td(sc.has_segregation_index()
+                    ? Fixed(sc.segregation_index(), 2) + (sc.low_count() ? "*" : "")
+                    : "–");
       }
       t += "</tr>";
     }

@@ -70,7 +70,8 @@ int RunStatus(std::span<const std::string> args, std::ostream& out, std::ostream
         << info.limits().max_simulated_time() << " s simulated, " << info.limits().max_steps()
         << " steps, " << info.limits().max_particle_steps() << " particle-steps, "
         << info.limits().max_memory_bytes() / (1 << 20) << " MiB of memory, "
-        << info.limits().max_output_files() << " output files\n"
+        << info.limits().max_output_files() << " output files, "
+        << info.limits().max_output_bytes() / (1 << 20) << " MiB of files\n"
         << "            per call " << info.limits().max_batch_jobs() << " jobs, "
         << info.limits().max_message_bytes() / (1 << 20) << " MiB\n"
         << "you:        " << info.user() << " (" << info.role() << ")\n";

@@ -15,9 +15,10 @@
 #include <thread>
 
 #include "engine/scene_io.h"
-#include "service/commands.h"
 #include "service/client_info.h"
+#include "service/commands.h"
 #include "service/connection.h"
+#include "service/group_stats.h"
 #include "service/present.h"
 #include "service/scene_input.h"
 #include "service/scene_paths.h"
@@ -130,6 +131,36 @@ bool ExpandSweep(const fs::path& file, std::string* name, std::vector<Variant>* 
     }
   }
   return true;
+}
+
+// Variants that differ only in numerics.seed repeat one setting: their mean
+// ± sd per setting, when any setting ran more than once.
+void PrintSeedStatistics(const std::vector<Variant>& variants,
+                         const std::vector<std::optional<v1::Result>>& results, std::ostream& out) {
+  std::vector<std::string> fields;
+  for (const auto& [path, v] : variants.front().values) {
+    if (path != "numerics.seed") fields.push_back(path);
+  }
+  std::vector<std::vector<std::string>> values;
+  std::vector<const v1::Result*> done;
+  std::vector<std::string> keys;
+  for (size_t k = 0; k < variants.size(); ++k) {
+    if (!results[k]) continue;
+    auto& v = values.emplace_back();
+    for (const auto& [path, value] : variants[k].values) {
+      if (path != "numerics.seed") v.push_back(ValueText(value));
+    }
+    done.push_back(&*results[k]);
+    for (const std::string& key : IndexKeys(results[k]->segregation())) {
+      if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
+    }
+  }
+  const auto groups = GroupResults(values, done);
+  if (std::none_of(groups.begin(), groups.end(),
+                   [](const ResultGroup& g) { return g.job_ids.size() > 1; }))
+    return;
+  out << "\nover seeds:\n";
+  PrintGroups(fields, groups, keys, "text", out);
 }
 
 std::string Number(double v, int digits) {
@@ -312,6 +343,7 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
                             [](const v1::SizeClass& c) { return c.low_count(); });
   });
   if (any_low) out << "* low count: too few particles in the class for a meaningful index\n";
+  PrintSeedStatistics(variants, results, out);
   for (size_t k = 0; k < jobs.size(); ++k) {
     if (jobs[k].state() == v1::JOB_STATE_FAILED) {
       err << "segfill: variant " << k + 1 << " (job " << jobs[k].id()

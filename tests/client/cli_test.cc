@@ -259,6 +259,9 @@ TEST_F(CliTest, SweepTabulatesAGrid) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("I_seg_2"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("I_seg_1 "), std::string::npos) << "an empty class is left out: " << r.out;
+  // two seeds per diameter: their mean ± sd per diameter
+  EXPECT_NE(r.out.find("over seeds:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("particles[0].diameter  jobs"), std::string::npos) << r.out;
   r = Run({"list", "--label", "sweep=seeds", "--json"});
   EXPECT_GE(JsonLines(r.out).size(), 4u) << r.out;  // one object per line
   // a bad path in the sweep file is a usage error
