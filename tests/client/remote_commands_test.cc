@@ -134,8 +134,9 @@ Daemon* RemoteTest::daemon_ = nullptr;
 
 TEST_F(RemoteTest, TheSecondUserCannotReadTheDataDir) {
   if (!OtherUser()) GTEST_SKIP() << "needs root to run the client as another user";
-  const CommandResult r = RunCommand({"/usr/bin/setpriv", "--reuid=65534", "--regid=65534",
-                                      "--clear-groups", "--", "/bin/ls", daemon_->data_dir().string()});
+  const CommandResult r =
+      RunCommand({"/usr/bin/setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", "--",
+                  "/bin/ls", daemon_->data_dir().string()});
   EXPECT_NE(r.exit_code, 0) << "the data dir is the daemon's alone: " << r.out;
 }
 
@@ -146,8 +147,8 @@ TEST_F(RemoteTest, FetchesTheBedAndItsVtk) {
   // the result says which files the run kept, the scene's outputs among them
   std::vector<std::string> paths;
   for (const auto& a : result.artifacts()) paths.push_back(a.path());
-  for (const char* p : {"bed.csv", "scene.json", "summary.json", "bed.vtp", "snapshots/snapshots.pvd",
-                        "snapshots/snapshot_0000.vtp"}) {
+  for (const char* p : {"bed.csv", "scene.json", "summary.json", "bed.vtp",
+                        "snapshots/snapshots.pvd", "snapshots/snapshot_0000.vtp"}) {
     EXPECT_NE(std::find(paths.begin(), paths.end(), p), paths.end()) << p;
   }
   const fs::path out = *home_ / "fetched";
@@ -201,9 +202,9 @@ std::string LatticeSceneJson() {
   "container": {"width": 0.5, "depth": 0.1, "height": 0.5, "wall_material": "steel"},
   "particles": [)";
   for (int k = 0; k < 12000; ++k) {
-    s << (k ? ", " : "") << R"({"position": {"x": )" << 0.0025 + 0.005 * (k % 100)
-      << R"(, "y": )" << 0.0025 + 0.005 * ((k / 100) % 20) << R"(, "z": )"
-      << 0.0025 + 0.005 * (k / 2000) << R"(}, "diameter": 0.004, "material": "glass"})";
+    s << (k ? ", " : "") << R"({"position": {"x": )" << 0.0025 + 0.005 * (k % 100) << R"(, "y": )"
+      << 0.0025 + 0.005 * ((k / 100) % 20) << R"(, "z": )" << 0.0025 + 0.005 * (k / 2000)
+      << R"(}, "diameter": 0.004, "material": "glass"})";
   }
   s << R"(], "numerics": {"end": {"max_time": 0.001}}})";
   return s.str();
@@ -282,8 +283,8 @@ TEST_F(RemoteTest, AnalyzesAndReportsARemoteJob) {
 TEST_F(RemoteTest, ACacheHitKeepsItsSubmissionsLabels) {
   const fs::path scene = WriteScene("cache.json", SmallSceneJson(0.05, false, 4));
   const int64_t first = SubmitWait(scene, {"--name", "first-study", "--label", "project=a"});
-  CommandResult r = Remote({"submit", scene.string(), "--name", "my-study", "--label",
-                            "project=thesis", "--json"});
+  CommandResult r = Remote(
+      {"submit", scene.string(), "--name", "my-study", "--label", "project=thesis", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Struct response = ParseJson(r.out);
   EXPECT_TRUE(response.fields().at("cached").bool_value());
@@ -309,9 +310,9 @@ TEST_F(RemoteTest, ACacheHitKeepsItsSubmissionsLabels) {
   EXPECT_NE(record.client().command_line().find("my-study"), std::string::npos);
   EXPECT_FALSE(record.client().host().empty());
   // and the database has the row
-  r = RunCommand({"/usr/bin/sqlite3", "-readonly", daemon_->db().string(),
-                  "SELECT name, result_job_id, state FROM jobs WHERE id = " +
-                      std::to_string(second) + ";"});
+  r = RunCommand(
+      {"/usr/bin/sqlite3", "-readonly", daemon_->db().string(),
+       "SELECT name, result_job_id, state FROM jobs WHERE id = " + std::to_string(second) + ";"});
   EXPECT_EQ(r.out, "my-study|" + std::to_string(first) + "|completed\n") << r.err;
 }
 
@@ -371,6 +372,31 @@ TEST_F(RemoteTest, ResubmitChangesTheScene) {
   EXPECT_NE(r.err.find("seed"), std::string::npos) << r.err;
 }
 
+TEST_F(RemoteTest, AJobsBedAsParticlesNamesItsParent) {
+  const int64_t parent = SubmitWait(WriteScene("parent.json", SmallSceneJson(0.05, false, 8)));
+  ASSERT_GT(parent, 0);
+  const fs::path out = *home_ / "parent";
+  CommandResult r =
+      Remote({"fetch", std::to_string(parent), "--out", out.string(), "--kind", "bed"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // the settled bed, re-used as the particles of a scene next to it
+  std::string json = SmallSceneJson(0.05, false, 9);
+  const size_t from = json.find(R"("particles": [)");
+  const size_t to = json.find("]", from);
+  json.replace(from, to + 1 - from, R"("particles_csv": "bed.csv")");
+  const int64_t child = SubmitWait(WriteScene("parent/child.json", json));
+  ASSERT_GT(child, 0);
+  // the first job whose bed it is (the small scene's bed does not depend on
+  // its seed, so an earlier test's job may have the same)
+  const int64_t named = Job(child).provenance().parent_job_id();
+  ASSERT_GT(named, 0);
+  EXPECT_LE(named, parent);
+  EXPECT_EQ(Result(named).bed_sha256(), Result(parent).bed_sha256());
+  EXPECT_EQ(Job(parent).provenance().parent_job_id(), 0);
+  EXPECT_FALSE(Job(child).provenance().host().empty()) << "the host that ran it";
+  EXPECT_FALSE(Job(child).provenance().engine_commit().empty());
+}
+
 TEST_F(RemoteTest, GroupedTableHasMeanAndSd) {
   // two groups of three jobs, each job's first particle dropped onto a
   // column of its own
@@ -384,9 +410,8 @@ TEST_F(RemoteTest, GroupedTableHasMeanAndSd) {
       json.replace(json.find(from), from.size(),
                    R"({"x": )" + std::to_string(drop_x[g][k]) + R"(, "y": 0.01, "z": 0.09})");
       const std::string group = g == 0 ? "A" : "B";
-      const int64_t id =
-          SubmitWait(WriteScene("group" + std::to_string(3 * g + k) + ".json", json),
-                     {"--label", "study=table", "--label", "group=" + group});
+      const int64_t id = SubmitWait(WriteScene("group" + std::to_string(3 * g + k) + ".json", json),
+                                    {"--label", "study=table", "--label", "group=" + group});
       const auto& cls = Result(id).segregation().classes(3);
       ASSERT_TRUE(cls.has_segregation_index());
       iseg4[group].push_back(cls.segregation_index());
@@ -417,6 +442,35 @@ TEST_F(RemoteTest, GroupedTableHasMeanAndSd) {
   EXPECT_NE(text.out.find("±"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("* includes a class with too few particles"), std::string::npos)
       << text.out;
+}
+
+// The in-thread executor keeps the same files as the child processes.
+TEST(RemoteThreadExecutor, KeepsTheScenesOutputs) {
+  Daemon daemon(FreshDir("remote-thread"));
+  fs::create_directories(daemon.dir());
+  ASSERT_TRUE(daemon.Start({"--executor", "thread"})) << daemon.log();
+  auto stub = daemon.Stub();
+  v1::SubmitJobRequest req;
+  std::string error;
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(SceneWithOutputs(0.06, 10), req.mutable_scene())
+          .ok());
+  v1::SubmitJobResponse resp;
+  ASSERT_TRUE(stub->SubmitJob(Context().get(), req, &resp).ok());
+  const v1::Job job = WaitForJob(stub.get(), resp.job().id(), [](const v1::Job& j) {
+    return j.state() >= v1::JOB_STATE_COMPLETED;
+  });
+  ASSERT_EQ(job.state(), v1::JOB_STATE_COMPLETED) << daemon.log();
+  v1::ListArtifactsRequest list;
+  list.set_job_id(job.id());
+  v1::ListArtifactsResponse files;
+  ASSERT_TRUE(stub->ListArtifacts(Context().get(), list, &files).ok());
+  std::vector<std::string> paths;
+  for (const auto& a : files.artifacts()) paths.push_back(a.path());
+  for (const char* p :
+       {"bed.csv", "bed.vtp", "snapshots/snapshots.pvd", "snapshots/snapshot_0002.vtp"}) {
+    EXPECT_NE(std::find(paths.begin(), paths.end(), p), paths.end()) << p;
+  }
 }
 
 }  // namespace
