@@ -111,7 +111,8 @@ class ProgressBar {
     } else if (gained > 0.0 && settle_wall_ > 0.0) {
       p.eta_seconds = (1.0 - f) * settle_wall_ / gained + wall(n.hold_time);
     } else {
-      p.eta_seconds = bound;
+      // no pace yet: the settling allowance left, else what max_time allows
+      p.eta_seconds = s.time < expected_ ? wall(expected_ - s.time + n.hold_time) : bound;
     }
     p.eta_seconds = std::min(p.eta_seconds, bound);
     return p;
@@ -360,13 +361,7 @@ void WriteRunOutputs(const std::filesystem::path& dir, const RunOutcome& outcome
   v1::RunReport report;
   *report.mutable_summary() = outcome.summary;
   *report.mutable_segregation() = outcome.segregation;
-  google::protobuf::util::JsonPrintOptions options;
-  options.add_whitespace = true;
-  options.preserve_proto_field_names = true;
-  options.always_print_primitive_fields = true;
-  std::string json;
-  (void)google::protobuf::util::MessageToJsonString(report, &json, options);
-  WriteFileAtomically(dir / "summary.json", json);
+  WriteFileAtomically(dir / "summary.json", ReadableJson(report, true));
   if (!outcome.final_vtp.empty()) {
     WriteFileAtomically(dir / "bed.vtp", outcome.final_vtp);
     WriteFileAtomically(dir / "geometry.vtp", outcome.geometry_vtp);

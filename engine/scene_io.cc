@@ -1,8 +1,11 @@
 #include "scene_io.h"
 
+#include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -43,14 +46,72 @@ bool LoadSceneFile(const std::filesystem::path& path, v1::Scene* scene, std::str
   return true;
 }
 
-std::string SceneToJson(const v1::Scene& scene) {
-  google::protobuf::util::JsonPrintOptions options;
-  options.add_whitespace = true;
-  options.preserve_proto_field_names = true;
-  std::string json;
-  (void)google::protobuf::util::MessageToJsonString(scene, &json, options);
-  return json;
+namespace {
+
+using google::protobuf::FieldDescriptor;
+using google::protobuf::Value;
+
+bool Is64BitInteger(const FieldDescriptor* f) {
+  return f->cpp_type() == FieldDescriptor::CPPTYPE_INT64 ||
+         f->cpp_type() == FieldDescriptor::CPPTYPE_UINT64;
 }
+
+// a decimal string of a 64-bit integer as a number, when a double holds it exactly
+void IntegerAsNumber(Value* v) {
+  if (v->kind_case() != Value::kStringValue) return;
+  const std::string& text = v->string_value();
+  char* end = nullptr;
+  errno = 0;
+  const long double x = std::strtold(text.c_str(), &end);
+  if (errno != 0 || end != text.c_str() + text.size() || std::fabs(x) > 9007199254740992.0L) return;
+  v->set_number_value(static_cast<double>(x));
+}
+
+// walks the JSON value beside the message type it came from
+void IntegersAsNumbers(const google::protobuf::Descriptor* type, Value* v) {
+  if (!type || v->kind_case() != Value::kStructValue) return;
+  for (auto& [name, field_value] : *v->mutable_struct_value()->mutable_fields()) {
+    const FieldDescriptor* f = type->FindFieldByName(name);
+    if (!f) continue;
+    std::vector<Value*> items;
+    if (f->is_map()) {
+      for (auto& [key, item] : *field_value.mutable_struct_value()->mutable_fields())
+        items.push_back(&item);
+      f = f->message_type()->FindFieldByName("value");
+    } else if (f->is_repeated() && field_value.kind_case() == Value::kListValue) {
+      for (Value& item : *field_value.mutable_list_value()->mutable_values())
+        items.push_back(&item);
+    } else {
+      items.push_back(&field_value);
+    }
+    for (Value* item : items) {
+      if (Is64BitInteger(f)) {
+        IntegerAsNumber(item);
+      } else if (f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+        IntegersAsNumbers(f->message_type(), item);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::string ReadableJson(const google::protobuf::Message& message, bool all_fields) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.preserve_proto_field_names = true;
+  options.always_print_primitive_fields = all_fields;
+  std::string json;
+  (void)google::protobuf::util::MessageToJsonString(message, &json, options);
+  Value tree;
+  if (!google::protobuf::util::JsonStringToMessage(json, &tree).ok()) return json;
+  IntegersAsNumbers(message.GetDescriptor(), &tree);
+  options.add_whitespace = true;
+  std::string out;
+  (void)google::protobuf::util::MessageToJsonString(tree, &out, options);
+  return out;
+}
+
+std::string SceneToJson(const v1::Scene& scene) { return ReadableJson(scene, false); }
 
 std::string CanonicalSceneJson(const v1::Scene& scene) {
   google::protobuf::util::JsonPrintOptions options;

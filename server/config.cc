@@ -233,15 +233,16 @@ cli::CommandSpec ServeSpec() {
       "[--config FILE] [options]",
       "Runs the filling service: a gRPC daemon with a job queue, N workers and one\n"
       "SQLite result database. Every option may also be set in the config file as\n"
-      "\"name = value\" (flags win). With --executor slurm, the labels slurm.partition,\n"
-      "slurm.account, slurm.time, slurm.cpus-per-task and slurm.mem override the\n"
-      "--slurm-* values per job.\n"
+      "\"name = value\" (flags win; of a flag given twice, the last). With --executor\n"
+      "slurm, the labels slurm.partition, slurm.account, slurm.time,\n"
+      "slurm.cpus-per-task and slurm.mem override the --slurm-* values per job.\n"
       "SIGTERM or SIGINT: running jobs checkpoint and go back to the queue, watch\n"
       "streams end, the daemon exits 0. After SIGKILL, a restart resumes them.",
       {{"config", "FILE", "\"name = value\" lines read before the flags"}},
       0,
       0};
-  for (const ServeFlag& f : Flags()) spec.options.push_back({f.name, f.value_name, f.help});
+  // a flag given twice takes its last value (a wrapper's flags after a unit's)
+  for (const ServeFlag& f : Flags()) spec.options.push_back({f.name, f.value_name, f.help, true});
   return spec;
 }
 

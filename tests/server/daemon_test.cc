@@ -337,7 +337,7 @@ TEST(Daemon, IdenticalScenesAreComputedOnce) {
   same.mutable_numerics()->set_threads(0);
   const auto second = Submit(stub.get(), same);
   EXPECT_TRUE(second.cached());
-  EXPECT_EQ(second.job().id(), first.job().id());
+  EXPECT_EQ(second.job().result_job_id(), first.job().id());
   EXPECT_EQ(second.job().state(), v1::JOB_STATE_COMPLETED);
   const auto forced = Submit(stub.get(), same, "", true);
   EXPECT_FALSE(forced.cached());
@@ -354,7 +354,7 @@ TEST(Daemon, IdenticalScenesAreComputedOnce) {
   ASSERT_EQ(resp.jobs_size(), 3);
   EXPECT_FALSE(resp.jobs(0).cached());
   EXPECT_TRUE(resp.jobs(1).cached());
-  EXPECT_EQ(resp.jobs(1).job().id(), resp.jobs(0).job().id());
+  EXPECT_EQ(resp.jobs(1).job().result_job_id(), resp.jobs(0).job().id());
   EXPECT_FALSE(resp.jobs(2).cached());
   EXPECT_LT(resp.jobs(0).job().id(), resp.jobs(2).job().id());
 

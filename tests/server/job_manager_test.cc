@@ -193,7 +193,9 @@ TEST_F(JobManagerTest, CompletedRunsAreCachedUnlessForced) {
   std::vector<v1::SubmitJobResponse> out;
   ASSERT_TRUE(core_->Submit({r}, false, {"bob", false}, &out).ok());
   EXPECT_TRUE(out[0].cached());
-  EXPECT_EQ(out[0].job().id(), id);
+  EXPECT_EQ(out[0].job().result_job_id(), id);
+  EXPECT_EQ(out[0].job().owner(), "bob") << "the submission is bob's";
+  EXPECT_EQ(out[0].job().state(), v1::JOB_STATE_COMPLETED);
   r.set_force(true);
   ASSERT_TRUE(core_->Submit({r}, false, {"bob", false}, &out).ok());
   EXPECT_FALSE(out[0].cached());

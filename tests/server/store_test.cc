@@ -161,7 +161,8 @@ TEST(Store, CacheHitsSkipFailedAndCancelledAndForce) {
   EXPECT_FALSE(first.cached);
   SubmitOne(store.get(), MakeJob("same"), &again);
   EXPECT_TRUE(again.cached);
-  EXPECT_EQ(again.job.id(), id);
+  EXPECT_NE(again.job.id(), id) << "a submission of its own";
+  EXPECT_EQ(again.job.result_job_id(), id) << "answered by the first job's run";
   NewJob f = MakeJob("same");
   f.force = true;
   SubmitOne(store.get(), f, &forced);
@@ -344,6 +345,108 @@ TEST(Sha256, KnownDigests) {
   EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   EXPECT_EQ(Sha256Hex(std::string(1000, 'a')),
             "41edece42d63e8d9bf515a9ba6932e1c20cbc9f5a5d134645adb5db1b9737ea3");
+}
+
+TEST(Store, ACacheHitIsASubmissionThatFollowsItsRun) {
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::Open(TempDb("shared"), &store).ok());
+  const int64_t run = SubmitOne(store.get(), MakeJob("shared", 0, "ann"));
+  NewJob again = MakeJob("shared", 0, "bob");
+  again.name = "bob's study";
+  again.labels = {{"project", "thesis"}};
+  again.client.set_command_line("segfill submit shared.json");
+  SubmitOutcome hit;
+  const int64_t bobs = SubmitOne(store.get(), again, &hit);
+  EXPECT_TRUE(hit.cached);
+  EXPECT_EQ(hit.job.result_job_id(), run);
+  EXPECT_EQ(hit.job.owner(), "bob");
+  EXPECT_EQ(hit.job.name(), "bob's study");
+  EXPECT_EQ(hit.job.labels().at("project"), "thesis");
+  EXPECT_EQ(hit.job.client().command_line(), "segfill submit shared.json");
+  const int64_t carls = SubmitOne(store.get(), MakeJob("shared", 0, "carl"));
+  // only the run is queued work
+  std::optional<ClaimedJob> claimed;
+  ASSERT_TRUE(store->ClaimNext(&claimed).ok());
+  ASSERT_TRUE(claimed);
+  EXPECT_EQ(claimed->job.id(), run);
+  ASSERT_TRUE(store->ClaimNext(&claimed).ok());
+  EXPECT_FALSE(claimed) << "a submission the cache answered never runs";
+  v1::Job job;
+  ASSERT_TRUE(store->GetJob(bobs, &job).ok());
+  EXPECT_EQ(job.state(), v1::JOB_STATE_RUNNING) << "the trigger keeps it in step";
+  // carl cancels his submission: the run goes on
+  bool cancelled = false;
+  ASSERT_TRUE(store->CancelIfQueued(carls, &cancelled).ok());
+  EXPECT_TRUE(cancelled);
+  CompletedRun result = SampleRun();
+  result.run_host = "node7";
+  ASSERT_TRUE(store->FinishCompleted(run, result).ok());
+  ASSERT_TRUE(store->GetJob(bobs, &job).ok());
+  EXPECT_EQ(job.state(), v1::JOB_STATE_COMPLETED);
+  EXPECT_EQ(job.provenance().host(), "node7");
+  EXPECT_GT(job.finished_at_ms(), 0);
+  ASSERT_TRUE(store->GetJob(carls, &job).ok());
+  EXPECT_EQ(job.state(), v1::JOB_STATE_CANCELLED);
+  v1::Result r;
+  ASSERT_TRUE(store->GetResult(bobs, &r).ok());
+  EXPECT_EQ(r.job_id(), bobs);
+  EXPECT_EQ(r.run_job_id(), run);
+  EXPECT_FALSE(store->GetResult(carls, &r).ok());
+  std::map<v1::JobState, int64_t> counts;
+  ASSERT_TRUE(store->CountByState(&counts).ok());
+  EXPECT_EQ(counts[v1::JOB_STATE_COMPLETED], 1) << "runs are counted, not submissions";
+  // the label filter sees the submission
+  ListFilter filter;
+  filter.labels = {{"project", "thesis"}};
+  std::vector<v1::Job> jobs;
+  int64_t next = 0;
+  ASSERT_TRUE(store->ListJobs(filter, &jobs, &next).ok());
+  ASSERT_EQ(jobs.size(), 1u);
+  EXPECT_EQ(jobs[0].id(), bobs);
+}
+
+TEST(Store, LabelsAndNoteChangeInOneWrite) {
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::Open(TempDb("update"), &store).ok());
+  NewJob j = MakeJob("update");
+  j.labels = {{"stage", "draft"}, {"drop", "me"}};
+  const int64_t id = SubmitOne(store.get(), j);
+  const std::string note = "seed 3 looks odd";
+  ASSERT_TRUE(store->UpdateJob(id, {{"stage", "final"}, {"new", "1"}}, {"drop"}, &note).ok());
+  v1::Job job;
+  ASSERT_TRUE(store->GetJob(id, &job).ok());
+  EXPECT_EQ(job.labels().size(), 2u);
+  EXPECT_EQ(job.labels().at("stage"), "final");
+  EXPECT_EQ(job.labels().at("new"), "1");
+  EXPECT_EQ(job.note(), note);
+  ASSERT_TRUE(store->UpdateJob(id, {}, {}, nullptr).ok());
+  ASSERT_TRUE(store->GetJob(id, &job).ok());
+  EXPECT_EQ(job.note(), note) << "no note given: unchanged";
+  EXPECT_EQ(store->UpdateJob(999, {}, {}, nullptr).code(), ErrorCode::kNotFound);
+}
+
+TEST(Store, ArtifactsAndLowCountsAreStoredWithTheResult) {
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::Open(TempDb("artifacts"), &store).ok());
+  const int64_t id = SubmitOne(store.get(), MakeJob("artifacts"));
+  CompletedRun run = SampleRun();
+  run.segregation.mutable_classes(0)->set_low_count(true);
+  for (const char* path : {"summary.json", "bed.csv"}) {
+    v1::Artifact& a = run.artifacts.emplace_back();
+    a.set_path(path);
+    a.set_kind(path[0] == 'b' ? "bed" : "summary");
+    a.set_size_bytes(10);
+    a.set_sha256(std::string(64, 'a'));
+    a.set_content_type("text/csv");
+  }
+  ASSERT_TRUE(store->FinishCompleted(id, run).ok());
+  std::vector<v1::Artifact> artifacts;
+  ASSERT_TRUE(store->ListArtifacts(id, &artifacts).ok());
+  ASSERT_EQ(artifacts.size(), 2u);
+  EXPECT_EQ(artifacts[0].path(), "bed.csv") << "sorted by path";
+  std::string flags;
+  ASSERT_TRUE(store->ReadPragma("user_version", &flags).ok());
+  EXPECT_EQ(flags, std::to_string(StoreSchemaVersion()));
 }
 
 }  // namespace
