@@ -61,6 +61,34 @@ bool SetPath(Value* root, const std::string& path, const Value& value, std::stri
   return true;
 }
 
+const Value* GetPath(const Value& root, const std::string& path) {
+  const Value* cur = &root;
+  size_t pos = 0;
+  while (pos < path.size()) {
+    if (path[pos] == '[') {
+      const size_t close = path.find(']', pos);
+      int index = -1;
+      if (close == std::string::npos || !ParseInt(path.substr(pos + 1, close - pos - 1), &index) ||
+          cur->kind_case() != Value::kListValue || index < 0 ||
+          index >= cur->list_value().values_size())
+        return nullptr;
+      cur = &cur->list_value().values(index);
+      pos = close + 1;
+      if (pos < path.size() && path[pos] == '.') ++pos;
+      continue;
+    }
+    const size_t end = path.find_first_of(".[", pos);
+    const std::string name = path.substr(pos, end == std::string::npos ? end : end - pos);
+    if (cur->kind_case() != Value::kStructValue) return nullptr;
+    const auto& fields = cur->struct_value().fields();
+    const auto it = fields.find(name);
+    if (it == fields.end()) return nullptr;
+    cur = &it->second;
+    pos = end == std::string::npos ? path.size() : end + (path[end] == '.' ? 1 : 0);
+  }
+  return cur;
+}
+
 Value ValueFromText(const std::string& text) {
   Value v;
   std::string ignored;

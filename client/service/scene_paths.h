@@ -24,4 +24,8 @@ google::protobuf::Value ValueFromText(const std::string& text);
 bool SetPath(google::protobuf::Value* root, const std::string& path,
              const google::protobuf::Value& value, std::string* error);
 
+// root.PATH, or nullptr when the path names nothing there.
+const google::protobuf::Value* GetPath(const google::protobuf::Value& root,
+                                       const std::string& path);
+
 }  // namespace segfill::cli

@@ -1,21 +1,41 @@
 // segfill table: the results of many jobs (a label, a sweep, a name) grouped
 // by fields, with mean, standard deviation and count of every index.
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "service/commands.h"
 #include "service/connection.h"
 #include "service/group_stats.h"
+#include "service/job_files.h"
 #include "service/present.h"
+#include "service/scene_paths.h"
 
 namespace segfill::cli {
 namespace {
 
-// A job's value of a grouping field: a label of that key, else name or owner.
-std::string FieldValue(const v1::Job& job, const std::string& field) {
+namespace fs = std::filesystem;
+
+// A job's value of a grouping field: a label of that key, else name or
+// owner, else the field of its resolved scene (fetched once into the cache).
+std::string FieldValue(const Connection& conn, const v1::Job& job, const std::string& field,
+                       std::map<int64_t, google::protobuf::Value>* scenes) {
   if (const auto it = job.labels().find(field); it != job.labels().end()) return it->second;
   if (field == "name") return job.name();
   if (field == "owner") return job.owner();
-  return "-";
+  if (!scenes->contains(job.id())) {
+    google::protobuf::Value& scene = (*scenes)[job.id()];
+    fs::path dir;
+    std::string error;
+    if (FetchResultFiles(conn, job.id(), &dir, &error).ok() && error.empty()) {
+      std::ifstream in(dir / "scene.json");
+      std::stringstream text;
+      text << in.rdbuf();
+      (void)ParseJson(text.str(), &scene, &error);
+    }
+  }
+  const google::protobuf::Value* v = GetPath(scenes->at(job.id()), field);
+  return v ? ValueText(*v) : "-";
 }
 
 }  // namespace
@@ -27,8 +47,9 @@ int RunTable(std::span<const std::string> args, std::ostream& out, std::ostream&
        "The completed jobs that match, grouped by the values of FIELDs, with mean ± sample\n"
        "standard deviation and count of every I_seg and a_ij per group (for repeated seeds:\n"
        "group by every field but the seed). FIELD is a label key (a sweep labels each job\n"
-       "with the scene paths it varies, e.g. chute.material), name or owner. Without\n"
-       "--group-by, all the jobs form one group.",
+       "with the scene paths it varies), name, owner, or else a path of the job's resolved\n"
+       "scene (chute.material, numerics.seed; fetched into the cache). Without --group-by,\n"
+       "all the jobs form one group.",
        {{"label", "K=V", "only jobs with this label", true},
         {"name", "N", "only jobs of this name"},
         {"owner", "U", "only jobs of this owner"},
@@ -75,6 +96,7 @@ int RunTable(std::span<const std::string> args, std::ostream& out, std::ostream&
   std::vector<const v1::Result*> pointers;
   std::vector<std::vector<std::string>> values;
   std::vector<std::string> keys;
+  std::map<int64_t, google::protobuf::Value> scenes;  // by job, when a field is the scene's
   for (size_t k = 0; k < jobs.size(); ++k) {
     grpc::ClientContext ctx;
     conn.Prepare(&ctx);
@@ -84,7 +106,7 @@ int RunTable(std::span<const std::string> args, std::ostream& out, std::ostream&
       return ReportRpcError(conn, s, err);
     pointers.push_back(&results[k]);
     auto& v = values.emplace_back();
-    for (const std::string& f : fields) v.push_back(FieldValue(jobs[k], f));
+    for (const std::string& f : fields) v.push_back(FieldValue(conn, jobs[k], f, &scenes));
     for (const std::string& key : IndexKeys(results[k].segregation())) {
       if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
     }

@@ -437,6 +437,11 @@ TEST_F(RemoteTest, GroupedTableHasMeanAndSd) {
     EXPECT_NEAR(s.at("sd").number_value(), sd, 1e-9 * std::max(sd, 1.0)) << group;
     EXPECT_EQ(row.fields().at("jobs").number_value(), 3);
   }
+  // a field of the jobs' scenes groups as a label does: six seeds, six groups
+  const CommandResult by_seed =
+      Remote({"table", "--label", "study=table", "--group-by", "numerics.seed", "--json"});
+  ASSERT_EQ(by_seed.exit_code, 0) << by_seed.err;
+  EXPECT_EQ(JsonLines(by_seed.out).size(), 6u) << by_seed.out;
   // the text table prints mean ± sd and flags the low counts of a 24-particle bed
   const CommandResult text = Remote({"table", "--label", "study=table", "--group-by", "group"});
   EXPECT_NE(text.out.find("±"), std::string::npos) << text.out;
