@@ -1,6 +1,7 @@
 #!/bin/sh
 # Debian 12 packages for the Python client (client/python), its examples and
-# tests, and the deployment tests (deploy/): idempotent, run as root (or via
+# tests, the deployment tests (deploy/) and the web page's browser tests
+# (tests/web: headless chromium through chromedriver and selenium): idempotent, run as root (or via
 # sudo). Everything runs under /usr/bin/python3, which sees these packages.
 set -eu
 
@@ -23,6 +24,9 @@ PACKAGES="
   openssl
   sqlite3
   systemd
+  chromium
+  chromium-driver
+  python3-selenium
 "
 
 missing=""

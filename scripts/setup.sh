@@ -7,6 +7,7 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libcli11-dev libeigen3-dev libsqlite3-dev sqlite3 libssl-dev libgtest-dev libgmock-dev libbenchmark-dev
   librsvg2-bin
+  libcpp-httplib-dev  # segfilld serve --http: the web page (server/web.h)
   libexpat1-dev  # the engine tests read the VTK files with a real XML parser
   slurm-wlm munge  # the slurm executor's tests run a single-node cluster (deploy/slurm/)
 )

@@ -6,7 +6,7 @@ target_include_directories(segfill_sha256 PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(segfill_sha256 PRIVATE OpenSSL::Crypto segfill_warnings)
 
 add_library(segfill_store STATIC artifacts.cc store.cc store_estimates.cc store_jobs.cc store_results.cc
-            store_schema.cc store_slurm.cc)
+            store_schema.cc store_slurm.cc store_web.cc)
 target_include_directories(segfill_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(segfill_store PUBLIC segfill_grpc segfill_sha256 SQLite::SQLite3
                       PRIVATE segfill_warnings)
@@ -19,12 +19,21 @@ target_link_libraries(segfill_server_core PUBLIC segfill_store Threads::Threads
                       PRIVATE segfill_warnings)
 target_compile_definitions(segfill_server_core PRIVATE SEGFILL_VERSION="${PROJECT_VERSION}")
 
+# The web page (web.h): cpp-httplib (Debian's libcpp-httplib-dev, built with
+# OpenSSL) over the core, with the figures of segfill report and the CLI's JSON.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_library(segfill_web STATIC web.cc web_assets.cc)
+target_link_libraries(segfill_web PUBLIC segfill_server_core
+                      PRIVATE segfill_figures segfill_results PkgConfig::HTTPLIB OpenSSL::SSL
+                      segfill_warnings)
+
 add_library(segfill_engine_port STATIC engine_port.cc)
 target_link_libraries(segfill_engine_port PUBLIC segfill_server_core segfill_engine
                       PRIVATE segfill_warnings)
 
 add_executable(segfilld segfilld_main.cc run_command.cc serve.cc config.cc)
-target_link_libraries(segfilld PRIVATE segfill_engine_port segfill_engine segfill_cli_args
+target_link_libraries(segfilld PRIVATE segfill_engine_port segfill_engine segfill_cli_args segfill_web
                       gRPC::grpc++_reflection segfill_warnings)
 
 # The executors that run `segfilld run` as a process (process_executor.h: a

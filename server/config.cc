@@ -103,6 +103,10 @@ const std::vector<ServeFlag>& Flags() {
       {"calibrate", "0|1",
        "a short throughput run at start, for estimates before\nany job has run (default 1)",
        Number(&CoreOptions::calibrate, 0)},
+      {"http", "ADDR:PORT",
+       "serve the read-only web page and /api there (default\noff); off loopback needs TLS "
+       "and --tokens as --listen",
+       Text(&ServeConfig::http)},
       {"tls-cert", "FILE", "PEM certificate chain; required off loopback",
        Text(&ServeConfig::tls_cert)},
       {"tls-key", "FILE", "PEM private key; required off loopback", Text(&ServeConfig::tls_key)},

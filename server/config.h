@@ -18,6 +18,7 @@ struct ServeConfig {
   std::string tls_key;
   std::string tokens;     // tokens file; required off loopback
   std::string port_file;  // written with the bound port once serving
+  std::string http;       // ADDR:PORT of the web page (server/web.h); empty = none
   CoreOptions core;
   // local: a child process per job; thread: the engine in the worker
   // thread (no isolation: for debugging); slurm: a Slurm job per job

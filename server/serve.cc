@@ -17,6 +17,7 @@
 #include "server/process_executor.h"
 #include "server/service.h"
 #include "server/slurm_executor.h"
+#include "server/web.h"
 
 namespace segfill::server {
 namespace {
@@ -98,6 +99,10 @@ int ServeMain(int argc, char** argv) {
     return Fail("listening on " + cfg.listen +
                 " (not loopback) needs --tls-cert, --tls-key and --tokens");
   }
+  if (!cfg.http.empty() && !IsLoopbackAddress(cfg.http) &&
+      (cfg.tls_cert.empty() || cfg.tls_key.empty() || cfg.tokens.empty())) {
+    return Fail("--http " + cfg.http + " (not loopback) needs --tls-cert, --tls-key and --tokens");
+  }
 
   // every thread started from here on inherits the blocked signals; the
   // main thread takes them with sigwait
@@ -160,6 +165,17 @@ int ServeMain(int argc, char** argv) {
     core.Shutdown();
     return Fail("cannot listen on " + cfg.listen);
   }
+  WebServer web(&core, store.get(), &auth);
+  if (!cfg.http.empty()) {
+    int http_port = 0;
+    if (Status s = web.Start({cfg.http, cfg.tls_cert, cfg.tls_key}, &http_port); !s.ok()) {
+      server->Shutdown();
+      core.Shutdown();
+      return Fail(s.message());
+    }
+    LogInfo(std::string("web page on ") + (cfg.tls_cert.empty() ? "http" : "https") + "://" +
+            cfg.http.substr(0, cfg.http.rfind(':')) + ":" + std::to_string(http_port) + "/");
+  }
   if (!cfg.port_file.empty()) {
     const std::string tmp = cfg.port_file + ".tmp";
     std::ofstream(tmp) << port << "\n";
@@ -184,6 +200,7 @@ int ServeMain(int argc, char** argv) {
   core.BeginShutdown();  // watch streams see it within a second
   if (!service.WaitIdle(kShutdownGrace)) LogWarning("cancelling calls");
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(100));
+  web.Stop();
   const auto t1 = std::chrono::steady_clock::now();
   core.Shutdown();
   const auto t2 = std::chrono::steady_clock::now();

@@ -66,6 +66,38 @@ struct ListFilter {
   int64_t before_id = 0;  // 0 = from the newest
 };
 
+// The web page's jobs table (store_web.cc): filters, a sort column and an
+// offset page, all in SQL.
+struct WebJobQuery {
+  std::vector<std::string> states;  // "queued", ...; empty = all
+  std::string owner;
+  std::string material;
+  std::map<std::string, std::string> labels;  // key -> value; "" = the key set to anything
+  // id, name, state, progress, material, particles, accuracy, owner, labels,
+  // estimate, actual, submitted (unknown: id)
+  std::string sort = "id";
+  bool descending = true;
+  int page = 0;  // 0-based
+  int page_size = 50;
+};
+
+// One row of it; a submission the cache answered shows its run's numbers.
+struct WebJobRow {
+  int64_t id = 0;
+  std::string name, state, owner, material, accuracy, submitted_at;
+  int64_t result_job_id = 0;
+  int64_t particles = -1;  // the run's, else the estimate's; -1 = unknown
+  double fraction = 0.0;
+  double estimate_wall_s = -1.0;  // -1 = unknown
+  double actual_wall_s = -1.0;
+  std::map<std::string, std::string> labels;
+};
+
+// The values the filters offer.
+struct WebFacets {
+  std::vector<std::string> owners, materials, label_keys;
+};
+
 // A job a worker took from the queue.
 struct ClaimedJob {
   v1::Job job;
@@ -124,6 +156,9 @@ class Store {
   // Newest first; *next_before_id is 0 on the last page.
   Status ListJobs(const ListFilter& filter, std::vector<v1::Job>* jobs, int64_t* next_before_id);
   Status CountByState(std::map<v1::JobState, int64_t>* counts);
+  // The jobs table of the web page: one page of rows and the matching total.
+  Status BrowseJobs(const WebJobQuery& query, std::vector<WebJobRow>* rows, int64_t* total);
+  Status BrowseFacets(WebFacets* facets);
 
   // Takes the queued job of highest priority, then oldest, and marks it
   // running (attempts + 1); jobs whose Slurm job is still followed come

@@ -1,10 +1,15 @@
+# Results as JSON (proto_json.h) and their mean ± sd over groups
+# (group_stats.h): shared by the CLI and segfilld's web page.
+add_library(segfill_results STATIC group_stats.cc proto_json.cc)
+target_include_directories(segfill_results PUBLIC ${PROJECT_SOURCE_DIR}/client ${PROJECT_SOURCE_DIR})
+target_link_libraries(segfill_results PUBLIC segfill_grpc segfill_analysis PRIVATE segfill_warnings)
+
 # The service commands of segfill (submit, watch, status, list, result,
 # cancel, sweep): a thin gRPC client of segfilld. client/main.cc dispatches.
 add_library(segfill_cli_service STATIC
     client_info.cc
     connection.cc
     estimate.cc
-    group_stats.cc
     job_files.cc
     jobs.cc
     present.cc
@@ -17,5 +22,5 @@ add_library(segfill_cli_service STATIC
     table.cc)
 target_include_directories(segfill_cli_service PUBLIC ${PROJECT_SOURCE_DIR}/client ${PROJECT_SOURCE_DIR})
 target_link_libraries(segfill_cli_service
-    PUBLIC segfill_cli_offline segfill_grpc
+    PUBLIC segfill_cli_offline segfill_results segfill_grpc
     PRIVATE segfill_engine segfill_sha256 segfill_warnings)

@@ -6,9 +6,12 @@
 #include <iomanip>
 
 #include "analysis/json_report.h"
-#include "service/present.h"
+#include "service/proto_json.h"
 
 namespace segfill::cli {
+
+using analysis::PercolationKey;
+using analysis::SegregationKey;
 
 std::vector<std::string> IndexKeys(const v1::Segregation& seg) {
   std::vector<std::string> keys;

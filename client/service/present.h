@@ -8,6 +8,7 @@
 #include "analysis/json_report.h"
 #include "segfill/v1/service.pb.h"
 #include "service/connection.h"
+#include "service/proto_json.h"
 
 namespace segfill::cli {
 
@@ -29,15 +30,7 @@ void PrintJobDetails(const v1::Job& job, std::ostream& out);
 void PrintResult(const v1::Result& result, std::ostream& out);
 // long format: key,quantity,i,j,first,last,d_low,d_high,count,low_count,value
 void PrintResultCsv(const v1::Result& result, std::ostream& out);
-// the shortest decimal that reads back as v (std::to_chars); "" for NaN
-std::string CsvNumber(double v);
-// One line of JSON for programs: the proto's field names, every scalar field
-// (defaults too; an unset optional one as null), integers as numbers, enums
-// as lowercase words without their prefix ("completed"), a Segregation in
-// the layout of analysis::SegregationJson, unset messages left out.
-std::string ToJson(const google::protobuf::Message& message);
-// "completed" for JOB_STATE_COMPLETED, "fine" for ACCURACY_FINE
-std::string EnumWord(const google::protobuf::EnumValueDescriptor* value);
+// ToJson, EnumWord, CsvNumber: service/proto_json.h
 
 // "42.0 %  settling  t = 0.1200 s  ..." for a progress line
 std::string ProgressText(const v1::JobProgress& p);
