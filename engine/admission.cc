@@ -20,6 +20,8 @@ constexpr double kBaseMemory = 64.0 * kMiB;
 // the state and the contact history, bed.csv about 200 B per row.
 constexpr double kFileBytesPerParticle = 1024.0;
 constexpr double kFileBytesBase = 1.0 * kMiB;
+// the paper's figures the daemon draws of a completed job, and their page
+constexpr double kFigureFiles = 10.0;
 
 std::string Number(double v) {
   std::ostringstream out;
@@ -157,9 +159,10 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
                " particles, " + Count(bins) + " analysis bins), above the limit of " +
                Bytes(static_cast<double>(limits.max_memory_bytes)));
   }
-  // files: bed.csv, scene.json, summary.json; bed.vtp, geometry.vtp and bed.pvd;
+  // files: bed.csv, scene.json, summary.json, the daemon's figures; bed.vtp,
+  // geometry.vtp and bed.pvd;
   // the snapshots, their geometry.vtp and snapshots.pvd
-  double files = 3.0 + (n.write_vtk ? 3.0 : 0.0);
+  double files = 3.0 + kFigureFiles + (n.write_vtk ? 3.0 : 0.0);
   if (n.snapshot_interval > 0.0) files += std::floor(e.simulated_time / n.snapshot_interval) + 3.0;
   out.output_files = static_cast<int64_t>(std::min(files, 9e18));
   if (!(files <= static_cast<double>(limits.max_output_files))) {

@@ -14,9 +14,9 @@ target_link_libraries(segfill_store PUBLIC segfill_grpc segfill_sha256 SQLite::S
 # The core and the service see the engine through EnginePort (engine_port.h);
 # only segfill_engine_port and segfilld link the engine itself.
 add_library(segfill_server_core STATIC auth.cc daemon_guard.cc grpc_status.cc job_estimates.cc
-            job_artifacts.cc job_manager.cc log.cc service.cc)
+            job_artifacts.cc job_figures.cc job_manager.cc log.cc service.cc)
 target_link_libraries(segfill_server_core PUBLIC segfill_store Threads::Threads
-                      PRIVATE segfill_warnings)
+                      PRIVATE segfill_figures segfill_warnings)
 target_compile_definitions(segfill_server_core PRIVATE SEGFILL_VERSION="${PROJECT_VERSION}")
 
 # The web page (web.h): cpp-httplib (Debian's libcpp-httplib-dev, built with

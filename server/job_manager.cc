@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "server/artifacts.h"
+#include "server/job_figures.h"
 #include "server/log.h"
 #include "server/sha256.h"
 
@@ -520,6 +521,14 @@ Status JobManager::StoreCompleted(int64_t id, const Execution& done) {
     }
   } else {
     run.bed_particles = done.bed_particles;
+  }
+  // the paper's figures of this job, beside what the run wrote
+  {
+    v1::Job job;
+    const std::string label =
+        store_->GetJob(id, &job).ok() ? job.name() : "job " + std::to_string(id);
+    if (Status s = WriteJobFigures(files / "figures", label, outcome.segregation); !s.ok())
+      LogWarning(id, "figures: " + s.message());
   }
   // every file the run wrote is kept (the scene's VTK and snapshots among them)
   const fs::path kept = ArtifactDir(options_.data_dir, id);

@@ -139,11 +139,8 @@ int RunReport(std::span<const std::string> args, std::ostream& out, std::ostream
   }
   int nc = materials[0].seg.classes_size();
   for (const Material& m : materials) nc = std::min(nc, m.seg.classes_size());
-  std::vector<int> classes = {1, nc};
-  if (nc == 1) classes = {1};
-  std::vector<std::pair<int, int>> pairs;
-  if (nc >= 2) pairs = {{1, 2}};
-  if (nc >= 4) pairs.emplace_back(nc - 1, nc);
+  std::vector<int> classes = DefaultProfileClasses(nc);
+  std::vector<std::pair<int, int>> pairs = DefaultRatioPairs(nc);
   if (parsed.Has("classes")) {
     std::vector<std::pair<int, int>> singles;
     if (!ParseIntPairs(parsed.Get("classes"), true, &singles)) {

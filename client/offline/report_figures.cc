@@ -445,6 +445,19 @@ std::string PercolationSvg(std::span<const Material> ms) {
   return c.Finish();
 }
 
+std::vector<int> DefaultProfileClasses(int nc) {
+  if (nc <= 0) return {};
+  if (nc == 1) return {1};
+  return {1, nc};
+}
+
+std::vector<std::pair<int, int>> DefaultRatioPairs(int nc) {
+  std::vector<std::pair<int, int>> pairs;
+  if (nc >= 2) pairs = {{1, 2}};
+  if (nc >= 4) pairs.emplace_back(nc - 1, nc);
+  return pairs;
+}
+
 std::vector<Figure> ReportFigures(std::span<const Material> ms,
                                   std::span<const int> profile_classes,
                                   std::span<const std::pair<int, int>> ratio_pairs) {

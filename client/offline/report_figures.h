@@ -51,6 +51,12 @@ std::vector<Figure> ReportFigures(std::span<const Material> materials,
                                   std::span<const int> profile_classes,
                                   std::span<const std::pair<int, int>> ratio_pairs);
 
+// What a report shows of nc classes unless told otherwise: the profiles of
+// the finest and the coarsest class, the log ratios of the two finest and
+// the two coarsest (the paper's Figs. 4, 6 and 7).
+std::vector<int> DefaultProfileClasses(int nc);
+std::vector<std::pair<int, int>> DefaultRatioPairs(int nc);
+
 // index.html: the figures inline, each followed by its numbers in a table.
 std::string ReportHtml(std::span<const Material> materials, std::span<const Figure> figures);
 

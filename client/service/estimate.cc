@@ -58,7 +58,7 @@ void PrintEstimate(const v1::JobEstimate& e, std::ostream& out) {
   }
   out << "\n";
   if (!e.throughput_note().empty()) out << "  note: " << e.throughput_note() << "\n";
-  std::string preset = v1::Accuracy_Name(e.accuracy());
+  const std::string preset = EnumWord(v1::Accuracy_descriptor()->FindValueByNumber(e.accuracy()));
   std::snprintf(line, sizeof line, "  accuracy %s: rayleigh_fraction %g, stiffness_scale %g\n",
                 preset.c_str(), e.rayleigh_fraction(), e.stiffness_scale());
   out << line;
