@@ -148,7 +148,8 @@ TEST_F(RemoteTest, FetchesTheBedAndItsVtk) {
   std::vector<std::string> paths;
   for (const auto& a : result.artifacts()) paths.push_back(a.path());
   for (const char* p : {"bed.csv", "scene.json", "summary.json", "bed.vtp",
-                        "snapshots/snapshots.pvd", "snapshots/snapshot_0000.vtp"}) {
+                        "snapshots/snapshots.pvd", "snapshots/snapshot_0000.vtp",
+                        "figures/fig5_segregation_index.svg", "figures/index.html"}) {
     EXPECT_NE(std::find(paths.begin(), paths.end(), p), paths.end()) << p;
   }
   const fs::path out = *home_ / "fetched";
