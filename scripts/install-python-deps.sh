@@ -1,8 +1,8 @@
 #!/bin/sh
 # Debian 12 packages for the Python client (client/python), its examples and
 # tests, the deployment tests (deploy/) and the web page's browser tests
-# (tests/web: headless chromium through chromedriver and selenium): idempotent, run as root (or via
-# sudo). Everything runs under /usr/bin/python3, which sees these packages.
+# (tests/web: headless chromium through chromedriver and selenium):
+# idempotent, run as root (or via sudo). Everything runs under /usr/bin/python3, which sees these packages.
 set -eu
 
 PACKAGES="

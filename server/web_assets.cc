@@ -320,7 +320,7 @@ async function jobPage() {
           el("tbody", {}, seg.percolation.map(p => el("tr", {"data-key": p.key},
             el("td", {}, `${p.i} – ${p.j}`), el("td", {}, `${p.first} – ${p.last}`),
             el("td", {class: "num"}, p.a === null ? "–" : num(p.a, 4)), el("td", {class: "num"}, p.points),
-            el("td", {class: "low"}, p.low_count ? "low count" : ""), el("td", {class: "muted"}, p.reason || ""))))))
+            el("td", {class: "low"}, p.low_count ? "low count" : ""), el("td", {class: "muted"}, p.reason || "")))))
         : el("p", {class: "muted"}, "No a_ij (fewer than two classes)."));
       parts.push(el("h2", {}, "Figures"), el("div", {class: "figures", id: "figures"}, d.figures.map(f => {
         const box = el("div", {class: "figure", "data-file": f.file}, el("h3", {}, f.title));
