@@ -232,12 +232,13 @@ CREATE TABLE artifacts (
       // 5: what the web page's jobs table filters and sorts on (store_web.cc)
       R"sql(
 ALTER TABLE scenes ADD COLUMN material TEXT;  -- the chute's, else the first explicit particle's
-UPDATE scenes SET material = COALESCE(chute_material, json_extract(scene_json, '$.particles[0].material'));
+UPDATE scenes SET material = COALESCE(chute_material, CASE WHEN json_valid(scene_json)
+  THEN json_extract(scene_json, '$.particles[0].material') END);
 CREATE TRIGGER scenes_material AFTER INSERT ON scenes
 WHEN NEW.material IS NULL
 BEGIN
-  UPDATE scenes SET material = COALESCE(NEW.chute_material,
-    json_extract(NEW.scene_json, '$.particles[0].material')) WHERE sha256 = NEW.sha256;
+  UPDATE scenes SET material = COALESCE(NEW.chute_material, CASE WHEN json_valid(NEW.scene_json)
+    THEN json_extract(NEW.scene_json, '$.particles[0].material') END) WHERE sha256 = NEW.sha256;
 END;
 CREATE INDEX scenes_by_web_material ON scenes(material);
 CREATE INDEX jobs_by_state_id ON jobs(state, id);

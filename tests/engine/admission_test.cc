@@ -272,14 +272,15 @@ TEST(Admission, MemoryOfManyParticlesNamesTheChute) {
 
 TEST(Admission, SnapshotsCountAsOutputFiles) {
   v1::Scene scene = Demo();
-  EXPECT_EQ(NeedsOf(scene).output_files, 3);  // bed.csv, scene.json, summary.json
+  // bed.csv, scene.json, summary.json and the daemon's figures
+  EXPECT_EQ(NeedsOf(scene).output_files, 13);
   scene.mutable_output()->set_snapshot_interval(0.1);
   scene.mutable_output()->set_write_vtk(true);
   const ResourceNeeds needs = NeedsOf(scene);
   // bed.vtp, geometry.vtp and bed.pvd; a snapshot every 0.1 s and the
   // first, their geometry.vtp and snapshots.pvd
   EXPECT_EQ(needs.output_files,
-            6 + static_cast<int64_t>(std::floor(needs.estimate.simulated_time / 0.1)) + 3);
+            16 + static_cast<int64_t>(std::floor(needs.estimate.simulated_time / 0.1)) + 3);
   AdmissionLimits limits;
   limits.max_output_files = needs.output_files;
   EXPECT_ADMITTED(Admit(scene, limits));
