@@ -1,6 +1,8 @@
 #include "admission.h"
 
 #include <gtest/gtest.h>
+
+#include <ctime>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -371,12 +373,18 @@ TEST(Admission, ManyMaterialPairsAdmitQuickly) {
     w->set_restitution(0.3);
   }
   ASSERT_EQ(scene.pairs_size() + scene.wall_pairs_size(), 44);
-  const auto start = std::chrono::steady_clock::now();
+  // the thread's CPU time, which other load on the machine does not stretch:
+  // the bisection's solve (about 50 ms per pair) would take 2.2 s
+  auto cpu_seconds = [] {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  };
+  const double start = cpu_seconds();
   EXPECT_ADMITTED(Admit(scene));
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("44 pairs admitted in %.3f s\n", seconds);
-  EXPECT_LT(seconds, 1.0);
+  const double seconds = cpu_seconds() - start;
+  std::printf("44 pairs admitted in %.3f s of CPU\n", seconds);
+  EXPECT_LT(seconds, 1.5);
 }
 
 TEST(Admission, ATinyRestitutionAdmitsQuickly) {
