@@ -124,14 +124,9 @@ std::string FiguresJson(const v1::Job& job, const v1::Result& result) {
   materials[0].source = "job " + std::to_string(job.id());
   materials[0].seg = result.segregation();
   const int nc = result.segregation().classes_size();
-  std::vector<int> classes;
-  if (nc >= 1) classes.push_back(1);
-  if (nc >= 2) classes.push_back(nc);
-  std::vector<std::pair<int, int>> pairs;
-  if (nc >= 2) pairs = {{1, 2}};
-  if (nc >= 4) pairs.emplace_back(nc - 1, nc);
   std::string out = "[";
-  for (const auto& f : cli::ReportFigures(materials, classes, pairs)) {
+  for (const auto& f :
+       cli::ReportFigures(materials, cli::DefaultProfileClasses(nc), cli::DefaultRatioPairs(nc))) {
     out += out.size() > 1 ? "," : "";
     out += std::string("{\"file\":") + JsonString(f.file) + ",\"title\":" + JsonString(f.title) +
            ",\"svg\":" + JsonString(f.svg) + "}";
@@ -342,9 +337,12 @@ struct WebServer::Impl {
     for (size_t g = 0; g < groups.size(); ++g) {
       const auto& group = groups[g];
       const v1::Job& first = jobs[index_of[group.job_ids.front()]];
-      std::string label = "job " + std::to_string(first.id()) + " " + first.name();
+      // short: the figures' legends show it
+      std::string label = "job " + std::to_string(first.id());
       if (group.job_ids.size() > 1) {
         label += " (" + std::to_string(group.job_ids.size()) + " seeds)";
+      } else {
+        label += " " + first.name().substr(0, 16);
       }
       out += g ? "," : "";
       out += std::string("{\"label\":") + JsonString(label) + ",\"job_ids\":[";

@@ -94,10 +94,14 @@ table.kv td:first-child { color: #4a525c; }
 .figure { background: #fff; border: 1px solid #d5dae1; padding: 8px; overflow-x: auto; }
 .figure svg { max-width: 100%; height: auto; }
 .figures { display: grid; grid-template-columns: repeat(auto-fit, minmax(560px, 1fr)); gap: 14px; }
+.figures .figure.wide { grid-column: 1 / -1; text-align: center; }
+.figures .figure.wide svg { max-width: 1200px; }
 pre { background: #fff; border: 1px solid #d5dae1; padding: 8px; max-height: 420px; overflow: auto;
   font-size: 12px; }
 .scroll { overflow-x: auto; max-width: 100%; }
 form.login { display: flex; gap: 10px; align-items: end; }
+.row { display: flex; flex-wrap: wrap; gap: 16px 24px; align-items: flex-start; }
+.row .figure { flex: 1 1 520px; max-width: 760px; }
 )css";
   return kStyle;
 }
@@ -239,14 +243,16 @@ async function jobsPage() {
       el("td", {class: "num"}, duration(j.actual_wall_seconds)),
       el("td", {}, j.submitted_at.replace("T", " ").slice(0, 19)));
   }
-  let timer = null;
+  let timer = null, shownText = "";
   async function load() {
     clearTimeout(timer);
     const sp = new URLSearchParams();
     for (const [k, v] of Object.entries(q)) if (v !== "") sp.set(k, v);
     let data;
     try { data = await api("/api/jobs?" + sp.toString()); } catch (e) { status(e.message); timer = setTimeout(load, 5000); return; }
-    table.replaceChildren(el("thead", {}, header()), el("tbody", {}, data.jobs.map(row)));
+    const text = JSON.stringify(data);
+    if (text !== shownText) table.replaceChildren(el("thead", {}, header()), el("tbody", {}, data.jobs.map(row)));
+    shownText = text;
     if (!data.jobs.length) table.append(el("tbody", {}, el("tr", {}, el("td", {colspan: COLUMNS.length + 1, class: "muted"}, "No jobs match."))));
     const pages = Math.max(1, Math.ceil(data.total / data.page_size));
     pager.replaceChildren(
@@ -323,10 +329,10 @@ async function jobPage() {
             el("td", {class: "low"}, p.low_count ? "low count" : ""), el("td", {class: "muted"}, p.reason || "")))))
         : el("p", {class: "muted"}, "No a_ij (fewer than two classes)."));
       parts.push(el("h2", {}, "Figures"), el("div", {class: "figures", id: "figures"}, d.figures.map(f => {
-        const box = el("div", {class: "figure", "data-file": f.file}, el("h3", {}, f.title));
-        const holder = el("div");
-        holder.innerHTML = f.svg;  // from the server's figure code (segfill report's)
-        box.append(holder);
+        const box = el("div", {class: "figure", "data-file": f.file, title: f.title});
+        box.innerHTML = f.svg;  // from the server's figure code (segfill report's), titled
+        const svg = box.querySelector("svg");
+        if (svg && Number(svg.getAttribute("width")) > 760) box.classList.add("wide");
         return box;
       })));
     }
@@ -363,29 +369,32 @@ async function comparePage() {
   try { d = await api("/api/compare?" + params.toString()); } catch (e) { body.append(el("p", {class: "error"}, e.message)); return; }
   if (!d.jobs.length) { body.append(el("p", {class: "muted"}, "No completed jobs to compare.")); return; }
   const cell = v => v && v.value !== null ? el("td", {class: "num" + (v.low_count ? " low" : "")}, fixed(v.value, 2) + (v.low_count ? " *" : "")) : el("td", {class: "num"}, "–");
-  body.append(el("h2", {}, `I_seg and a_ij of ${d.jobs.length} jobs`),
-    el("div", {class: "scroll"}, el("table", {id: "compare-jobs"},
-      el("thead", {}, el("tr", {}, el("th", {}, "index"), d.jobs.map(j => el("th", {class: "num", "data-id": j.id}, el("a", {href: "/job/" + j.id}, "job " + j.id), el("br"), el("span", {class: "muted"}, j.name))))),
-      el("tbody", {}, d.keys.map(k => el("tr", {"data-key": k}, el("td", {}, k), d.jobs.map(j => cell(j.values[k]))))))),
-    el("p", {class: "muted"}, "I_seg in %; * a value from a low-count class."));
-  if (d.groups.some(g => g.job_ids.length > 1)) {
-    body.append(el("h2", {}, "Mean ± sd over seeds of the same setting"),
-      el("div", {class: "scroll"}, el("table", {id: "compare-groups"},
-        el("thead", {}, el("tr", {}, el("th", {}, "index"), d.groups.map(g => el("th", {class: "num"}, g.label, el("br"), el("span", {class: "muted"}, "jobs " + g.job_ids.join(", ")))))),
-        el("tbody", {}, d.keys.map(k => el("tr", {}, el("td", {}, k), d.groups.map(g => {
-          const s = g.stats[k];
-          if (!s || !s.n) return el("td", {class: "num"}, "–");
-          return el("td", {class: "num" + (s.low_count ? " low" : "")}, fixed(s.mean, 2) + (s.n > 1 ? " ± " + fixed(s.sd, 2) : "") + ` (n=${s.n})`);
-        })))))));
-  }
-  if (d.skipped.length) body.append(el("p", {class: "muted"}, "Not completed, left out: jobs " + d.skipped.join(", ")));
-  body.append(el("h2", {}, "Figures"), el("div", {class: "figures", id: "figures"}, d.figures.map(f => {
-    const box = el("div", {class: "figure", "data-file": f.file}, el("h3", {}, f.title));
-    const holder = el("div");
-    holder.innerHTML = f.svg;
-    box.append(holder);
+  const seeds = d.groups.some(g => g.job_ids.length > 1);
+  const figure = file => d.figures.filter(f => f.file === file).map(f => {
+    const box = el("div", {class: "figure", "data-file": f.file, title: f.title});
+    box.innerHTML = f.svg;  // from the server's figure code (segfill report's), titled
     return box;
-  })));
+  });
+  // one block per quantity: the jobs side by side, the means over seeds, the figure
+  function block(title, keys, suffix, file) {
+    if (!keys.length) return null;
+    const perJob = el("table", {id: "compare-jobs" + suffix},
+      el("thead", {}, el("tr", {}, el("th", {}, "index"), d.jobs.map(j => el("th", {class: "num", "data-id": j.id}, el("a", {href: "/job/" + j.id}, "job " + j.id), el("br"), el("span", {class: "muted"}, j.name))))),
+      el("tbody", {}, keys.map(k => el("tr", {"data-key": k}, el("td", {}, k), d.jobs.map(j => cell(j.values[k]))))));
+    const groups = seeds ? el("table", {id: "compare-groups" + suffix},
+      el("thead", {}, el("tr", {}, el("th", {}, "index"), d.groups.map(g => el("th", {class: "num"}, "mean ± sd, n = " + g.job_ids.length, el("br"), el("span", {class: "muted"}, "jobs " + g.job_ids.join(", ")))))),
+      el("tbody", {}, keys.map(k => el("tr", {}, el("td", {}, k), d.groups.map(g => {
+        const s = g.stats[k];
+        if (!s || !s.n) return el("td", {class: "num"}, "–");
+        return el("td", {class: "num" + (s.low_count ? " low" : "")}, fixed(s.mean, 2) + (s.n > 1 ? " ± " + fixed(s.sd, 2) : "") + (s.n < g.job_ids.length ? ` (n=${s.n})` : "") + (s.low_count ? " *" : ""));
+      }))))) : null;
+    return [el("h2", {}, title), el("div", {class: "row"}, el("div", {class: "scroll"}, perJob), groups ? el("div", {class: "scroll"}, groups) : null, figure(file))];
+  }
+  body.append(
+    el("p", {class: "muted"}, `${d.jobs.length} jobs` + (seeds ? `; seeds of one setting (the same scene but its seed) are averaged: ${d.groups.length} setting(s)` : "") + ". * a value from a low-count class."),
+    ...(block("Segregation index I_seg (%)", d.keys.filter(k => k.startsWith("I_seg")), "", "fig5_segregation_index.svg") || []),
+    ...(block("Percolation indices a_ij", d.keys.filter(k => !k.startsWith("I_seg")), "-a", "fig8_percolation.svg") || []));
+  if (d.skipped.length) body.append(el("p", {class: "muted"}, "Not completed, left out: jobs " + d.skipped.join(", ")));
 }
 
 const page = document.body.dataset.page;

@@ -131,25 +131,30 @@ class WebPageTest(unittest.TestCase):
     def rows(self):
         return self.driver.find_elements(By.CSS_SELECTOR, "#jobs tbody tr[data-id]")
 
+    def row_ids(self):
+        """The jobs table's ids in order, read at once (the table re-renders as jobs change)."""
+        return self.driver.execute_script(
+            "return [...document.querySelectorAll('#jobs tbody tr[data-id]')].map(r => Number(r.dataset.id));")
+
     def shot(self, name):
         time.sleep(0.3)  # fonts and SVG laid out
         self.assertTrue(self.driver.save_screenshot(os.path.join(SCREENSHOTS, name)))
 
     def test_jobs_table_lists_and_filters_by_label(self):
         self.open("/", "#jobs tbody tr[data-id]")
-        ids = {int(r.get_attribute("data-id")) for r in self.rows()}
+        ids = set(self.row_ids())
         self.assertTrue({j.id for j in self.seeds + [self.other]} <= ids, ids)
         label = self.driver.find_element(By.ID, "f-label")
         label.clear()
         label.send_keys("study=web")
         self.driver.find_element(By.ID, "f-apply").click()
         WebDriverWait(self.driver, 10).until(
-            lambda d: {int(r.get_attribute("data-id")) for r in self.rows()} == {j.id for j in self.seeds})
+            lambda d: set(self.row_ids()) == {j.id for j in self.seeds})
         self.assertIn("label=study%3Dweb", self.driver.current_url)
         self.assertIn("3 jobs", self.driver.find_element(By.ID, "page-info").text)
         # sort by particles, ascending: the 96-particle bed first
         self.open("/?sort=particles&order=asc", "#jobs tbody tr[data-id]")
-        self.assertEqual(int(self.rows()[0].get_attribute("data-id")), self.other.id)
+        self.assertEqual(self.row_ids()[0], self.other.id)
 
     def test_running_job_progress_advances_without_reload(self):
         job = self.client.submit(bed_scene(7, max_time=30, n=96, never_rest=True),
@@ -164,7 +169,8 @@ class WebPageTest(unittest.TestCase):
             cell = "#jobs tbody tr[data-id='%d'] td.progress" % job.id
 
             def fraction():
-                return float(self.driver.find_element(By.CSS_SELECTOR, cell).get_attribute("data-fraction"))
+                return float(self.driver.execute_script(
+                    "return document.querySelector(arguments[0]).dataset.fraction;", cell))
 
             first = fraction()
             WebDriverWait(self.driver, 20, poll_frequency=0.3).until(lambda d: fraction() > first + 0.005)
@@ -173,9 +179,10 @@ class WebPageTest(unittest.TestCase):
             # the job page follows it too
             self.open("/job/%d" % job.id, "#progress")
             self.driver.execute_script("window.__notReloaded = true;")
-            p0 = float(self.driver.find_element(By.ID, "progress").get_attribute("data-fraction"))
+            progress = "return document.getElementById('progress').dataset.fraction;"
+            p0 = float(self.driver.execute_script(progress))
             WebDriverWait(self.driver, 20, poll_frequency=0.3).until(
-                lambda d: float(d.find_element(By.ID, "progress").get_attribute("data-fraction")) > p0)
+                lambda d: float(d.execute_script(progress)) > p0)
             self.assertTrue(self.driver.execute_script("return window.__notReloaded === true;"))
         finally:
             self.client.cancel(job)
@@ -202,8 +209,8 @@ class WebPageTest(unittest.TestCase):
         self.assertGreaterEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#figures svg")), 4)
         self.assertTrue(self.driver.find_elements(By.CSS_SELECTOR, "#aij tbody tr"))
         self.shot("web-job.png")
-        self.driver.execute_script("document.getElementById('iseg').scrollIntoView();")
-        self.shot("web-job-indices.png")
+        self.driver.execute_script("document.getElementById('figures').scrollIntoView();")
+        self.shot("web-job-figures.png")
 
     def test_download_returns_the_bed_the_database_holds(self):
         job = self.seeds[1]
@@ -225,14 +232,16 @@ class WebPageTest(unittest.TestCase):
     def test_compare_shows_two_jobs(self):
         self.open("/", "#jobs tbody tr[data-id]")
         for job in self.seeds[:2]:
-            self.driver.find_element(By.CSS_SELECTOR, "#jobs tr[data-id='%d'] input[type=checkbox]" % job.id).click()
+            self.driver.execute_script(
+                "document.querySelector(arguments[0]).click();",
+                "#jobs tr[data-id='%d'] input[type=checkbox]" % job.id)
         self.driver.find_element(By.ID, "compare-selected").click()
         WebDriverWait(self.driver, 20).until(
             EC.presence_of_element_located((By.CSS_SELECTOR, "#compare-jobs th[data-id]")))
         shown = [int(th.get_attribute("data-id")) for th in
                  self.driver.find_elements(By.CSS_SELECTOR, "#compare-jobs th[data-id]")]
         self.assertEqual(sorted(shown), sorted(j.id for j in self.seeds[:2]))
-        self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#figures svg")), 2)
+        self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, ".figure svg")), 2)
         # a label: the three seeds of one setting, with mean ± sd
         self.open("/compare?label=" + urllib.parse.quote("study=web"), "#compare-groups")
         self.assertEqual(len(self.driver.find_elements(By.CSS_SELECTOR, "#compare-jobs th[data-id]")), 3)
