@@ -12,6 +12,7 @@
 #include <limits>
 #include <set>
 
+#include "edit_distance.h"
 #include "segfill/v1/scene.pb.h"
 
 namespace segfill {
@@ -24,21 +25,6 @@ using google::protobuf::Value;
 
 // Issues past this many are not listed (a hostile file may hold millions).
 constexpr size_t kMaxIssues = 50;
-
-size_t EditDistance(const std::string& a, const std::string& b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diagonal = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1 : 0)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
 
 // ", did you mean 'feed_velocity'?" when a field name is close enough.
 std::string Suggestion(const Descriptor* message, const std::string& key) {

@@ -1,7 +1,8 @@
 # The option parser (CLI11) and exit codes every command of segfill and
 # segfilld shares (cli.h).
 add_library(segfill_cli_args STATIC cli.cc)
-target_include_directories(segfill_cli_args PUBLIC ${PROJECT_SOURCE_DIR}/client)
+target_include_directories(segfill_cli_args PUBLIC ${PROJECT_SOURCE_DIR}/client
+                           PRIVATE ${PROJECT_SOURCE_DIR})  # engine/edit_distance.h
 target_link_libraries(segfill_cli_args PRIVATE CLI11::CLI11 segfill_warnings)
 
 # The paper's figures as SVG (report_figures.h, svg.h): one copy that

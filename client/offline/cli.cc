@@ -5,6 +5,8 @@
 #include <charconv>
 #include <sstream>
 
+#include "engine/edit_distance.h"
+
 namespace segfill::cli {
 namespace {
 
@@ -20,21 +22,6 @@ std::vector<std::string> SplitComma(const std::string& text) {
 bool ParseDouble(const std::string& s, double* v) {
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), *v);
   return !s.empty() && ec == std::errc() && ptr == s.data() + s.size();
-}
-
-size_t EditDistance(const std::string& a, const std::string& b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diagonal = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1 : 0)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
 }
 
 }  // namespace

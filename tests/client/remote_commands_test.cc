@@ -193,15 +193,7 @@ TEST_F(RemoteTest, FetchesTheBedAndItsVtk) {
 std::string LatticeSceneJson() {
   std::ostringstream s;
   s.precision(17);
-  s << R"({"name": "lattice",
-  "materials": [{"name": "glass", "density": 2500, "youngs_modulus": 1e7, "poisson_ratio": 0.25},
-                {"name": "steel", "density": 7800, "youngs_modulus": 1e7, "poisson_ratio": 0.3}],
-  "pairs": [{"material_a": "glass", "material_b": "glass", "restitution": 0.5,
-             "sliding_friction": 0.3}],
-  "wall_pairs": [{"particle_material": "glass", "wall_material": "steel", "restitution": 0.5,
-                  "sliding_friction": 0.3}],
-  "container": {"width": 0.5, "depth": 0.1, "height": 0.5, "wall_material": "steel"},
-  "particles": [)";
+  s << GlassSceneHeadJson("lattice", 0.5, 0.1, 0.5);
   for (int k = 0; k < 12000; ++k) {
     s << (k ? ", " : "") << R"({"position": {"x": )" << 0.0025 + 0.005 * (k % 100) << R"(, "y": )"
       << 0.0025 + 0.005 * ((k / 100) % 20) << R"(, "z": )" << 0.0025 + 0.005 * (k / 2000)

@@ -39,18 +39,27 @@ fs::path FreshDir(const std::string& name) {
   return dir;
 }
 
-std::string SmallSceneJson(double max_time, bool never_rest, int seed) {
+std::string GlassSceneHeadJson(const std::string& name, double width, double depth, double height) {
   std::ostringstream s;
   s.precision(17);
-  s << R"({"name": "small",
+  s << R"({"name": ")" << name << R"(",
   "materials": [{"name": "glass", "density": 2500, "youngs_modulus": 1e7, "poisson_ratio": 0.25},
                 {"name": "steel", "density": 7800, "youngs_modulus": 1e7, "poisson_ratio": 0.3}],
   "pairs": [{"material_a": "glass", "material_b": "glass", "restitution": 0.5,
              "sliding_friction": 0.3}],
   "wall_pairs": [{"particle_material": "glass", "wall_material": "steel", "restitution": 0.5,
                   "sliding_friction": 0.3}],
-  "container": {"width": 0.1, "depth": 0.02, "height": 0.1, "wall_material": "steel"},
+  "container": {"width": )"
+    << width << R"(, "depth": )" << depth << R"(, "height": )" << height
+    << R"(, "wall_material": "steel"},
   "particles": [)";
+  return s.str();
+}
+
+std::string SmallSceneJson(double max_time, bool never_rest, int seed) {
+  std::ostringstream s;
+  s.precision(17);
+  s << GlassSceneHeadJson("small", 0.1, 0.02, 0.1);
   for (int k = 0; k < 24; ++k) {
     s << (k ? ", " : "") << R"({"position": {"x": )" << 0.01 + 0.015 * (k % 6)
       << R"(, "y": 0.01, "z": )" << 0.01 + 0.015 * (k / 6) << R"(}, "diameter": )"

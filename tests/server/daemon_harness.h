@@ -20,6 +20,11 @@ namespace segfill::testing {
 // A fresh directory under the test temp dir.
 std::filesystem::path FreshDir(const std::string& name);
 
+// A scene's JSON up to its particle list (`"particles": [`): glass spheres
+// and steel walls (E = 1e7 Pa, e = 0.5, friction 0.3) in a box of the given
+// size (m).
+std::string GlassSceneHeadJson(const std::string& name, double width, double depth, double height);
+
 // A small scene: 24 explicit particles (4 and 12 mm) in a 10 x 2 x 10 cm box.
 // With never_rest the run lasts the whole max_time (s of simulated time).
 std::string SmallSceneJson(double max_time, bool never_rest = false, int seed = 1);

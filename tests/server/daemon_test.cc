@@ -149,7 +149,12 @@ TEST(Daemon, EngineThreadsWaitPassivelyUnlessTheUserChoseAPolicy) {
   auto served_with = [](const std::string& name) {
     Daemon d(FreshDir(name));
     EXPECT_TRUE(d.Start({"--workers", "0"})) << d.log();
-    const std::string log = d.log();
+    // the line may land in the log just after the daemon starts serving
+    std::string log = d.log();
+    for (int k = 0; k < 100 && log.find("OMP_WAIT_POLICY=") == std::string::npos; ++k) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      log = d.log();
+    }
     const size_t at = log.find("OMP_WAIT_POLICY=");
     return at == std::string::npos ? log : log.substr(at, log.find('\n', at) - at);
   };
