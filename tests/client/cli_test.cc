@@ -88,7 +88,8 @@ fs::path* CliTest::dir_ = nullptr;
 Daemon* CliTest::daemon_ = nullptr;
 
 TEST_F(CliTest, HelpOnEveryCommand) {
-  for (const std::string cmd : {"submit", "watch", "status", "list", "result", "cancel", "sweep"}) {
+  for (const std::string cmd : {"submit", "watch", "status", "list", "result", "cancel", "sweep",
+                                "fetch", "label", "resubmit", "table"}) {
     const CommandResult r = Run({cmd, "--help"});
     EXPECT_EQ(r.exit_code, 0) << cmd;
     EXPECT_NE(r.out.find("usage: segfill " + cmd), std::string::npos) << cmd << ": " << r.out;
