@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
+#include <map>
 #include <sstream>
 
 #include "engine/step.h"
@@ -139,7 +140,31 @@ void PrintResult(const v1::Result& result, std::ostream& out) {
       << " % of the smaller diameter\n";
   if (const std::string warning = OverlapWarning(s.max_overlap_ratio()); !warning.empty())
     out << warning << "\n";
-  out << "bed: " << result.bed_file() << " (" << result.bed_particles() << " particles)\n\n";
+  out << "bed: " << result.bed_file() << " (" << result.bed_particles() << " particles)\n";
+  if (result.run_job_id() != 0 && result.run_job_id() != result.job_id())
+    out << "run:  job " << result.run_job_id() << " (an identical scene)\n";
+  if (result.artifacts_size() > 0) {
+    // what the run kept, by kind: segfill fetch JOB gets them
+    std::map<std::string, std::pair<int, int64_t>> kinds;
+    for (const v1::Artifact& a : result.artifacts()) {
+      auto& [n, bytes] = kinds[a.kind()];
+      ++n;
+      bytes += a.size_bytes();
+    }
+    out << "files:";
+    const char* sep = " ";
+    for (const auto& [kind, nb] : kinds) {
+      const double b = static_cast<double>(nb.second);
+      out << sep << nb.first << " " << kind << " ("
+          << (b < 1024      ? Fixed(b, 0) + " B"
+              : b < 1048576 ? Fixed(b / 1024, 1) + " KiB"
+                            : Fixed(b / 1048576, 1) + " MiB")
+          << ")";
+      sep = ", ";
+    }
+    out << "  (segfill fetch " << result.job_id() << ")\n";
+  }
+  out << "\n";
   out << "class  d [mm]          count    I_seg [%]\n";
   for (int c = 0; c < g.classes_size(); ++c) {
     const v1::SizeClass& k = g.classes(c);
