@@ -22,7 +22,7 @@ target_compile_definitions(segfill_server_core PRIVATE SEGFILL_VERSION="${PROJEC
 # The web page (web.h): cpp-httplib (Debian's libcpp-httplib-dev, built with
 # OpenSSL) over the core, with the figures of segfill report and the CLI's JSON.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 add_library(segfill_web STATIC web.cc web_assets.cc)
 target_link_libraries(segfill_web PUBLIC segfill_server_core
                       PRIVATE segfill_figures segfill_results PkgConfig::HTTPLIB OpenSSL::SSL

@@ -13,30 +13,37 @@ using store_internal::Stmt;
 namespace {
 
 // The run whose numbers a row shows: a cache hit's job, else the job itself.
-constexpr const char* kFrom =
-    " FROM jobs j JOIN scenes s ON s.sha256 = j.scene_sha256"
-    " LEFT JOIN estimates e ON e.job_id = COALESCE(j.result_job_id, j.id)"
+constexpr const char* kScenes = " JOIN scenes s ON s.sha256 = j.scene_sha256";
+constexpr const char* kEstimates =
+    " LEFT JOIN estimates e ON e.job_id = COALESCE(j.result_job_id, j.id)";
+constexpr const char* kResults =
     " LEFT JOIN results r ON r.job_id = COALESCE(j.result_job_id, j.id)";
 
-std::string SortExpression(const std::string& column) {
-  static const std::map<std::string, std::string> kColumns = {
-      {"id", "j.id"},
-      {"name", "j.name"},
-      {"state", "j.state"},
-      {"progress", "j.fraction"},
-      {"material", "s.material"},
-      {"particles", "COALESCE(r.particles, e.particles)"},
-      {"accuracy", "e.accuracy"},
-      {"owner", "j.owner"},
+struct SortColumn {
+  const char* expression;
+  bool scenes, estimates, results;  // the joins it needs
+};
+
+SortColumn SortOf(const std::string& column) {
+  static const std::map<std::string, SortColumn> kColumns = {
+      {"id", {"j.id", false, false, false}},
+      {"name", {"j.name", false, false, false}},
+      {"state", {"j.state", false, false, false}},
+      {"progress", {"j.fraction", false, false, false}},
+      {"material", {"s.material", true, false, false}},
+      {"particles", {"COALESCE(r.particles, e.particles)", false, true, true}},
+      {"accuracy", {"e.accuracy", false, true, false}},
+      {"owner", {"j.owner", false, false, false}},
+      // by the first label in key order
       {"labels",
-       "(SELECT group_concat(key || '=' || value, ' ') FROM (SELECT key, value FROM labels l "
-       "WHERE l.job_id = j.id ORDER BY key))"},
-      {"estimate", "e.wall_time"},
-      {"actual", "COALESCE(e.actual_wall_time, r.wall_time)"},
-      {"submitted", "j.submitted_at"},
+       {"(SELECT min(l.key || '=' || l.value) FROM labels l WHERE l.job_id = j.id)", false, false,
+        false}},
+      {"estimate", {"e.wall_time", false, true, false}},
+      {"actual", {"COALESCE(e.actual_wall_time, r.wall_time)", false, true, true}},
+      {"submitted", {"j.submitted_at", false, false, false}},
   };
   const auto it = kColumns.find(column);
-  return it == kColumns.end() ? "j.id" : it->second;
+  return it == kColumns.end() ? kColumns.at("id") : it->second;
 }
 
 }  // namespace
@@ -61,7 +68,7 @@ Status Store::BrowseJobs(const WebJobQuery& query, std::vector<WebJobRow>* rows,
     binds.push_back(query.material);
   }
   for (const auto& [key, value] : query.labels) {
-    where += " AND EXISTS (SELECT 1 FROM labels l WHERE l.job_id = j.id AND l.key = ?";
+    where += " AND j.id IN (SELECT l.job_id FROM labels l WHERE l.key = ?";  // labels_by_key_value
     binds.push_back(key);
     if (!value.empty()) {
       where += " AND l.value = ?";
@@ -72,20 +79,28 @@ Status Store::BrowseJobs(const WebJobQuery& query, std::vector<WebJobRow>* rows,
   const int page_size = std::clamp(query.page_size, 1, 1000);
   const int64_t offset = static_cast<int64_t>(std::max(query.page, 0)) * page_size;
   const std::string order = query.descending ? " DESC" : " ASC";
+  const SortColumn sort = SortOf(query.sort);
+  const bool scenes = sort.scenes || !query.material.empty();
 
   std::lock_guard lock(read_mu_);
   {
-    Stmt q(reader_, std::string("SELECT count(*)") + kFrom + where);
+    Stmt q(reader_, std::string("SELECT count(*) FROM jobs j") + (scenes ? kScenes : "") + where);
     for (size_t k = 0; k < binds.size(); ++k) q.Bind(static_cast<int>(k + 1), binds[k]);
     *total = q.Step() ? q.Int(0) : 0;
     if (!q.status().ok()) return q.status();
   }
+  // the page's ids first, with only the joins the filter and sort need; then
+  // their rows
+  const std::string page_ids = std::string("SELECT j.id FROM jobs j") + (scenes ? kScenes : "") +
+                               (sort.estimates ? kEstimates : "") + (sort.results ? kResults : "") +
+                               where + " ORDER BY " + sort.expression + order +
+                               " NULLS LAST, j.id" + order + " LIMIT ? OFFSET ?";
   Stmt q(reader_,
-         std::string("SELECT j.id, j.name, j.state, j.owner, s.material, e.accuracy, "
-                     "j.submitted_at, j.result_job_id, COALESCE(r.particles, e.particles), "
-                     "j.fraction, e.wall_time, COALESCE(e.actual_wall_time, r.wall_time)") +
-             kFrom + where + " ORDER BY " + SortExpression(query.sort) + order + " NULLS LAST" +
-             ", j.id" + order + " LIMIT ? OFFSET ?");
+         "WITH page(id, k) AS (SELECT id, row_number() OVER () FROM (" + page_ids +
+             ")) SELECT j.id, j.name, j.state, j.owner, s.material, e.accuracy, j.submitted_at, "
+             "j.result_job_id, COALESCE(r.particles, e.particles), j.fraction, e.wall_time, "
+             "COALESCE(e.actual_wall_time, r.wall_time) FROM page JOIN jobs j ON j.id = page.id" +
+             kScenes + kEstimates + kResults + " ORDER BY page.k");
   int b = 1;
   for (const auto& v : binds) q.Bind(b++, v);
   q.Bind(b, static_cast<int64_t>(page_size));

@@ -1,5 +1,7 @@
-// Load benchmark of segfilld (not a timed test): submit latency and ListJobs
-// time with N jobs (default 10,000) in the database. Starts the real daemon
+// Load benchmark of segfilld (not a timed test): submit latency, ListJobs
+// time and the web page's answers (--http: the page, /api/jobs filtered,
+// sorted and paged, /api/facets, /api/jobs/N) with N jobs (default 10,000)
+// in the database. Starts the real daemon
 // in queue-only mode (--workers 0) so that no job competes for the CPU.
 //
 //   bench_load [--jobs N] [--segfilld PATH] [--dir DIR] [--scene SCENE.json]
@@ -10,7 +12,10 @@
 #include <fcntl.h>
 #include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
+#include <httplib.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -31,6 +36,19 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+
+// A loopback port free now (for --http, which takes a fixed port).
+int FreePort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof addr;
+  bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  close(fd);
+  return ntohs(addr.sin_port);
+}
 
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
@@ -146,6 +164,8 @@ int main(int argc, char** argv) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path port_file = dir / "port";
+  const int http_port = FreePort();
+  const std::string http = "127.0.0.1:" + std::to_string(http_port);
   const pid_t pid = fork();
   if (pid == 0) {
     const int fd = open((dir / "daemon.log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -154,7 +174,7 @@ int main(int argc, char** argv) {
                       pf = port_file.string();
     execl(segfilld.c_str(), segfilld.c_str(), "serve", "--db", db.c_str(), "--data-dir",
           data.c_str(), "--listen", "127.0.0.1:0", "--port-file", pf.c_str(), "--workers", "0",
-          static_cast<char*>(nullptr));
+          "--http", http.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
   for (int k = 0; k < 500 && !fs::exists(port_file); ++k) {
@@ -236,6 +256,21 @@ int main(int argc, char** argv) {
     auto c = ctx();
     ok &= stub->GetServerInfo(c.get(), {}, &i).ok();
   });
+  // the web page: every answer its server-side time plus loopback HTTP
+  httplib::Client web("127.0.0.1", http_port);
+  web.set_read_timeout(60);
+  const auto get = [&](const std::string& path) {
+    const auto r = web.Get(path);
+    ok &= r && r->status == 200;
+  };
+  const auto web_page = Time(50, [&] { get("/"); });
+  const auto web_newest = Time(50, [&] { get("/api/jobs"); });
+  const auto web_sorted = Time(50, [&] { get("/api/jobs?sort=particles&order=asc&page=100"); });
+  const auto web_label = Time(50, [&] { get("/api/jobs?label=group%3Drare&sort=submitted"); });
+  const auto web_state =
+      Time(50, [&] { get("/api/jobs?state=queued&owner=local&sort=labels&page=50"); });
+  const auto web_facets = Time(50, [&] { get("/api/facets"); });
+  const auto web_job = Time(50, [&] { get("/api/jobs/" + std::to_string(jobs / 2)); });
   const double wall_s = Ms(wall0, Clock::now()) / 1000.0;
   const long long steal = Steal() - steal0;
 
@@ -261,6 +296,13 @@ int main(int argc, char** argv) {
   PrintRow("ListJobs, state=queued, 1000 per page", Summarise(list_state));
   PrintRow("ListJobs, all jobs in pages of 1000", Summarise(list_all));
   PrintRow("GetServerInfo (counts by state)", Summarise(info));
+  PrintRow("web: GET / (the jobs page)", Summarise(web_page));
+  PrintRow("web: /api/jobs, newest 50", Summarise(web_newest));
+  PrintRow("web: /api/jobs, by particles, page 101", Summarise(web_sorted));
+  PrintRow("web: /api/jobs, label filter, by time", Summarise(web_label));
+  PrintRow("web: /api/jobs, state+owner, by labels, p51", Summarise(web_state));
+  PrintRow("web: /api/facets", Summarise(web_facets));
+  PrintRow("web: /api/jobs/N (a job)", Summarise(web_job));
   std::printf("\nwall %.1f s, steal %.2f s (of %.1f core-s), database %.1f MB, %s\n", wall_s,
               static_cast<double>(steal) / 100.0, wall_s * std::thread::hardware_concurrency(),
               static_cast<double>(fs::file_size(dir / "segfill.db")) / 1e6,

@@ -8,7 +8,8 @@ target_compile_definitions(segfill_test_daemon PUBLIC
 add_dependencies(segfill_test_daemon segfilld segfill)
 
 add_executable(segfill_server_unit_tests store_test.cc auth_test.cc job_manager_test.cc
-               sha256_test.cc daemon_guard_test.cc loopback_test.cc artifacts_test.cc)
+               sha256_test.cc daemon_guard_test.cc loopback_test.cc artifacts_test.cc
+               store_web_test.cc)
 target_link_libraries(segfill_server_unit_tests PRIVATE segfill_server_core GTest::gtest_main
                       segfill_warnings)
 gtest_discover_tests(segfill_server_unit_tests PROPERTIES TIMEOUT 60)
