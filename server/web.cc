@@ -360,7 +360,7 @@ struct WebServer::Impl {
         comma = true;
       }
       out += "}}";
-      // the group's means in the figures: its first analysis, indices replaced
+      // the group's means ± sd in the figures: its first analysis, indices replaced
       cli::Material m;
       m.label = label;
       m.seg = results[index_of[group.job_ids.front()]].segregation();
@@ -368,11 +368,15 @@ struct WebServer::Impl {
         const auto it = group.stats.find(analysis::SegregationKey(c + 1));
         if (it != group.stats.end() && it->second.n > 0) {
           m.seg.mutable_classes(c)->set_segregation_index(it->second.mean);
+          m.sd[it->first] = it->second.sd;
         }
       }
       for (auto& p : *m.seg.mutable_percolation()) {
         const auto it = group.stats.find(analysis::PercolationKey(p));
-        if (it != group.stats.end() && it->second.n > 0) p.set_a(it->second.mean);
+        if (it != group.stats.end() && it->second.n > 0) {
+          p.set_a(it->second.mean);
+          m.sd[it->first] = it->second.sd;
+        }
       }
       materials.push_back(std::move(m));
     }

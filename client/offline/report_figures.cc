@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "analysis/json_report.h"
 #include "analysis/segregation.h"
 #include "offline/svg.h"
 
@@ -228,6 +229,24 @@ std::string ConcentrationSvg(std::span<const Material> ms, std::span<const int> 
   return c.Finish();
 }
 
+namespace {
+
+// The ± sd of an index of m (0 when it has none).
+double SdOf(const Material& m, const std::string& key) {
+  const auto it = m.sd.find(key);
+  return it == m.sd.end() ? 0.0 : it->second;
+}
+
+// A vertical ± whisker at x from value-sd to value+sd.
+void Whisker(Canvas& c, const Frame& f, double x, double value, double sd) {
+  if (!(sd > 0)) return;
+  c.Line(x, f.Y(value - sd), x, f.Y(value + sd), "#222", 1.0);
+  c.Line(x - 3, f.Y(value - sd), x + 3, f.Y(value - sd), "#222", 1.0);
+  c.Line(x - 3, f.Y(value + sd), x + 3, f.Y(value + sd), "#222", 1.0);
+}
+
+}  // namespace
+
 std::string SegregationIndexSvg(std::span<const Material> ms) {
   const int nc = SharedClasses(ms);
   const double nm = static_cast<double>(ms.size());
@@ -242,7 +261,8 @@ std::string SegregationIndexSvg(std::span<const Material> ms) {
   for (const Material& m : ms) {
     for (int k = 0; k < nc; ++k) {
       if (m.seg.classes(k).has_segregation_index()) {
-        y_max = std::max(y_max, m.seg.classes(k).segregation_index());
+        y_max = std::max(
+            y_max, m.seg.classes(k).segregation_index() + SdOf(m, analysis::SegregationKey(k + 1)));
       }
     }
   }
@@ -264,7 +284,9 @@ std::string SegregationIndexSvg(std::span<const Material> ms) {
       // a low-count class's bar is hatched-pale and its value starred: noise, not segregation
       c.Rect(x + 1, f.Y(v), bar - 2, f.Y(0) - f.Y(v),
              sc.low_count() ? "#dddddd" : svg::SeriesColor(static_cast<int>(s)), "#222", 0.6);
-      c.Text(x + bar / 2, f.Y(v) - 4, Fixed(v, 1) + (sc.low_count() ? "*" : ""), 9, "middle");
+      const double sd = SdOf(ms[s], analysis::SegregationKey(k + 1));
+      Whisker(c, f, x + bar / 2, v, sd);
+      c.Text(x + bar / 2, f.Y(v + sd) - 4, Fixed(v, 1) + (sc.low_count() ? "*" : ""), 9, "middle");
       any_low = any_low || sc.low_count();
     }
     c.Text(f.left + (k + 0.5) * slot, f.top + ph + 17, ClassName(k), 12, "middle");
@@ -392,8 +414,9 @@ std::string PercolationSvg(std::span<const Material> ms) {
   for (const Material& m : ms) {
     for (const auto& p : m.seg.percolation()) {
       if (p.has_a()) {
-        a_lo = std::min(a_lo, p.a());
-        a_hi = std::max(a_hi, p.a());
+        const double sd = SdOf(m, analysis::PercolationKey(p));
+        a_lo = std::min(a_lo, p.a() - sd);
+        a_hi = std::max(a_hi, p.a() + sd);
       }
     }
   }
@@ -431,6 +454,7 @@ std::string PercolationSvg(std::span<const Material> ms) {
         const double y1 = f.Y(p->a());
         c.Rect(x + 1, std::min(y0, y1), bar - 2, std::abs(y1 - y0),
                svg::SeriesColor(static_cast<int>(s)), "#222", 0.5);
+        Whisker(c, f, x + bar / 2, p->a(), SdOf(ms[s], analysis::PercolationKey(*p)));
       }
       c.Text(f.left + (q + 0.5) * w, f.top + ph + 17,
              std::to_string(pairs[q].first) + "," + std::to_string(pairs[q].second), 11, "middle");

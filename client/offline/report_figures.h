@@ -2,6 +2,7 @@
 // and the HTML page that embeds them with their numbers.
 #pragma once
 
+#include <map>
 #include <span>
 #include <string>
 #include <utility>
@@ -16,6 +17,10 @@ struct Material {
   std::string label;
   std::string source;  // where it was read from
   v1::Segregation seg;
+  // Standard deviations by index key (analysis::SegregationKey,
+  // PercolationKey) when seg holds means over seeds: Figs. 5 and 8 draw
+  // them as ± whiskers.
+  std::map<std::string, double> sd;
 };
 
 // Fig. 3: n_i(x,z) of every class of one bed, a heat map per class over the
