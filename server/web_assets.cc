@@ -290,7 +290,7 @@ async function jobPage() {
     parts.push(el("div", {class: "grid"},
       el("div", {}, el("h2", {}, "Job"), kvTable([
         ["state", stateBadge(j.state)],
-        ["progress", el("span", {id: "progress", "data-fraction": j.progress.fraction}, progressBar(j.progress.fraction, j.state), " · " + j.progress.phase)],
+        ["progress", el("span", {id: "progress", "data-fraction": j.progress.fraction}, progressBar(j.progress.fraction, j.state), FINAL.has(j.state) || !j.progress.phase ? "" : " · " + j.progress.phase)],
         ["owner", j.owner], ["labels", el("span", {}, labelChips(j.labels))],
         j.note ? ["note", j.note] : null,
         j.result_job_id ? ["answered by", el("a", {href: "/job/" + j.result_job_id}, "job " + j.result_job_id + " (cache)")] : null,

@@ -81,6 +81,7 @@ def chute_scene(seed, chute_height=0.25):
         s = json.load(f)
     s["chute"]["height"] = chute_height
     s["numerics"]["seed"] = seed
+    s["numerics"]["accuracy"] = "ACCURACY_DRAFT"  # what the demo's explicit settings are
     s["name"] = "mini-chute"
     return s
 
@@ -98,13 +99,15 @@ class WebPageTest(unittest.TestCase):
                                            "--calibrate", "1"]).start()
         cls.base = "http://127.0.0.1:%d" % cls.http_port
         cls.client = sf.connect(cls.daemon.address)
-        # three seeds of one setting (compare: mean ± sd), one other study
+        # one other study first (its throughput estimates the rest), then three seeds of one
+        # setting (compare: mean ± sd)
+        cls.other = cls.client.submit(bed_scene(4, max_time=0.3, n=96), name="explicit bed",
+                                      labels={"study": "other"})
+        cls.client.wait_all([cls.other], timeout=120)
         cls.seeds = [cls.client.submit(chute_scene(seed), name="glass beads, seed %d" % seed,
                                        labels={"study": "web", "seed": seed})
                      for seed in (1, 2, 3)]
-        cls.other = cls.client.submit(bed_scene(4, max_time=0.3, n=96), name="explicit bed",
-                                      labels={"study": "other"})
-        cls.client.wait_all(cls.seeds + [cls.other], timeout=240)
+        cls.client.wait_all(cls.seeds, timeout=240)
         options = webdriver.ChromeOptions()
         options.binary_location = CHROMIUM
         for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage",
@@ -254,7 +257,7 @@ class WebPageTest(unittest.TestCase):
         self.assertEqual(d["page_size"], 2)
         self.assertEqual(len(d["jobs"]), 2)
         self.assertGreaterEqual(d["total"], 4)
-        self.assertEqual(d["jobs"][0]["id"], self.seeds[0].id)
+        self.assertEqual([j["id"] for j in d["jobs"]], [self.other.id, self.seeds[0].id])
         with urllib.request.urlopen(self.base + "/api/jobs/%d" % self.seeds[0].id) as r:
             d = json.load(r)
         self.assertEqual(d["job"]["state"], "completed")
