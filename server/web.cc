@@ -48,6 +48,22 @@ std::string Param(const httplib::Request& req, const std::string& key) {
   return req.has_param(key) ? req.get_param_value(key) : std::string();
 }
 
+// Every value of a query parameter from the raw target: all after the first
+// '=', so that "label=study=web" keeps its '=' unencoded too.
+std::vector<std::string> RawParams(const httplib::Request& req, const std::string& key) {
+  std::vector<std::string> out;
+  const size_t q = req.target.find('?');
+  if (q == std::string::npos) return out;
+  for (const auto& part : Split(req.target.substr(q + 1), '&')) {
+    const size_t eq = part.find('=');
+    if (eq == std::string::npos) continue;
+    if (httplib::detail::decode_url(part.substr(0, eq), true) == key) {
+      out.push_back(httplib::detail::decode_url(part.substr(eq + 1), true));
+    }
+  }
+  return out;
+}
+
 int HttpStatus(ErrorCode code) {
   switch (code) {
     case ErrorCode::kOk:
@@ -165,8 +181,8 @@ struct WebServer::Impl {
     q.states = Split(Param(req, "state"), ',');
     q.owner = Param(req, "owner");
     q.material = Param(req, "material");
-    for (size_t k = 0; k < req.get_param_value_count("label"); ++k) {
-      const auto [key, value] = LabelFilter(req.get_param_value("label", k));
+    for (const auto& label : RawParams(req, "label")) {
+      const auto [key, value] = LabelFilter(label);
       if (!key.empty()) q.labels[key] = value;
     }
     if (req.has_param("sort")) q.sort = Param(req, "sort");
@@ -253,10 +269,12 @@ struct WebServer::Impl {
       const int64_t id = ToInt(s, 0);
       if (id > 0 && std::find(ids.begin(), ids.end(), id) == ids.end()) ids.push_back(id);
     }
-    if (req.has_param("label")) {
+    if (const auto labels = RawParams(req, "label"); !labels.empty()) {
       WebJobQuery q;
-      const auto [key, value] = LabelFilter(Param(req, "label"));
-      q.labels[key] = value;
+      for (const auto& label : labels) {
+        const auto [key, value] = LabelFilter(label);
+        if (!key.empty()) q.labels[key] = value;
+      }
       q.states = {"completed"};
       q.sort = "id";
       q.descending = false;

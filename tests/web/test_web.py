@@ -258,6 +258,10 @@ class WebPageTest(unittest.TestCase):
         self.assertEqual(len(d["jobs"]), 2)
         self.assertGreaterEqual(d["total"], 4)
         self.assertEqual([j["id"] for j in d["jobs"]], [self.other.id, self.seeds[0].id])
+        # a label's '=' may come unencoded
+        for label in ("study=web", "study%3Dweb"):
+            with urllib.request.urlopen(self.base + "/api/jobs?label=" + label) as r:
+                self.assertEqual(json.load(r)["total"], 3, label)
         with urllib.request.urlopen(self.base + "/api/jobs/%d" % self.seeds[0].id) as r:
             d = json.load(r)
         self.assertEqual(d["job"]["state"], "completed")
