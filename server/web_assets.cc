@@ -336,12 +336,21 @@ async function jobPage() {
         return box;
       })));
     }
-    parts.push(el("h2", {}, "Downloads"), d.artifacts.length ? el("table", {id: "downloads"},
+    // the bed, summary, scene and VTK first; snapshots, figures and logs (maybe thousands) folded
+    const primary = ["bed", "summary", "scene", "vtk", "geometry", "collection"];
+    const isPrimary = a => primary.includes(a.kind) && !a.path.startsWith("snapshots/");
+    const fileTable = (list, id) => el("table", id ? {id} : {},
       el("thead", {}, el("tr", {}, ["kind", "file", "size", "SHA-256"].map((h, k) => el("th", {class: k === 2 ? "num" : ""}, h)))),
-      el("tbody", {}, d.artifacts.filter(a => ["bed", "summary", "scene", "vtk", "geometry", "collection"].includes(a.kind)).map(a => el("tr", {"data-kind": a.kind},
+      el("tbody", {}, list.map(a => el("tr", {"data-kind": a.kind},
         el("td", {}, a.kind), el("td", {}, el("a", {href: `/download/${j.id}/${a.path}`, download: a.path.split("/").pop()}, a.path)),
-        el("td", {class: "num"}, bytes(a.size_bytes)), el("td", {}, el("code", {}, a.sha256.slice(0, 16) + "…"))))))
+        el("td", {class: "num"}, bytes(a.size_bytes)), el("td", {}, el("code", {}, a.sha256.slice(0, 16) + "…"))))));
+    const others = d.artifacts.filter(a => !isPrimary(a));
+    parts.push(el("h2", {}, "Downloads"), d.artifacts.length ? fileTable(d.artifacts.filter(isPrimary), "downloads")
       : el("p", {class: "muted"}, "No files yet."));
+    if (others.length) {
+      parts.push(el("details", {id: "more-downloads"},
+        el("summary", {}, `${others.length} more files: snapshots, figures, logs`), fileTable(others)));
+    }
     parts.push(el("h2", {}, "Resolved scene"), el("details", {}, el("summary", {}, "scene JSON"), el("pre", {id: "scene"}, JSON.stringify(d.scene, null, 2))));
     main.replaceChildren(...parts);
   }
