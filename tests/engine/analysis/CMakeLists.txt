@@ -1,8 +1,11 @@
-# Tests of the segregation analysis (hand-computed beds), the bed readers,
+# Tests of the segregation analysis (hand-computed beds), the angle of
+# repose (synthetic heaps), the bed readers,
 # the --json shape and the real `segfill analyze` / `segfill report` binary.
 add_executable(test_analysis
     bed_readers_test.cc
     json_report_test.cc
+    line_fit_test.cc
+    repose_angle_test.cc
     segregation_test.cc)
 target_link_libraries(test_analysis PRIVATE segfill_analysis segfill_warnings GTest::gtest_main)
 gtest_discover_tests(test_analysis)
