@@ -15,6 +15,8 @@ target_link_libraries(segfill_figures PUBLIC segfill_analysis PRIVATE segfill_wa
 add_library(segfill_cli_offline STATIC
     analysis_options.cc
     analyze.cc
+    calibration_figure.cc
+    calibration_search.cc
     report.cc)
 target_include_directories(segfill_cli_offline PUBLIC ${PROJECT_SOURCE_DIR}/client)
 target_link_libraries(segfill_cli_offline PUBLIC segfill_cli_args segfill_analysis segfill_figures

@@ -231,18 +231,12 @@ std::string ConcentrationSvg(std::span<const Material> ms, std::span<const int> 
 
 namespace {
 
+using svg::Whisker;
+
 // The ± sd of an index of m (0 when it has none).
 double SdOf(const Material& m, const std::string& key) {
   const auto it = m.sd.find(key);
   return it == m.sd.end() ? 0.0 : it->second;
-}
-
-// A vertical ± whisker at x from value-sd to value+sd.
-void Whisker(Canvas& c, const Frame& f, double x, double value, double sd) {
-  if (!(sd > 0)) return;
-  c.Line(x, f.Y(value - sd), x, f.Y(value + sd), "#222", 1.0);
-  c.Line(x - 3, f.Y(value - sd), x + 3, f.Y(value - sd), "#222", 1.0);
-  c.Line(x - 3, f.Y(value + sd), x + 3, f.Y(value + sd), "#222", 1.0);
 }
 
 }  // namespace

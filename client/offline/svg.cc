@@ -163,6 +163,13 @@ void DrawFrame(Canvas& c, const Frame& f, const Ticks& x_ticks, const Ticks& y_t
   c.Text(f.left - 44, f.top + f.height / 2, y_label, 12, "middle", -90);
 }
 
+void Whisker(Canvas& c, const Frame& f, double x, double value, double sd) {
+  if (!(sd > 0)) return;
+  c.Line(x, f.Y(value - sd), x, f.Y(value + sd), "#222", 1.0);
+  c.Line(x - 3, f.Y(value - sd), x + 3, f.Y(value - sd), "#222", 1.0);
+  c.Line(x - 3, f.Y(value + sd), x + 3, f.Y(value + sd), "#222", 1.0);
+}
+
 double DrawLegend(Canvas& c, double x, double y, const std::vector<LegendItem>& items) {
   size_t longest = 0;
   for (const auto& it : items) longest = std::max(longest, it.label.size());

@@ -60,6 +60,9 @@ Ticks NumberTicks(const std::vector<double>& values);
 void DrawFrame(Canvas& c, const Frame& f, const Ticks& x_ticks, const Ticks& y_ticks,
                const std::string& x_label, const std::string& y_label, bool y_grid = true);
 
+// A vertical ± whisker at x from value - sd to value + sd (data units); none for sd <= 0.
+void Whisker(Canvas& c, const Frame& f, double x, double value, double sd);
+
 struct LegendItem {
   std::string label;
   std::string color;

@@ -16,6 +16,12 @@ target_link_libraries(segfill_remote_tests PRIVATE segfill_test_daemon segfill_s
                       EXPAT::EXPAT GTest::gtest_main segfill_warnings)
 gtest_discover_tests(segfill_remote_tests PROPERTIES TIMEOUT 300)
 
+# The search and the figure of segfill calibrate on synthetic curves.
+add_executable(segfill_calibration_tests calibration_search_test.cc)
+target_link_libraries(segfill_calibration_tests PRIVATE segfill_cli_offline GTest::gtest_main
+                      segfill_warnings)
+gtest_discover_tests(segfill_calibration_tests)
+
 # The option parser every command shares (client/offline/cli.h).
 add_executable(segfill_cli_args_tests args_test.cc)
 target_link_libraries(segfill_cli_args_tests PRIVATE segfill_cli_args GTest::gtest_main
