@@ -25,6 +25,8 @@ constexpr Command kCommands[] = {
      &segfill::cli::RunAnalyzeAnywhere},
     {"report", "SVG figures and an HTML page for results, files or jobs",
      &segfill::cli::RunReportAnywhere},
+    {"trace", "contact traces of a run or job: peak overlap and force, duration, restitution",
+     &segfill::cli::RunTraceAnywhere},
     {"submit", "queue scenes on segfilld [--wait for the result]", &segfill::cli::RunSubmit},
     {"watch", "follow a job's progress", &segfill::cli::RunWatch},
     {"status", "the server, or one job", &segfill::cli::RunStatus},

@@ -27,6 +27,7 @@ add_library(segfill_engine STATIC
     size_distribution.cc
     step.cc
     time_step.cc
+    trace.cc
     validate.cc)
 target_include_directories(segfill_engine PUBLIC ${PROJECT_SOURCE_DIR}/engine ${PROJECT_SOURCE_DIR})
 target_link_libraries(segfill_engine

@@ -22,6 +22,12 @@ constexpr double kFileBytesPerParticle = 1024.0;
 constexpr double kFileBytesBase = 1.0 * kMiB;
 // the paper's figures the daemon draws of a completed job, and their page
 constexpr double kFigureFiles = 10.0;
+// A row of traces.csv at most: 24 numbers of up to 24 characters, the step,
+// ids and a wall label (engine/trace.cc).
+constexpr double kTraceRowBytes = 768.0;
+// Contacts a particle touches at once at most, for the traces' bound: a
+// sphere among equal spheres touches 12.
+constexpr double kTracedContactsPerParticle = 12.0;
 
 std::string Number(double v) {
   std::ostringstream out;
@@ -50,6 +56,22 @@ std::string ParticleField(const v1::Scene& scene) {
 int AnalysisClasses(const v1::Scene& scene) {
   const int edges = scene.analysis().class_edges_size();
   return edges >= 2 ? edges - 1 : 5;
+}
+
+// An upper bound of the contacts output.traces has at any step: a pair is
+// one, a wall as many as its planes (any_wall every plane), the first N
+// contacts N, never more than its particle touches at once.
+double TracedContactsAtOnce(const Model& model) {
+  double contacts = 0.0;
+  const auto walls = static_cast<double>(model.walls.size());
+  for (const v1::TracedContact& t : model.scene.output().traces()) {
+    const double each = t.has_other_particle() ? 1.0
+                        : t.has_wall()         ? 6.0
+                        : t.has_any_wall()     ? walls
+                                               : static_cast<double>(t.first_contacts());
+    contacts += std::min(each, kTracedContactsPerParticle);
+  }
+  return contacts;
 }
 
 }  // namespace
@@ -162,7 +184,8 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   // files: bed.csv, scene.json, summary.json, the daemon's figures; bed.vtp,
   // geometry.vtp and bed.pvd;
   // the snapshots, their geometry.vtp and snapshots.pvd
-  double files = 3.0 + kFigureFiles + (n.write_vtk ? 3.0 : 0.0);
+  double files = 3.0 + kFigureFiles + (n.write_vtk ? 3.0 : 0.0) +
+                 (model.scene.output().traces_size() > 0 ? 1.0 : 0.0);
   if (n.snapshot_interval > 0.0) files += std::floor(e.simulated_time / n.snapshot_interval) + 3.0;
   out.output_files = static_cast<int64_t>(std::min(files, 9e18));
   if (!(files <= static_cast<double>(limits.max_output_files))) {
@@ -177,10 +200,27 @@ bool AdmitScene(const v1::Scene& scene, const std::filesystem::path& scene_dir,
   // the largest file's size
   const double snapshots =
       n.snapshot_interval > 0.0 ? std::floor(e.simulated_time / n.snapshot_interval) + 1.0 : 0.0;
-  const double bytes = (1.0 + (n.write_vtk ? 1.0 : 0.0) + snapshots) *
-                       static_cast<double>(out.largest_file_bytes);
+  // and traces.csv: a row per traced contact every trace_interval steps
+  const v1::Output& output = model.scene.output();
+  const double traced = TracedContactsAtOnce(model);
+  const double trace_rows =
+      output.traces_size() > 0
+          ? (steps / static_cast<double>(output.trace_interval()) + 1.0) * traced
+          : 0.0;
+  const double trace_bytes = trace_rows * kTraceRowBytes;
+  const double bytes =
+      (1.0 + (n.write_vtk ? 1.0 : 0.0) + snapshots) * static_cast<double>(out.largest_file_bytes) +
+      trace_bytes;
   out.output_bytes = static_cast<int64_t>(std::min(bytes, 9e18));
-  if (!(bytes <= static_cast<double>(limits.max_output_bytes))) {
+  if (!(bytes <= static_cast<double>(limits.max_output_bytes)) && trace_bytes > 0.5 * bytes) {
+    refuse("output.trace_interval",
+           "the contact traces come to about " + Bytes(trace_bytes) + " (" + Count(traced) +
+               " contacts at most, every " + std::to_string(output.trace_interval()) +
+               " steps of " + Count(steps) + ": " + Count(trace_rows) + " rows of up to " +
+               Number(kTraceRowBytes) + " B), above the output quota of " +
+               Bytes(static_cast<double>(limits.max_output_bytes)) +
+               "; trace every more steps, fewer contacts or a shorter run");
+  } else if (!(bytes <= static_cast<double>(limits.max_output_bytes))) {
     refuse(snapshots > 0.0 ? "output.snapshot_interval" : "output.write_vtk",
            "the run's files come to about " + Bytes(bytes) + " (" + Count(snapshots) +
                " snapshots of " + Count(particles) + " particles), above the output quota of " +

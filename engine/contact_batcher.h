@@ -14,6 +14,7 @@
 #include "energy_ledger.h"
 #include "inline_ops.h"
 #include "state.h"
+#include "trace.h"
 
 namespace segfill::detail {
 
@@ -35,15 +36,17 @@ class ContactBatcher {
   // the contacts' dissipation (constants has the halves' weights); max_ratio
   // the largest overlap over the smaller diameter
   // shares: the block's share records, share_slot per pair candidate
-  // (ChunkPlan::record_slot)
+  // (ChunkPlan::record_slot); trace: where the traced particles' contacts
+  // are kept in a step that traces (engine/trace.h), else null
   ContactBatcher(const StepConstants& constants, State* s, Dissipation* lost, double* max_ratio,
-                 Share* shares, const int32_t* share_slot)
+                 Share* shares, const int32_t* share_slot, TraceLanes* trace = nullptr)
       : constants_(constants),
         s_(*s),
         lost_(lost),
         max_ratio_(max_ratio),
         shares_(shares),
-        share_slot_(share_slot) {}
+        share_slot_(share_slot),
+        trace_(trace) {}
   // (inlined as in one translation unit with its caller: an out-of-line
   // destructor is a call per block of the force stage)
   [[gnu::always_inline]] ~ContactBatcher() { Flush(); }
@@ -131,6 +134,8 @@ class ContactBatcher {
       }
     }
     if constexpr (kLedger) StoreLedgerRecords();
+    if (trace_ != nullptr) [[unlikely]]
+      trace_->Keep(batch_, first_, second_);
     *lost_ = lost;
     *max_ratio_ = max_ratio;
     batch_.count = 0;
@@ -219,6 +224,7 @@ class ContactBatcher {
   double* const max_ratio_;
   Share* const shares_;
   const int32_t* const share_slot_;
+  TraceLanes* const trace_;
   ContactBatch batch_{};
   size_t first_[kContactLanes];
   int64_t second_[kContactLanes];

@@ -17,6 +17,7 @@
 #include "energy_ledger.h"
 #include "inline_ops.h"
 #include "refill.h"
+#include "trace.h"
 
 namespace segfill::detail {
 
@@ -200,6 +201,9 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
   };
   std::vector<ForceStageOutcome> outcomes(runs.size());
   std::vector<size_t> left_waiting;  // the chunks still to gather at the barrier
+  // a step that traces keeps the traced particles' contacts (engine/trace.h)
+  detail::TraceCapture* const trace = ws.trace;
+  if (trace != nullptr) trace->Begin(s, static_cast<int>(runs.size()), kFriction);
 
 #pragma omp parallel num_threads(ws.threads) reduction(max : max_ratio) \
     reduction(+ : taken_from_others)
@@ -225,8 +229,9 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
           if constexpr (kRotation) s.torque[i].setZero();
         }
       }
-      ContactBatcher<kFriction, kRolling, kLedger> batcher(constants, &s, &lost, &max_ratio, shares,
-                                                           plan.record_slot.data());
+      ContactBatcher<kFriction, kRolling, kLedger> batcher(
+          constants, &s, &lost, &max_ratio, shares, plan.record_slot.data(),
+          trace != nullptr ? trace->Lanes(static_cast<int>(queue)) : nullptr);
       // the lists' room, for the pairs of the block's fullest kBlock rows
       int32_t fullest = 0;
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock)

@@ -391,6 +391,8 @@ v1::Scene NormalizeScene(const v1::Scene& in) {
     }
   }
   if (!scene.output().has_energy_balance()) scene.mutable_output()->set_energy_balance(true);
+  if (scene.output().traces_size() > 0 && !scene.output().has_trace_interval())
+    scene.mutable_output()->set_trace_interval(1);
   auto* an = scene.mutable_analysis();
   if (an->class_edges_size() == 0) {
     for (double mm : {0.0, 4.0, 8.0, 12.0, 16.0, 20.0}) an->add_class_edges(mm * 1e-3);
@@ -435,6 +437,10 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   if (model->TotalParticles() == 0) {
     issues->push_back({"particles", "the scene has no particles"});
     return false;
+  }
+  if (!SceneCountsItsParticles(scene)) {
+    CheckTracedParticleIds(scene, model->TotalParticles(), issues);
+    if (!issues->empty()) return false;
   }
   SetDiameterRange(model);
   const std::vector<int> particle_materials = ParticleMaterials(scene, index, *model);

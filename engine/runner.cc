@@ -13,6 +13,7 @@
 #include "output.h"
 #include "scene_io.h"
 #include "step.h"
+#include "trace.h"
 
 namespace segfill {
 
@@ -203,7 +204,28 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
       return Failure("io", error);
     }
   }
-  if (!resumed) InitializeState(model, &state, &ws);
+  // contact traces: a row per traced contact every trace_interval steps
+  ContactTracer tracer(model);
+  TraceFile traces;
+  const bool tracing = tracer.active() && !control.trace_path.empty();
+  if (tracing) {
+    std::string error;
+    std::vector<analysis::TraceRow> earlier;
+    if (!traces.Open(control.trace_path, resumed ? state.step : -1, &earlier, &error))
+      return Failure("io", error);
+    tracer.Replay(earlier);
+  }
+  const auto trace_step = [&](int64_t step) {
+    if (tracing) tracer.Arm(step, &ws);
+  };
+  const auto record_traces = [&]() {
+    if (tracing) traces.Append(model, tracer.Collect(state, &ws));
+  };
+  if (!resumed) {
+    trace_step(0);
+    InitializeState(model, &state, &ws);
+    record_traces();
+  }
 
   const auto start = Clock::now();
   auto last_poll = start, last_progress = start, last_checkpoint = start;
@@ -222,6 +244,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
 
   auto write_checkpoint = [&]() -> bool {
     if (control.checkpoint_path.empty()) return true;
+    traces.Flush();  // the rows up to its step
     std::string error;
     state.wall_time = wall_before + Seconds(Clock::now() - start);
     return WriteCheckpoint(control.checkpoint_path, model, state, &error);
@@ -230,7 +253,10 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   if (resumed) bar.Resumed(state);
 
   while (true) {
-    if (auto error = Step(model, &state, &ws)) {
+    trace_step(state.step + 1);
+    const auto error = Step(model, &state, &ws);
+    record_traces();
+    if (error) {
       return Failure(error->code, error->message, error->step, error->particle, error->quantity);
     }
     // snapshots on the simulated-time grid

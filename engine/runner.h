@@ -55,6 +55,10 @@ struct RunControl {
   // when the scene asks for them (output.snapshot_interval > 0); empty = none.
   // A resumed run continues the snapshots.pvd there.
   std::filesystem::path snapshot_dir;
+  // Where the contact traces go when the scene asks for them
+  // (output.traces; engine/trace.h), e.g. OUT/traces.csv; empty = none. A
+  // resumed run continues the file after its rows up to the checkpoint.
+  std::filesystem::path trace_path;
 };
 
 enum class RunStatus { kCompleted, kCancelled, kFailed };

@@ -26,6 +26,10 @@
 
 namespace segfill {
 
+namespace detail {
+class TraceCapture;  // engine/trace.h
+}
+
 // A numerical failure: which step, which particle, which quantity.
 struct HealthError {
   std::string code;  // "diverged" or "overlap"
@@ -125,6 +129,9 @@ struct Workspace {
   // after all (the state was changed between steps); each time the next
   // step rebuilds the list
   int64_t late_rebuilds = 0;
+  // where the next force stage keeps the traced particles' contacts
+  // (ContactTracer::Arm); null in the steps that do not trace
+  detail::TraceCapture* trace = nullptr;
 };
 
 // Puts the explicit particles into a fresh state at t = 0 and computes the

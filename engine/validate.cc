@@ -78,7 +78,86 @@ void CheckRestitutionAndFriction(Checker& check, const std::string& field, doubl
   check.NonNegative(field + ".sliding_friction", friction);
 }
 
+// output.traces and output.trace_interval; the particle ids where the
+// scene alone counts its particles
+void CheckTraces(Checker& check, const v1::Scene& scene, std::vector<SceneIssue>* issues) {
+  const v1::Output& out = scene.output();
+  if (out.has_trace_interval() && out.trace_interval() <= 0) {
+    check.Add("output.trace_interval",
+              "must be > 0 steps (got " + std::to_string(out.trace_interval()) + ")");
+  }
+  if (out.traces_size() > kMaxTracedContacts) {
+    check.Add("output.traces", std::to_string(out.traces_size()) + " traced contacts, more than " +
+                                   std::to_string(kMaxTracedContacts));
+    return;
+  }
+  const bool has_walls = scene.has_container() || scene.walls_size() > 0;
+  for (int i = 0; i < out.traces_size(); ++i) {
+    const v1::TracedContact& t = out.traces(i);
+    const std::string f = Index("output.traces", i);
+    if (t.particle() < 0)
+      check.Add(f + ".particle",
+                "must be a particle id >= 0 (got " + std::to_string(t.particle()) + ")");
+    switch (t.partner_case()) {
+      case v1::TracedContact::kOtherParticle:
+        if (t.other_particle() < 0) {
+          check.Add(f + ".other_particle",
+                    "must be a particle id >= 0 (got " + std::to_string(t.other_particle()) + ")");
+        } else if (t.other_particle() == t.particle()) {
+          check.Add(f + ".other_particle",
+                    "is the particle itself (" + std::to_string(t.particle()) + ")");
+        }
+        break;
+      case v1::TracedContact::kWall:
+        if (t.wall() < 0 || t.wall() >= scene.walls_size()) {
+          check.Add(f + ".wall", "wall index " + std::to_string(t.wall()) + " is out of range: " +
+                                     (scene.walls_size() == 0
+                                          ? std::string("the scene has no walls (any_wall traces "
+                                                        "the container's)")
+                                          : "the scene has walls[0] to walls[" +
+                                                std::to_string(scene.walls_size() - 1) + "]"));
+        }
+        break;
+      case v1::TracedContact::kAnyWall:
+        if (!t.any_wall()) check.Add(f + ".any_wall", "must be true (or name another partner)");
+        if (!has_walls) check.Add(f + ".any_wall", "the scene has no walls and no container");
+        break;
+      case v1::TracedContact::kFirstContacts:
+        if (t.first_contacts() <= 0)
+          check.Add(f + ".first_contacts",
+                    "must be > 0 (got " + std::to_string(t.first_contacts()) + ")");
+        break;
+      case v1::TracedContact::PARTNER_NOT_SET:
+        check.Add(f, "needs a partner: other_particle, wall, any_wall or first_contacts");
+        break;
+    }
+  }
+  if (SceneCountsItsParticles(scene)) CheckTracedParticleIds(scene, scene.particles_size(), issues);
+}
+
 }  // namespace
+
+bool SceneCountsItsParticles(const v1::Scene& scene) {
+  return !scene.has_chute() && scene.particles_csv().empty();
+}
+
+void CheckTracedParticleIds(const v1::Scene& scene, int64_t particles,
+                            std::vector<SceneIssue>* issues) {
+  const auto unknown = [&](const std::string& field, int64_t id) {
+    if (id < particles) return;  // (negative ids are ValidateScene's)
+    const std::string known = particles == 0 ? std::string("the scene has no particles")
+                                             : "the scene has " + std::to_string(particles) +
+                                                   " particles (ids 0 to " +
+                                                   std::to_string(particles - 1) + ")";
+    issues->push_back({field, "unknown particle id " + std::to_string(id) + ": " + known});
+  };
+  for (int i = 0; i < scene.output().traces_size(); ++i) {
+    const v1::TracedContact& t = scene.output().traces(i);
+    const std::string f = Index("output.traces", i);
+    unknown(f + ".particle", t.particle());
+    if (t.has_other_particle()) unknown(f + ".other_particle", t.other_particle());
+  }
+}
 
 std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
   std::vector<SceneIssue> issues;
@@ -332,6 +411,7 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
   }
   if (num.end().has_hold_time()) check.NonNegative("numerics.end.hold_time", num.end().hold_time());
   check.NonNegative("output.snapshot_interval", scene.output().snapshot_interval());
+  CheckTraces(check, scene, &issues);
 
   // analysis
   const auto& an = scene.analysis();

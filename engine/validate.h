@@ -1,6 +1,7 @@
 // Scene validation: every problem at once, each with its field path.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,10 +33,23 @@ constexpr double kMaxDiameter = 10.0;
 // coefficient diverges)
 constexpr double kMinRestitution = 1e-3;
 
+// At most this many output.traces entries: each is matched against every
+// contact of its particle in a step that traces.
+constexpr int kMaxTracedContacts = 1000;
+
 // Checks values and physical consistency (e.g. a chute that cannot hold the
 // requested particle count, a bed that overflows the container). Empty when
 // the scene can run.
 std::vector<SceneIssue> ValidateScene(const v1::Scene& scene);
+
+// The particle ids output.traces names against a run of `particles`
+// particles (ids 0 to particles - 1): one issue per unknown id. ValidateScene
+// checks them where the scene alone gives the count (no chute, no
+// particles_csv); CompileModel once the particles are drawn.
+void CheckTracedParticleIds(const v1::Scene& scene, int64_t particles,
+                            std::vector<SceneIssue>* issues);
+// Whether ValidateScene can know the particle count (and checks the ids).
+bool SceneCountsItsParticles(const v1::Scene& scene);
 
 // All issues, one per line.
 std::string FormatIssues(const std::vector<SceneIssue>& issues);

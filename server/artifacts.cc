@@ -25,7 +25,7 @@ void ClassifyArtifact(const std::string& path, v1::Artifact* artifact) {
       path.substr(path.rfind('/') == std::string::npos ? 0 : path.rfind('/') + 1);
   std::string kind = "log", type = "text/plain";
   if (EndsWith(name, ".csv")) {
-    kind = name == "bed.csv" ? "bed" : "log";
+    kind = name == "bed.csv" ? "bed" : name == "traces.csv" ? "trace" : "log";
     type = "text/csv";
   } else if (EndsWith(name, ".json")) {
     kind = name == "summary.json" ? "summary" : name == "scene.json" ? "scene" : "log";

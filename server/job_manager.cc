@@ -432,6 +432,7 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
   if (!executor_) {
     // the engine in this thread writes its snapshots where a child process would
     control.snapshot_dir = RunDir(id) / "snapshots";
+    control.trace_path = RunDir(id) / "traces.csv";
     std::error_code ec;
     if (!fs::exists(control.checkpoint_path, ec)) fs::remove_all(RunDir(id), ec);
   }

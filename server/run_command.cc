@@ -222,6 +222,7 @@ int RunMain(int argc, char** argv) {
   control.checkpoint_path = checkpoint;
   control.checkpoint_interval_s = interval;
   control.snapshot_dir = std::filesystem::path(out) / "snapshots";
+  control.trace_path = std::filesystem::path(out) / "traces.csv";
   std::signal(SIGTERM, OnStopSignal);
   std::signal(SIGINT, OnStopSignal);
   if (!checkpoint.empty()) {

@@ -336,8 +336,8 @@ async function jobPage() {
         return box;
       })));
     }
-    // the bed, summary, scene and VTK first; snapshots, figures and logs (maybe thousands) folded
-    const primary = ["bed", "summary", "scene", "vtk", "geometry", "collection"];
+    // the bed, summary, scene, VTK and traces first; snapshots, figures and logs (maybe thousands) folded
+    const primary = ["bed", "summary", "scene", "vtk", "geometry", "collection", "trace"];
     const isPrimary = a => primary.includes(a.kind) && !a.path.startsWith("snapshots/");
     const fileTable = (list, id) => el("table", id ? {id} : {},
       el("thead", {}, el("tr", {}, ["kind", "file", "size", "SHA-256"].map((h, k) => el("th", {class: k === 2 ? "num" : ""}, h)))),

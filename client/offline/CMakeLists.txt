@@ -11,13 +11,14 @@ add_library(segfill_figures STATIC report_figures.cc svg.cc)
 target_include_directories(segfill_figures PUBLIC ${PROJECT_SOURCE_DIR}/client)
 target_link_libraries(segfill_figures PUBLIC segfill_analysis PRIVATE segfill_warnings)
 
-# Offline commands (no server): segfill analyze, segfill report.
+# Offline commands (no server): segfill analyze, segfill report, segfill trace.
 add_library(segfill_cli_offline STATIC
     analysis_options.cc
     analyze.cc
     calibration_figure.cc
     calibration_search.cc
-    report.cc)
+    report.cc
+    trace.cc)
 target_include_directories(segfill_cli_offline PUBLIC ${PROJECT_SOURCE_DIR}/client)
 target_link_libraries(segfill_cli_offline PUBLIC segfill_cli_args segfill_analysis segfill_figures
                       PRIVATE segfill_warnings)

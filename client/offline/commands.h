@@ -11,4 +11,7 @@ int RunAnalyze(std::span<const std::string> args, std::ostream& out, std::ostrea
 // segfill report INPUT... [--label L]... [--out DIR]
 int RunReport(std::span<const std::string> args, std::ostream& out, std::ostream& err);
 
+// segfill trace summarize TRACES.csv [--json]
+int RunTrace(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+
 }  // namespace segfill::cli

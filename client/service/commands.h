@@ -39,5 +39,6 @@ int RunTable(std::span<const std::string> args, std::ostream& out, std::ostream&
 // segfill analyze and report on files, or on a daemon's jobs (fetched)
 int RunAnalyzeAnywhere(std::span<const std::string> args, std::ostream& out, std::ostream& err);
 int RunReportAnywhere(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+int RunTraceAnywhere(std::span<const std::string> args, std::ostream& out, std::ostream& err);
 
 }  // namespace segfill::cli

@@ -112,8 +112,9 @@ fs::path JobCacheDir(const Connection& conn, int64_t run_job_id) {
   return root / "segfill" / server / ("job-" + std::to_string(run_job_id));
 }
 
-grpc::Status FetchResultFiles(const Connection& conn, int64_t job_id, fs::path* dir,
-                              std::string* error) {
+grpc::Status FetchCompletedJobFiles(const Connection& conn, int64_t job_id,
+                                    const std::function<bool(const std::string&)>& want,
+                                    const std::string& what, fs::path* dir, std::string* error) {
   v1::Job job;
   {
     grpc::ClientContext ctx;
@@ -124,18 +125,25 @@ grpc::Status FetchResultFiles(const Connection& conn, int64_t job_id, fs::path* 
   }
   if (job.state() != v1::JOB_STATE_COMPLETED) {
     *error = "job " + std::to_string(job_id) + " has not completed (" +
-             v1::JobState_Name(job.state()).substr(10) + "); its bed does not exist yet";
+             v1::JobState_Name(job.state()).substr(10) + "); " + what + " does not exist yet";
     return grpc::Status::OK;
   }
   const int64_t run = job.result_job_id() ? job.result_job_id() : job_id;
   *dir = JobCacheDir(conn, run);
   std::vector<v1::Artifact> fetched;
   return FetchJobFiles(
-      conn, job_id, *dir,
-      [](const v1::Artifact& a) {
-        return a.path() == "bed.csv" || a.path() == "scene.json" || a.path() == "summary.json";
+      conn, job_id, *dir, [&](const v1::Artifact& a) { return want(a.path()); }, &fetched, error,
+      nullptr);
+}
+
+grpc::Status FetchResultFiles(const Connection& conn, int64_t job_id, fs::path* dir,
+                              std::string* error) {
+  return FetchCompletedJobFiles(
+      conn, job_id,
+      [](const std::string& path) {
+        return path == "bed.csv" || path == "scene.json" || path == "summary.json";
       },
-      &fetched, error, nullptr);
+      "its bed", dir, error);
 }
 
 bool NamesJob(const std::string& arg, int64_t* job_id) {

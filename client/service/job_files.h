@@ -34,9 +34,16 @@ grpc::Status FetchJobFiles(const Connection& conn, int64_t job_id, const std::fi
 // ~/.cache/segfill/ADDRESS/job-N ($XDG_CACHE_HOME when set).
 std::filesystem::path JobCacheDir(const Connection& conn, int64_t run_job_id);
 
-// Fetches bed.csv, scene.json and summary.json of a completed job into its
+// Fetches the files of a completed job for which want(path) holds into its
 // cache folder; *dir is that folder. A job that has not completed is an
-// error naming its state.
+// error naming its state (what says which files it has not written yet).
+grpc::Status FetchCompletedJobFiles(const Connection& conn, int64_t job_id,
+                                    const std::function<bool(const std::string&)>& want,
+                                    const std::string& what, std::filesystem::path* dir,
+                                    std::string* error);
+
+// Fetches bed.csv, scene.json and summary.json of a completed job into its
+// cache folder (FetchCompletedJobFiles).
 grpc::Status FetchResultFiles(const Connection& conn, int64_t job_id, std::filesystem::path* dir,
                               std::string* error);
 

@@ -1,7 +1,8 @@
-// segfill analyze JOB and segfill report JOB... | --label K=V: the offline
-// commands on a daemon's jobs. The job's files are fetched into the cache
-// (job_files.h) and the offline command runs on them, with the job's own
-// analysis settings unless the command line gives others.
+// segfill analyze JOB, segfill report JOB... | --label K=V and segfill trace
+// summarize JOB: the offline commands on a daemon's jobs. The job's files
+// are fetched into the cache (job_files.h) and the offline command runs on
+// them, with the job's own analysis settings unless the command line gives
+// others.
 #include <charconv>
 #include <iostream>
 
@@ -149,6 +150,36 @@ int RunAnalyzeAnywhere(std::span<const std::string> args, std::ostream& out, std
   const auto implied = SceneAnalysisArgs(scene, local);
   local.insert(local.end(), implied.begin(), implied.end());
   return RunAnalyze(local, out, err);
+}
+
+int RunTraceAnywhere(std::span<const std::string> args, std::ostream& out, std::ostream& err) {
+  // segfill trace summarize JOB: the job's traces.csv, fetched
+  const bool summarize = !args.empty() && args[0] == "summarize";
+  const int at = summarize ? FirstPositional(args.subspan(1)) : -1;
+  int64_t id = 0;
+  if (at < 0 || !NamesJob(args[static_cast<size_t>(at) + 1], &id))
+    return RunTrace(WithoutConnection(args), out, err);
+  Connection conn;
+  if (!ConnectFrom(args, "trace", err, &conn)) return kExitRuntime;
+  fs::path dir;
+  std::string error;
+  const auto traces = [](const std::string& path) { return path == "traces.csv"; };
+  if (grpc::Status s = FetchCompletedJobFiles(conn, id, traces, "its traces", &dir, &error);
+      !s.ok())
+    return ReportRpcError(conn, s, err);
+  if (!error.empty()) {
+    err << "segfill trace: " << error << "\n";
+    return kExitRuntime;
+  }
+  if (!fs::exists(dir / "traces.csv")) {
+    err << "segfill trace: job " << id
+        << " kept no traces.csv: its scene traces no contact (output.traces, docs/outputs.md)\n";
+    return kExitRuntime;
+  }
+  std::vector<std::string> local = WithoutConnection(args);
+  const int pos = FirstPositional(std::span<const std::string>(local).subspan(1));
+  local[static_cast<size_t>(pos) + 1] = (dir / "traces.csv").string();
+  return RunTrace(local, out, err);
 }
 
 int RunReportAnywhere(std::span<const std::string> args, std::ostream& out, std::ostream& err) {

@@ -46,15 +46,6 @@ std::optional<double> ToDouble(std::string_view s) {
   return v;
 }
 
-// next line of text (without '\n'), advancing *pos; false at the end
-bool NextLine(std::string_view text, size_t* pos, std::string_view* line) {
-  if (*pos >= text.size()) return false;
-  const size_t end = text.find('\n', *pos);
-  *line = text.substr(*pos, end == std::string_view::npos ? std::string_view::npos : end - *pos);
-  *pos = end == std::string_view::npos ? text.size() : end + 1;
-  return true;
-}
-
 int FindColumn(const std::vector<std::string_view>& names,
                std::initializer_list<const char*> want) {
   for (const char* w : want) {
@@ -106,6 +97,18 @@ bool ParseRows(std::string_view text, size_t pos, int line_no, bool on_comma, in
 }
 
 }  // namespace
+
+bool NextLine(std::string_view text, size_t* pos, std::string_view* line) {
+  if (*pos >= text.size()) return false;
+  const size_t end = text.find('\n', *pos);
+  *line = text.substr(*pos, end == std::string_view::npos ? std::string_view::npos : end - *pos);
+  *pos = end == std::string_view::npos ? text.size() : end + 1;
+  return true;
+}
+
+std::vector<std::string_view> CsvFields(std::string_view line) { return Split(Trim(line), true); }
+
+std::optional<double> FieldNumber(std::string_view field) { return ToDouble(field); }
 
 bool ParseBedCsv(std::string_view text, std::vector<BedParticle>* out, std::string* error) {
   size_t pos = 0;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -30,5 +31,13 @@ bool ReadTextFile(const std::filesystem::path& path, std::string* text, std::str
 // the file on failure.
 bool ReadBedFile(const std::filesystem::path& path, std::vector<BedParticle>* out,
                  std::string* error);
+
+// The readers' pieces, for the analysis's other CSV readers
+// (trace_summary.cc): a line's comma-separated fields, trimmed of blanks and
+// quotes; a whole field as a number (nullopt otherwise); the next line of
+// text (without '\n') from *pos on, advancing it, false at the end.
+std::vector<std::string_view> CsvFields(std::string_view line);
+std::optional<double> FieldNumber(std::string_view field);
+bool NextLine(std::string_view text, size_t* pos, std::string_view* line);
 
 }  // namespace segfill::analysis

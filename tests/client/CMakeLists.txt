@@ -30,3 +30,14 @@ gtest_discover_tests(segfill_cli_args_tests)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
   add_subdirectory(python)  # the Python client (client/python) against a real segfilld
 endif()
+
+# The real `segfill trace summarize` on traces the engine writes (the
+# engine tests' scenes).
+add_executable(segfill_trace_cli_tests trace_cli_test.cc
+               ${PROJECT_SOURCE_DIR}/tests/engine/test_scenes.cc)
+target_include_directories(segfill_trace_cli_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/engine)
+target_link_libraries(segfill_trace_cli_tests PRIVATE segfill_engine GTest::gtest_main
+                      segfill_warnings)
+target_compile_definitions(segfill_trace_cli_tests PRIVATE SEGFILL_BIN="$<TARGET_FILE:segfill>")
+add_dependencies(segfill_trace_cli_tests segfill)
+gtest_discover_tests(segfill_trace_cli_tests)

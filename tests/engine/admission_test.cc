@@ -293,6 +293,29 @@ TEST(Admission, SnapshotsCountAsOutputFiles) {
   EXPECT_REFUSED_AT(Admit(scene), "output.snapshot_interval");
 }
 
+// traces.csv is one more file, and a row per traced contact and traced
+// step counts towards the quota: every step of the run over the lab's
+// quota is refused, naming the interval, and a longer interval admits it.
+TEST(Admission, ContactTracesCountTowardsTheOutputQuota) {
+  v1::Scene scene = Demo();
+  const ResourceNeeds plain = NeedsOf(scene);
+  auto* trace = scene.mutable_output()->add_traces();
+  trace->set_particle(0);
+  trace->set_first_contacts(6);
+  const ResourceNeeds traced = NeedsOf(scene);
+  EXPECT_EQ(traced.output_files, plain.output_files + 1);
+  const double steps = std::ceil(traced.estimate.simulated_time / traced.estimate.time_step);
+  // 6 contacts every step, up to 768 B a row
+  EXPECT_NEAR(static_cast<double>(traced.output_bytes - plain.output_bytes), 6 * 768 * (steps + 1),
+              768.0 * 6);
+  AdmissionLimits limits;
+  limits.max_output_bytes = plain.output_bytes + (traced.output_bytes - plain.output_bytes) / 2;
+  const Admission refused = Admit(scene, limits);
+  EXPECT_REFUSED_AT(refused, "output.trace_interval");
+  scene.mutable_output()->set_trace_interval(10);
+  EXPECT_ADMITTED(Admit(scene, limits));
+}
+
 TEST(Admission, OverlappingExplicitParticlesAreRefused) {
   v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 0.0);
   testing::AddParticle(&scene, 0.0, 0.0, 0.1, 0.01);

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <fstream>
 #include <iterator>
+#include <numbers>
 
+#include "contact_laws.h"
 #include "runner.h"
 #include "scene_io.h"
 
@@ -67,6 +69,32 @@ v1::Particle* AddParticle(v1::Scene* scene, double x, double y, double z, double
   p->set_diameter(diameter);
   p->set_material("m");
   return p;
+}
+
+FloorImpact FloorImpactScene(double youngs, double restitution, double friction, double diameter,
+                             const Vec3& velocity, int steps_per_contact) {
+  FloorImpact impact;
+  impact.scene = TwoMaterialScene(youngs, restitution, friction, 0.0);
+  AddFloor(&impact.scene);
+  const double r = 0.5 * diameter, gap = 1e-6;
+  auto* p = AddParticle(&impact.scene, 0, 0, r + gap, diameter);
+  p->mutable_velocity()->set_x(velocity.x());
+  p->mutable_velocity()->set_y(velocity.y());
+  p->mutable_velocity()->set_z(velocity.z());
+  impact.m_star = 2500 * std::numbers::pi / 6 * diameter * diameter * diameter;
+  impact.r_star = r;
+  impact.e_star = contact::EffectiveYoungsModulus(youngs, 0.25, youngs, 0.25);
+  const double v_n = -velocity.z();
+  impact.contact_time =
+      contact::HertzContactDuration(impact.m_star, impact.e_star, impact.r_star, v_n);
+  auto* numerics = impact.scene.mutable_numerics();
+  numerics->mutable_end()->set_max_time(gap / v_n + 3.0 * impact.contact_time);
+  if (steps_per_contact > 0) {
+    numerics->set_time_step(impact.contact_time / steps_per_contact);
+  } else {
+    numerics->set_max_impact_speed(velocity.norm());
+  }
+  return impact;
 }
 
 v1::Scene TinyFilling() {

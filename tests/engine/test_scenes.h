@@ -28,6 +28,21 @@ v1::Particle* AddParticle(v1::Scene* scene, double x, double y, double z, double
 // the impact, rolling and settling tests drop their spheres.
 void AddFloor(v1::Scene* scene);
 
+// One sphere of TwoMaterialScene's "m" 1 um above the floor z = 0
+// (AddFloor), moving at velocity (m/s, its z below 0), with the quantities
+// of Hertz theory for it: m* = m, R* = r, E* of "m" on "wall" and the
+// duration of the undamped impact at its normal speed. The run ends three
+// such durations after the touch; steps_per_contact > 0 sets the time step
+// to duration / steps_per_contact, 0 leaves it automatic with
+// numerics.max_impact_speed the sphere's speed.
+struct FloorImpact {
+  v1::Scene scene;
+  double m_star = 0.0, r_star = 0.0, e_star = 0.0;  // kg, m, Pa
+  double contact_time = 0.0;                        // s
+};
+FloorImpact FloorImpactScene(double youngs, double restitution, double friction, double diameter,
+                             const Vec3& velocity, int steps_per_contact);
+
 // A small filling: 4-8 mm spheres fed from a 2 x 2 cm chute into a 12 x 2 cm
 // box, E/1000, to rest or 0.6 s.
 v1::Scene TinyFilling();

@@ -138,5 +138,49 @@ TEST(Validate, ParticlesCsvErrorsNameTheFileAndLine) {
   std::filesystem::remove(path);
 }
 
+// output.traces as a user writes it: every bad entry names its field and
+// why (an unknown id, a wall out of range, N or the interval not positive,
+// no partner at all)
+TEST(Validate, TracedContactsNameTheFieldAndTheReason) {
+  v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 0.0);
+  testing::AddFloor(&scene);
+  testing::AddParticle(&scene, 0, 0, 0.01, 0.01);
+  testing::AddParticle(&scene, 0.02, 0, 0.01, 0.01);
+  const v1::Scene with_traces = testing::SceneFromJson(R"({"output": {
+    "trace_interval": 0,
+    "traces": [{"particle": 5, "other_particle": 0},
+               {"particle": 0, "wall": 3},
+               {"particle": 1, "first_contacts": 0},
+               {"particle": 0},
+               {"particle": 1, "other_particle": 1},
+               {"particle": 0, "any_wall": true}]}})");
+  scene.MergeFrom(with_traces);
+  const std::string text = AllIssues(scene);
+  for (const char* issue :
+       {"output.trace_interval: must be > 0 steps (got 0)",
+        "output.traces[0].particle: unknown particle id 5: the scene has 2 particles (ids 0 to 1)",
+        "output.traces[1].wall: wall index 3 is out of range: the scene has walls[0] to walls[0]",
+        "output.traces[2].first_contacts: must be > 0 (got 0)",
+        "output.traces[3]: needs a partner: other_particle, wall, any_wall or first_contacts",
+        "output.traces[4].other_particle: is the particle itself (1)"}) {
+    EXPECT_NE(text.find(issue), std::string::npos) << issue << "\nin\n" << text;
+  }
+  EXPECT_EQ(text.find("output.traces[5]"), std::string::npos) << text;
+}
+
+// A chute's particles have ids once drawn: a traced id beyond them is
+// refused by the compile, with the count.
+TEST(Validate, TracedIdsOfAChuteAreCheckedOnceItIsDrawn) {
+  v1::Scene scene = testing::TinyFilling();
+  auto* trace = scene.mutable_output()->add_traces();
+  trace->set_particle(100000);
+  trace->set_any_wall(true);
+  EXPECT_EQ(AllIssues(scene), "");
+  const std::string text = CompileIssues(scene);
+  EXPECT_NE(text.find("output.traces[0].particle: unknown particle id 100000: the scene has "),
+            std::string::npos)
+      << text;
+}
+
 }  // namespace
 }  // namespace segfill

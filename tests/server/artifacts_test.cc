@@ -32,6 +32,7 @@ TEST(Artifacts, KindsFromNames) {
                                                        {"snapshots/snapshot_0002.vtp", "snapshot"},
                                                        {"snapshots/snapshots.pvd", "collection"},
                                                        {"bed.pvd", "collection"},
+                                                       {"traces.csv", "trace"},
                                                        {"fig5.svg", "figure"},
                                                        {"run.log", "log"}};
   for (const auto& [path, kind] : cases) {

@@ -1,0 +1,283 @@
+// Contact traces: the rows are the forces the step applied, match Hertz
+// theory for an undamped impact, rebound at the scene's restitution, keep
+// friction within Coulomb's limit, and do not depend on the thread count or
+// on a resume from a checkpoint.
+#include "trace.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <set>
+#include <string>
+
+#include "analysis/bed_readers.h"
+#include "analysis/trace_summary.h"
+#include "contact_laws.h"
+#include "runner.h"
+#include "test_scenes.h"
+#include "time_step.h"
+
+namespace segfill {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kDiameter = 0.01;  // m
+
+std::string Shortest(double v) {
+  char text[32];
+  return std::string(text, std::to_chars(text, text + sizeof text, v).ptr);
+}
+
+// A scratch folder per test.
+fs::path TestDir() {
+  const fs::path dir =
+      fs::temp_directory_path() / ("segfill_trace_" + std::to_string(::getpid()) + "_" +
+                                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Traces the contacts of particle 0 with any wall.
+void TraceTheSphereOnItsWalls(v1::Scene* scene) {
+  auto* trace = scene->mutable_output()->add_traces();
+  trace->set_particle(0);
+  trace->set_any_wall(true);
+}
+
+std::string ReadText(const fs::path& path) {
+  std::string text, error;
+  EXPECT_TRUE(analysis::ReadTextFile(path, &text, &error)) << error;
+  return text;
+}
+
+std::vector<analysis::TraceRow> ParseRows(const std::string& text) {
+  std::vector<analysis::TraceRow> rows;
+  std::string error;
+  EXPECT_TRUE(analysis::ParseTraceCsv(text, &rows, &error)) << error;
+  return rows;
+}
+
+// Runs the scene to its end with its traces at path.
+void RunTraced(const v1::Scene& scene, const fs::path& path, int threads = 1) {
+  RunControl control;
+  control.threads = threads;
+  control.trace_path = path;
+  const RunOutcome outcome = RunScene(scene, control);
+  ASSERT_EQ(outcome.status, RunStatus::kCompleted) << outcome.error.message();
+}
+
+// The one contact the rows hold.
+analysis::ContactSummary OnlyContact(const std::vector<analysis::TraceRow>& rows) {
+  const auto contacts = analysis::SummarizeContacts(rows);
+  EXPECT_EQ(contacts.size(), 1u);
+  return contacts.empty() ? analysis::ContactSummary{} : contacts[0];
+}
+
+// With no gravity and one contact, the sphere's force and torque after a
+// step are that contact's: the traced numbers are the ones the step added,
+// bit for bit (as the contact law forms the force, -F_n n + F_t, and the
+// torque, r n x F_t).
+TEST(Trace, RowsAreTheForcesTheStepApplied) {
+  const testing::FloorImpact impact =
+      testing::FloorImpactScene(7e10, 0.5, 0.3, kDiameter, Vec3(1.0, 0.0, -1.0), 100);
+  v1::Scene scene = impact.scene;
+  TraceTheSphereOnItsWalls(&scene);
+  Simulation sim(CompileOrDie(scene));
+  ContactTracer tracer(sim.model);
+  ASSERT_TRUE(tracer.active());
+  int rows = 0, sliding = 0;
+  for (int k = 0; k < 400; ++k) {
+    tracer.Arm(sim.state.step + 1, &sim.ws);
+    sim.Run(1);
+    for (const TraceSample& t : tracer.Collect(sim.state, &sim.ws)) {
+      ++rows;
+      sliding += t.sliding ? 1 : 0;
+      EXPECT_EQ(t.particle, 0);
+      EXPECT_EQ(t.wall, 0);
+      EXPECT_EQ(t.step, sim.state.step);
+      const lane::V3 n{t.normal.x(), t.normal.y(), t.normal.z()};
+      const lane::V3 f_t{t.tangential.x(), t.tangential.y(), t.tangential.z()};
+      const lane::V3 force = (-t.normal_force) * n + f_t;
+      const lane::V3 torque = sim.state.radius[0] * lane::Cross(n, f_t);
+      EXPECT_EQ(sim.state.force[0], Vec3(force.x, force.y, force.z)) << "step " << t.step;
+      EXPECT_EQ(sim.state.torque[0], Vec3(torque.x, torque.y, torque.z)) << "step " << t.step;
+      EXPECT_EQ(t.overlap, sim.state.radius[0] - sim.state.x[0].z());
+    }
+  }
+  EXPECT_GT(rows, 50);
+  EXPECT_GT(sliding, 0);
+  EXPECT_EQ(sim.ws.trace, nullptr);
+}
+
+// An undamped, frictionless impact on the floor at 1 m/s, 400 steps per
+// contact: the traced peak overlap and contact duration are Hertz's within
+// 0.5 %, every row's normal force is (4/3) E* sqrt(R*) delta^1.5 at its
+// overlap (to rounding: the law forms it as 2/3 S_n delta), and the
+// rebound's restitution is 1.
+TEST(Trace, AnUndampedImpactMatchesHertzTheory) {
+  const double speed = 1.0;  // m/s
+  const testing::FloorImpact impact =
+      testing::FloorImpactScene(7e10, 1.0, 0.0, kDiameter, Vec3(0.0, 0.0, -speed), 400);
+  v1::Scene scene = impact.scene;
+  TraceTheSphereOnItsWalls(&scene);
+  const fs::path dir = TestDir();
+  RunTraced(scene, dir / "traces.csv");
+  const auto rows = ParseRows(ReadText(dir / "traces.csv"));
+  ASSERT_GT(rows.size(), 300u);
+  for (const analysis::TraceRow& r : rows) {
+    EXPECT_EQ(r.i, 0);
+    EXPECT_EQ(r.wall, "walls[0]");
+    const double hertz = contact::HertzForce(impact.e_star, impact.r_star, r.overlap);
+    EXPECT_NEAR(r.normal_force, hertz, 1e-12 * hertz) << "step " << r.step;
+    EXPECT_EQ(r.tangential_force, 0.0);
+  }
+  const analysis::ContactSummary c = OnlyContact(rows);
+  const double peak = contact::HertzPeakOverlap(impact.m_star, impact.e_star, impact.r_star, speed);
+  const double force = contact::HertzForce(impact.e_star, impact.r_star, peak);
+  RecordProperty("peak_overlap", Shortest(c.peak_overlap));
+  RecordProperty("peak_overlap_hertz", Shortest(peak));
+  RecordProperty("duration", Shortest(c.duration));
+  RecordProperty("duration_hertz", Shortest(impact.contact_time));
+  EXPECT_NEAR(c.peak_overlap, peak, 0.005 * peak);
+  EXPECT_NEAR(c.peak_normal_force, force, 0.005 * force);
+  EXPECT_NEAR(c.duration, impact.contact_time, 0.005 * impact.contact_time);
+  EXPECT_NEAR(c.restitution_normal, 1.0, 0.005);
+  const std::string text = ReadText(dir / "traces.csv");
+  EXPECT_EQ(text.substr(0, text.find('\n')), analysis::kTraceCsvHeader);
+}
+
+// Damped impacts at the automatic time step: the summary's restitution,
+// from the first and last rows of the contact, is the scene's within the
+// engine's tolerance (numerics.restitution_tolerance, 3 %, docs/model.md).
+class DampedTrace : public ::testing::TestWithParam<double> {};
+
+TEST_P(DampedTrace, SummarisedRestitutionIsTheScenes) {
+  const double e = GetParam();
+  const testing::FloorImpact impact =
+      testing::FloorImpactScene(4.9e9, e, 0.0, kDiameter, Vec3(0.0, 0.0, -2.0), 0);
+  v1::Scene scene = impact.scene;
+  TraceTheSphereOnItsWalls(&scene);
+  const fs::path dir = TestDir();
+  RunTraced(scene, dir / "traces.csv");
+  const analysis::ContactSummary c = OnlyContact(ParseRows(ReadText(dir / "traces.csv")));
+  RecordProperty("restitution_normal", Shortest(c.restitution_normal));
+  RecordProperty("rows", static_cast<int>(c.rows));
+  EXPECT_NEAR(c.restitution_normal, e, kRestitutionTolerance * e) << c.rows << " rows";
+}
+
+INSTANTIATE_TEST_SUITE_P(Restitution, DampedTrace, ::testing::Values(0.0799, 0.3, 0.5, 0.9));
+
+// An oblique impact at 60 degrees from the normal with mu = 0.3: the
+// tangential force never exceeds mu F_n, and the sliding rows sit on it.
+TEST(Trace, FrictionNeverExceedsCoulombsLimit) {
+  constexpr double kFriction = 0.3;
+  const double theta = 60.0 * std::numbers::pi / 180.0;
+  const testing::FloorImpact impact =
+      testing::FloorImpactScene(7e10, 0.5, kFriction, kDiameter,
+                                Vec3(2.0 * std::sin(theta), 0.0, -2.0 * std::cos(theta)), 200);
+  v1::Scene scene = impact.scene;
+  scene.mutable_rolling()->set_model(v1::ROLLING_NONE);
+  TraceTheSphereOnItsWalls(&scene);
+  const fs::path dir = TestDir();
+  RunTraced(scene, dir / "traces.csv");
+  const auto rows = ParseRows(ReadText(dir / "traces.csv"));
+  ASSERT_GT(rows.size(), 100u);
+  double largest = 0.0;
+  for (const analysis::TraceRow& r : rows) {
+    EXPECT_LE(r.tangential_force, kFriction * r.normal_force * (1 + 1e-12)) << "step " << r.step;
+    largest = std::max(largest, r.tangential_force / r.normal_force);
+  }
+  EXPECT_NEAR(largest, kFriction, 1e-12);
+  const analysis::ContactSummary c = OnlyContact(rows);
+  EXPECT_NEAR(c.max_friction_ratio, kFriction, 1e-12);
+  EXPECT_NEAR(c.restitution_normal, 0.5, 0.02 * 0.5);
+  EXPECT_LT(c.restitution_tangential, 1.0);
+}
+
+// A small filling with traced contacts of chute particles, pairs and walls:
+// the same file on one thread and on two; and stopped at a checkpoint, then
+// resumed, the file an uninterrupted run writes (no row twice, none lost).
+v1::Scene TracedFilling() {
+  v1::Scene scene = testing::TinyFilling();
+  scene.mutable_numerics()->mutable_end()->set_max_time(0.25);
+  auto* output = scene.mutable_output();
+  output->set_trace_interval(3);
+  auto* first = output->add_traces();
+  first->set_particle(0);
+  first->set_first_contacts(4);
+  auto* walls = output->add_traces();
+  walls->set_particle(5);
+  walls->set_any_wall(true);
+  auto* pair = output->add_traces();
+  pair->set_particle(1);
+  pair->set_first_contacts(2);
+  return scene;
+}
+
+TEST(Trace, RowsDoNotDependOnTheThreadCountOrAResume) {
+  const fs::path dir = TestDir();
+  RunTraced(TracedFilling(), dir / "one.csv", 1);
+  RunTraced(TracedFilling(), dir / "two.csv", 2);
+  const std::string expected = ReadText(dir / "one.csv");
+  const auto rows = ParseRows(expected);
+  ASSERT_GT(rows.size(), 100u);
+  EXPECT_EQ(ReadText(dir / "two.csv"), expected);
+  std::set<std::string> walls;
+  int64_t pairs = 0;
+  for (const analysis::TraceRow& r : rows) {
+    EXPECT_EQ(r.step % 3, 0);
+    if (r.wall.empty()) ++pairs;
+    if (!r.wall.empty()) walls.insert(r.wall);
+  }
+  EXPECT_GT(pairs, 0);
+  EXPECT_FALSE(walls.empty());
+
+  std::atomic<bool> request{false};
+  RunControl first;
+  first.threads = 2;
+  first.trace_path = dir / "resumed.csv";
+  first.checkpoint_path = dir / "run.ckpt";
+  first.checkpoint_request = &request;
+  first.stop_after_checkpoint_request = true;
+  first.progress_interval_s = 0.0;
+  first.on_progress = [&](const Progress& p) {
+    if (p.simulated_time > 0.15) request.store(true);
+  };
+  ASSERT_EQ(RunScene(TracedFilling(), first).status, RunStatus::kCancelled);
+  const std::string before = ReadText(first.trace_path);
+  EXPECT_LT(before.size(), expected.size());
+  EXPECT_EQ(expected.substr(0, before.size()), before);
+  // rows past the checkpoint, as a run killed after it leaves them
+  std::ofstream(first.trace_path, std::ios::app) << expected.substr(before.size(), 2000);
+  RunControl second;
+  second.threads = 1;
+  second.trace_path = first.trace_path;
+  second.checkpoint_path = first.checkpoint_path;
+  const RunOutcome resumed = RunScene(TracedFilling(), second);
+  ASSERT_EQ(resumed.status, RunStatus::kCompleted) << resumed.error.message();
+  ASSERT_TRUE(resumed.resumed);
+  EXPECT_EQ(ReadText(first.trace_path), expected);
+  fs::remove_all(dir);
+}
+
+// Without output.traces nothing is armed and no file is written.
+TEST(Trace, ASceneWithoutTracesWritesNone) {
+  const testing::FloorImpact impact =
+      testing::FloorImpactScene(7e10, 0.5, 0.0, kDiameter, Vec3(0.0, 0.0, -1.0), 50);
+  const fs::path dir = TestDir();
+  RunTraced(impact.scene, dir / "traces.csv");
+  EXPECT_FALSE(fs::exists(dir / "traces.csv"));
+  Model model = CompileOrDie(impact.scene);
+  EXPECT_FALSE(ContactTracer(model).active());
+}
+
+}  // namespace
+}  // namespace segfill
