@@ -34,6 +34,8 @@ constexpr Command kCommands[] = {
     {"result", "a job's segregation result [--json|--csv]", &segfill::cli::RunResult},
     {"cancel", "cancel queued or running jobs", &segfill::cli::RunCancel},
     {"sweep", "a parameter grid over a scene: submit, wait, tabulate", &segfill::cli::RunSweep},
+    {"calibrate", "fit alpha (or the sliding friction) to a measured angle of repose",
+     &segfill::cli::RunCalibrate},
     {"estimate", "steps, particle-steps, wall time and accuracy of a scene on segfilld",
      &segfill::cli::RunEstimate},
     {"fetch", "download a job's files (bed, summary, scene, VTK, snapshots), checked",

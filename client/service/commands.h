@@ -27,6 +27,8 @@ int RunEstimate(std::span<const std::string> args, std::ostream& out, std::ostre
 void PrintEstimate(const v1::JobEstimate& estimate, std::ostream& out);
 // segfill sweep SWEEP.json [--json]
 int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream& err);
+// segfill calibrate [SCENE.json] --angle DEG [--fit alpha|friction] [--range LO,HI] ...
+int RunCalibrate(std::span<const std::string> args, std::ostream& out, std::ostream& err);
 
 // segfill fetch JOB [--out DIR] [--kind K]... [--path P]... [--list]
 int RunFetch(std::span<const std::string> args, std::ostream& out, std::ostream& err);

@@ -12,13 +12,13 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
-#include <thread>
 
 #include "engine/scene_io.h"
 #include "service/client_info.h"
 #include "service/commands.h"
 #include "service/connection.h"
 #include "service/group_stats.h"
+#include "service/job_wait.h"
 #include "service/present.h"
 #include "service/scene_input.h"
 #include "service/scene_paths.h"
@@ -28,8 +28,6 @@ namespace {
 
 using google::protobuf::Value;
 namespace fs = std::filesystem;
-
-constexpr auto kPollInterval = std::chrono::milliseconds(500);
 
 const char* const kDescription =
     "Runs a scene over a parameter grid or list and prints one table of I_seg\n"
@@ -224,24 +222,9 @@ int RunSweep(std::span<const std::string> args, std::ostream& out, std::ostream&
   const bool tty = isatty(STDERR_FILENO) && !parsed.Has("json");
   std::vector<v1::Job> jobs;
   for (const auto& r : submitted.jobs()) jobs.push_back(r.job());
-  while (true) {
-    size_t done = 0;
-    for (v1::Job& job : jobs) {
-      if (!IsFinalState(job.state())) {
-        grpc::ClientContext ctx;
-        conn.Prepare(&ctx);
-        v1::GetJobRequest req;
-        req.set_job_id(job.id());
-        const grpc::Status s = conn.stub()->GetJob(&ctx, req, &job);
-        if (!s.ok()) return ReportRpcError(conn, s, err);
-      }
-      done += IsFinalState(job.state()) ? 1 : 0;
-    }
-    if (tty) err << "\r\033[Ksweep " << name << ": " << done << "/" << jobs.size() << " done";
-    if (done == jobs.size()) break;
-    std::this_thread::sleep_for(kPollInterval);
+  if (grpc::Status s = WaitForJobs(conn, &jobs, "sweep " + name, tty, err); !s.ok()) {
+    return ReportRpcError(conn, s, err);
   }
-  if (tty) err << "\n";
   std::vector<std::optional<v1::Result>> results(jobs.size());
   for (size_t k = 0; k < jobs.size(); ++k) {
     if (jobs[k].state() != v1::JOB_STATE_COMPLETED) {

@@ -30,8 +30,9 @@ v1::Scene PaperScene() {
 }
 
 TEST(Validate, ShippedScenesAreValid) {
-  for (const char* name : {"paper-glass-beads", "paper-glass-beads-draft", "paper-ise-sand",
-                           "paper-alumina", "demo-glass-beads", "demo-ise-sand", "demo-alumina"}) {
+  for (const char* name :
+       {"paper-glass-beads", "paper-glass-beads-draft", "paper-ise-sand", "paper-alumina",
+        "demo-glass-beads", "demo-ise-sand", "demo-alumina", "calibration-heap"}) {
     v1::Scene scene;
     std::string error;
     ASSERT_TRUE(LoadSceneFile(std::string(SEGFILL_SOURCE_DIR) + "/scenes/" + name + ".json", &scene,
