@@ -6,6 +6,7 @@
 
 #include "analysis/bed_readers.h"
 #include "analysis/json_report.h"
+#include "analysis/repose_angle.h"
 #include "analysis/segregation.h"
 #include "offline/analysis_options.h"
 #include "offline/commands.h"
@@ -26,6 +27,11 @@ CommandSpec AnalyzeSpec() {
       1,
       1};
   spec.options.push_back({"json", "", "print one JSON object instead of tables"});
+  spec.options.push_back(
+      {"repose-angle", "",
+       "print the heap's angle of repose instead (docs/calibration.md): the top particle\n"
+       "per column as wide as the largest particle, a line per flank between 20 % and\n"
+       "80 % of the heap's height"});
   return spec;
 }
 
@@ -39,6 +45,42 @@ std::string Pad(const std::string& s, size_t width, bool right = false) {
   if (s.size() >= width) return s;
   const std::string fill(width - s.size(), ' ');
   return right ? fill + s : s + fill;
+}
+
+void PrintFlank(const char* name, const analysis::FlankFit& f, std::ostream& out) {
+  out << "  " << name;
+  if (!f.ok) {
+    out << " -: " << f.reason << "\n";
+    return;
+  }
+  out << Format(" %.2f", f.angle_deg) << Format(" ± %.2f deg", f.angle_se_deg) << " over x "
+      << Format("%.4g", f.x_first) << " to " << Format("%.4g", f.x_last) << " m (" << f.points
+      << " columns)\n";
+}
+
+// The heap's angle of repose, as text or JSON; kExitRuntime when it has no flank.
+int PrintReposeAngle(const std::string& file, std::span<const analysis::BedParticle> bed,
+                     const analysis::Settings& settings, bool json, std::ostream& out,
+                     std::ostream& err) {
+  analysis::ReposeSettings measure;
+  measure.x_min = settings.x_min;
+  measure.x_max = settings.x_max;
+  measure.z_bottom = settings.z_bottom;
+  const analysis::ReposeAngle heap = analysis::MeasureReposeAngle(bed, measure);
+  if (json) {
+    out << analysis::ReposeAngleJson(heap) << "\n";
+  } else if (heap.ok) {
+    out << file << ": " << bed.size() << " particles; heap " << Format("%.4g", heap.heap_height)
+        << " m high, apex at x = " << Format("%.4g", heap.apex_x) << " m, columns "
+        << Format("%.3g", heap.bin_width) << " m wide\n"
+        << Format("angle of repose %.2f", heap.angle_deg)
+        << Format(" ± %.2f deg (the flanks' mean)\n", heap.angle_se_deg);
+    PrintFlank("left flank ", heap.left, out);
+    PrintFlank("right flank", heap.right, out);
+  }
+  if (heap.ok) return kExitOk;
+  err << "segfill analyze: " << file << ": " << heap.reason << "\n";
+  return kExitRuntime;
 }
 
 void PrintTables(const std::string& file, size_t read, const v1::Segregation& seg,
@@ -91,6 +133,9 @@ int RunAnalyze(std::span<const std::string> args, std::ostream& out, std::ostrea
   if (!analysis::ReadBedFile(parsed.positional[0], &bed, &error)) {
     err << "segfill analyze: " << error << "\n";
     return kExitRuntime;
+  }
+  if (parsed.Has("repose-angle")) {
+    return PrintReposeAngle(parsed.positional[0], bed, settings, parsed.Has("json"), out, err);
   }
   const v1::Segregation seg = analysis::Analyze(bed, settings);
   if (parsed.Has("json")) {

@@ -207,11 +207,11 @@ std::string PerCoordinate(const Settings& s) {
 void PrintTable(const Settings& s, const std::vector<Run>& runs, std::ostream& out) {
   out << "calibrate " << s.name << ": " << s.parameter->label << " in [" << ValueLabel(s.search.low)
       << ", " << ValueLabel(s.search.high) << "]" << (s.search.log_scale ? " (log scale)" : "")
-      << ", " << s.seeds << " seeds per value, measured " << Fixed(s.search.target_deg, 2) << " ± "
+      << ", seeds per value " << s.seeds << ", measured " << Fixed(s.search.target_deg, 2) << " ± "
       << Fixed(s.search.target_sd_deg, 2) << "°\n";
-  out << std::left << std::setw(12) << s.parameter->label << std::setw(9) << "mean (°)"
-      << std::setw(8) << "sd (°)"
-      << "angles (°) by seed, job\n";
+  out << std::left << std::setw(12) << s.parameter->label << std::setw(9) << "mean" << std::setw(8)
+      << "sd"
+      << "angle by seed (job), degrees\n";
   for (const CalibrationPoint& p : Points(runs)) {
     out << std::setw(12) << ValueLabel(p.value) << std::setw(9)
         << (p.angles_deg.empty() ? "-" : Fixed(p.Mean(), 2)) << std::setw(8)
@@ -271,10 +271,7 @@ std::string RecordJson(const Settings& s, const std::vector<Run>& runs, const Ca
       first_run = false;
       if (r.heap.ok) {
         j += ",\"angle_deg\":" + JsonNumber(r.heap.angle_deg) +
-             ",\"angle_se_deg\":" + JsonNumber(r.heap.angle_se_deg) +
-             ",\"left_deg\":" + (r.heap.left.ok ? JsonNumber(r.heap.left.angle_deg) : "null") +
-             ",\"right_deg\":" + (r.heap.right.ok ? JsonNumber(r.heap.right.angle_deg) : "null") +
-             ",\"heap_height_m\":" + JsonNumber(r.heap.heap_height);
+             ",\"heap\":" + analysis::ReposeAngleJson(r.heap);
       } else {
         j += ",\"problem\":" + JsonString(r.problem);
       }

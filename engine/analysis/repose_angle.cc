@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "analysis/json_report.h"
+
 namespace segfill::analysis {
 namespace {
 
@@ -46,7 +48,30 @@ FlankFit FitFlank(const ReposeAngle& heap, int apex, int step, const ReposeSetti
   return flank;
 }
 
+// "reason" and the angles of a fit that may not have succeeded
+std::string OutcomeJson(bool ok, const std::string& reason, double angle_deg, double se_deg) {
+  return std::string("\"ok\":") + (ok ? "true" : "false") +
+         ",\"reason\":" + (ok ? "null" : JsonString(reason)) +
+         ",\"angle_deg\":" + (ok ? JsonNumber(angle_deg) : "null") +
+         ",\"angle_se_deg\":" + (ok ? JsonNumber(se_deg) : "null");
+}
+
+std::string FlankJson(const FlankFit& f) {
+  return "{" + OutcomeJson(f.ok, f.reason, f.angle_deg, f.angle_se_deg) +
+         ",\"points\":" + std::to_string(f.points) +
+         ",\"x_first_m\":" + (f.ok ? JsonNumber(f.x_first) : "null") +
+         ",\"x_last_m\":" + (f.ok ? JsonNumber(f.x_last) : "null") + "}";
+}
+
 }  // namespace
+
+std::string ReposeAngleJson(const ReposeAngle& heap) {
+  return "{" + OutcomeJson(heap.ok, heap.reason, heap.angle_deg, heap.angle_se_deg) +
+         ",\"heap_height_m\":" + JsonNumber(heap.heap_height) +
+         ",\"apex_x_m\":" + JsonNumber(heap.apex_x) +
+         ",\"bin_width_m\":" + JsonNumber(heap.bin_width) + ",\"left\":" + FlankJson(heap.left) +
+         ",\"right\":" + FlankJson(heap.right) + "}";
+}
 
 ReposeAngle MeasureReposeAngle(std::span<const BedParticle> bed, const ReposeSettings& s) {
   ReposeAngle heap;

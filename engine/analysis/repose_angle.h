@@ -60,4 +60,11 @@ struct ReposeAngle {
 // without a flank of min_points columns is !ok with the reason.
 ReposeAngle MeasureReposeAngle(std::span<const BedParticle> bed, const ReposeSettings& settings);
 
+// One compact JSON object (`segfill analyze --repose-angle --json`, the runs
+// of calibration.json): {"ok", "reason", "angle_deg", "angle_se_deg",
+// "heap_height_m", "apex_x_m", "bin_width_m", "left": FLANK, "right": FLANK}
+// with FLANK {"ok", "reason", "angle_deg", "angle_se_deg", "points",
+// "x_first_m", "x_last_m"}; a reason is null when ok, the angles null when not.
+std::string ReposeAngleJson(const ReposeAngle& heap);
+
 }  // namespace segfill::analysis

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -82,6 +83,34 @@ TEST_F(SegfillCli, AnalyzeJsonOnACsv) {
   EXPECT_EQ(classes.values(0).struct_value().fields().at("count").kind_case(),
             google::protobuf::Value::kNumberValue);
   EXPECT_NEAR(j.fields().at("z_top").number_value(), 0.7, 1e-12);
+}
+
+// a heap of 10 mm spheres stacked under 30 degree flanks from x = 0.45 m,
+// and the fixture's flat bed: the heap has its angle, the flat bed none
+TEST_F(SegfillCli, AnalyzeReposeAngle) {
+  std::ofstream csv(dir_ / "heap.csv");
+  csv << "x,z,d\n";
+  for (double x = 0.005; x < 0.9; x += 0.01) {
+    const double top = std::max(0.01, 0.2 - std::tan(M_PI / 6) * std::abs(x - 0.45));
+    for (double z = top - 0.005; z > 0; z -= 0.01) csv << x << "," << z << ",0.01\n";
+  }
+  csv.close();
+  const Result json =
+      Run("analyze " + (dir_ / "heap.csv").string() + " --x-range 0,0.9 --repose-angle --json");
+  ASSERT_EQ(json.code, 0) << json.err;
+  google::protobuf::Struct j;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json.out, &j).ok()) << json.out;
+  // the CSV's 6 significant digits
+  EXPECT_NEAR(j.fields().at("angle_deg").number_value(), 30.0, 1e-3);
+  EXPECT_NEAR(j.fields().at("left").struct_value().fields().at("angle_deg").number_value(), 30.0,
+              1e-3);
+  const Result text =
+      Run("analyze " + (dir_ / "heap.csv").string() + " --x-range 0,0.9 --repose-angle");
+  EXPECT_NE(text.out.find("angle of repose 30.00"), std::string::npos) << text.out;
+  const Result flat =
+      Run("analyze " + (dir_ / "bed.csv").string() + " --x-range 0,0.9 --repose-angle");
+  EXPECT_EQ(flat.code, 1);
+  EXPECT_NE(flat.err.find("no flank"), std::string::npos) << flat.err;
 }
 
 TEST_F(SegfillCli, AnalyzeTable) {
