@@ -49,17 +49,17 @@ std::string CalibrationSvg(const std::string& title, const std::string& paramete
   c.Text(12, 24, "Angle of repose against " + parameter + " — " + title, 15, "start", 0, "#222",
          true);
   const Frame f{80, 50, pw, ph, u_lo - pad, u_hi + pad, lo, hi};
-  // the measured angle's band and the fitted value's interval, under the frame's lines
-  c.Rect(f.left, f.Y(search.target_deg + search.target_sd_deg), pw,
-         std::max(1.0, f.Y(search.target_deg - search.target_sd_deg) -
-                           f.Y(search.target_deg + search.target_sd_deg)),
-         kTargetBand);
+  // the fitted value's interval, then the measured angle's band over it, under the frame's lines
   const bool crossed = fit.status != FitStatus::kOutsideRange && fit.line.ok;
   if (crossed) {
     const double x0 = f.X(std::clamp(fit.coordinate - fit.coordinate_sd, f.x_lo, f.x_hi));
     const double x1 = f.X(std::clamp(fit.coordinate + fit.coordinate_sd, f.x_lo, f.x_hi));
     c.Rect(x0, f.top, std::max(1.0, x1 - x0), ph, kFitBand);
   }
+  c.Rect(f.left, f.Y(search.target_deg + search.target_sd_deg), pw,
+         std::max(1.0, f.Y(search.target_deg - search.target_sd_deg) -
+                           f.Y(search.target_deg + search.target_sd_deg)),
+         kTargetBand);
   svg::DrawFrame(c, f, CoordinateTicks(search, f.x_lo, f.x_hi),
                  svg::NumberTicks(svg::NiceTicks(lo, hi, 6)),
                  search.log_scale ? parameter + ", log scale" : parameter, "angle of repose (°)");
@@ -87,11 +87,13 @@ std::string CalibrationSvg(const std::string& title, const std::string& paramete
   if (crossed)
     legend.push_back({"least-squares line near the crossing", svg::SeriesColor(0), -2, ""});
   svg::DrawLegend(c, f.left + pw + 16, f.top, legend);
-  std::string result = FitStatusText(fit.status) + ": " + Num(fit.value, 3);
+  const double y_result = f.top + legend.size() * 17 + 34;
+  c.Text(f.left + pw + 16, y_result, FitStatusText(fit.status) + ": " + Num(fit.value, 3), 12,
+         "start", 0, "#222", true);
   if (crossed) {
-    result += " (1 sd: " + Num(fit.value_low, 3) + " – " + Num(fit.value_high, 3) + ")";
+    c.Text(f.left + pw + 16, y_result + 17,
+           "1 sd: " + Num(fit.value_low, 3) + " – " + Num(fit.value_high, 3), 12);
   }
-  c.Text(f.left + pw + 16, f.top + legend.size() * 17 + 34, result, 12, "start", 0, "#222", true);
   if (!fit.note.empty()) {
     c.Text(f.left, f.top + ph + 58, fit.note, 11, "start", 0, "#555");
   }
