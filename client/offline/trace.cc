@@ -44,7 +44,8 @@ std::string Pad(std::string s, size_t width) {
 
 void PrintTable(const std::string& file, size_t rows,
                 const std::vector<analysis::ContactSummary>& contacts, std::ostream& out) {
-  out << file << ": " << contacts.size() << " contacts in " << rows << " rows\n\n";
+  out << file << ": " << contacts.size() << (contacts.size() == 1 ? " contact" : " contacts")
+      << " in " << rows << (rows == 1 ? " row" : " rows") << "\n\n";
   const std::vector<std::string> header = {
       "contact",      "first step",  "rows", "duration (s)", "peak overlap (m)",
       "peak F_n (N)", "max F_t/F_n", "e_n",  "e_t"};

@@ -20,6 +20,7 @@
 #include "analysis/trace_summary.h"
 #include "contact_laws.h"
 #include "runner.h"
+#include "scene_io.h"
 #include "test_scenes.h"
 #include "time_step.h"
 
@@ -118,8 +119,8 @@ TEST(Trace, RowsAreTheForcesTheStepApplied) {
 }
 
 // An undamped, frictionless impact on the floor at 1 m/s, 400 steps per
-// contact: the traced peak overlap and contact duration are Hertz's within
-// 0.5 %, every row's normal force is (4/3) E* sqrt(R*) delta^1.5 at its
+// contact: the traced peak overlap and peak force are Hertz's within 1e-4,
+// the contact duration within one step, every row's normal force is (4/3) E* sqrt(R*) delta^1.5 at its
 // overlap (to rounding: the law forms it as 2/3 S_n delta), and the
 // rebound's restitution is 1.
 TEST(Trace, AnUndampedImpactMatchesHertzTheory) {
@@ -146,10 +147,10 @@ TEST(Trace, AnUndampedImpactMatchesHertzTheory) {
   RecordProperty("peak_overlap_hertz", Shortest(peak));
   RecordProperty("duration", Shortest(c.duration));
   RecordProperty("duration_hertz", Shortest(impact.contact_time));
-  EXPECT_NEAR(c.peak_overlap, peak, 0.005 * peak);
-  EXPECT_NEAR(c.peak_normal_force, force, 0.005 * force);
-  EXPECT_NEAR(c.duration, impact.contact_time, 0.005 * impact.contact_time);
-  EXPECT_NEAR(c.restitution_normal, 1.0, 0.005);
+  EXPECT_NEAR(c.peak_overlap, peak, 1e-4 * peak);
+  EXPECT_NEAR(c.peak_normal_force, force, 1e-4 * force);
+  EXPECT_NEAR(c.duration, impact.contact_time, impact.contact_time / 400);
+  EXPECT_NEAR(c.restitution_normal, 1.0, 1e-3);
   const std::string text = ReadText(dir / "traces.csv");
   EXPECT_EQ(text.substr(0, text.find('\n')), analysis::kTraceCsvHeader);
 }
@@ -265,6 +266,57 @@ TEST(Trace, RowsDoNotDependOnTheThreadCountOrAResume) {
   ASSERT_EQ(resumed.status, RunStatus::kCompleted) << resumed.error.message();
   ASSERT_TRUE(resumed.resumed);
   EXPECT_EQ(ReadText(first.trace_path), expected);
+  fs::remove_all(dir);
+}
+
+// Chung & Ooi's (2011) Tests 1-3 as shipped (scenes/validation/, at 0.01
+// of the Rayleigh time as their benchmark): the summary of each trace is
+// Hertz's peak overlap, peak force and duration within 0.1 % (Test 2's
+// plane 1000x stiffer than the sphere: E* is that pair's), and Test 3 (e =
+// 0.5) rebounds at its restitution within 0.5 % (docs/validation.md).
+TEST(Trace, ChungAndOoisImpactTestsMatchHertzTheory) {
+  const fs::path dir = TestDir();
+  for (const char* name :
+       {"chung-ooi-test1-glass", "chung-ooi-test2-aluminium", "chung-ooi-test3-alumina"}) {
+    SCOPED_TRACE(name);
+    v1::Scene scene;
+    std::string error;
+    ASSERT_TRUE(LoadSceneFile(std::string(SEGFILL_SOURCE_DIR) + "/scenes/validation/" + name +
+                                  ".json",
+                              &scene, &error))
+        << error;
+    const fs::path path = dir / (std::string(name) + ".csv");
+    RunTraced(scene, path);
+    const analysis::ContactSummary c = OnlyContact(ParseRows(ReadText(path)));
+    // the sphere (and its partner: the same, or the wall's material)
+    const v1::Material& sphere = scene.materials(0);
+    const v1::Material& other = scene.materials(scene.materials_size() - 1);
+    const bool pair = scene.particles_size() == 2;
+    const double r = 0.5 * scene.particles(0).diameter();
+    const double mass = sphere.density() * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+    const auto velocity = [&](int k) {
+      const v1::Vec3& v = scene.particles(k).velocity();
+      return Vec3(v.x(), v.y(), v.z());
+    };
+    const double speed = (pair ? velocity(0) - velocity(1) : velocity(0)).norm();
+    const double m_star = pair ? 0.5 * mass : mass, r_star = pair ? 0.5 * r : r;
+    const double e_star = contact::EffectiveYoungsModulus(
+        sphere.youngs_modulus(), sphere.poisson_ratio(), other.youngs_modulus(),
+        other.poisson_ratio());
+    const double restitution = scene.pairs(0).restitution();
+    RecordProperty(std::string(name) + "_peak_overlap", Shortest(c.peak_overlap));
+    RecordProperty(std::string(name) + "_peak_normal_force", Shortest(c.peak_normal_force));
+    RecordProperty(std::string(name) + "_duration", Shortest(c.duration));
+    RecordProperty(std::string(name) + "_restitution_normal", Shortest(c.restitution_normal));
+    EXPECT_NEAR(c.restitution_normal, restitution, 0.005 * restitution);
+    if (restitution < 1.0) continue;
+    const double peak = contact::HertzPeakOverlap(m_star, e_star, r_star, speed);
+    const double force = contact::HertzForce(e_star, r_star, peak);
+    const double duration = contact::HertzContactDuration(m_star, e_star, r_star, speed);
+    EXPECT_NEAR(c.peak_overlap, peak, 1e-3 * peak);
+    EXPECT_NEAR(c.peak_normal_force, force, 1e-3 * force);
+    EXPECT_NEAR(c.duration, duration, 1e-3 * duration);
+  }
   fs::remove_all(dir);
 }
 
