@@ -53,31 +53,20 @@ const char* const kDescription =
     "Exit: 0 fitted, 1 not fitted (the angle is outside the range's angles, or\n"
     "does not change with the parameter) or an error, 3 a job failed.";
 
-// What is fitted: where it lives in the scene, its label and its axis.
-struct Parameter {
-  std::string label;  // the job label's key
-  std::string axis;   // the figure's x axis
-  bool log_scale = false;
-  double default_low = 0.0;
-  double default_high = 0.0;
-};
-
-const Parameter kAlpha{"alpha", "α (s²)", true, 1e-6, 1e-4};
-const Parameter kFriction{"sliding_friction", "sliding friction μ", false, 0.1, 0.7};
-
-// Sets the chute material's value of the parameter; false with *error when
-// the scene has no such material or pair.
-bool SetParameter(const Parameter& p, double value, v1::Scene* scene, std::string* error) {
-  const std::string& material = scene->chute().material();
-  if (&p == &kAlpha) {
-    for (v1::Material& m : *scene->mutable_materials()) {
-      if (m.name() != material) continue;
-      m.set_alpha(value);
-      return true;
-    }
-    *error = "the scene has no material '" + material + "' (chute.material)";
-    return false;
+// Sets the chute material's alpha, or its sliding friction with itself;
+// false with *error when the scene has no such material or pair.
+bool SetAlpha(double value, v1::Scene* scene, std::string* error) {
+  for (v1::Material& m : *scene->mutable_materials()) {
+    if (m.name() != scene->chute().material()) continue;
+    m.set_alpha(value);
+    return true;
   }
+  *error = "the scene has no material '" + scene->chute().material() + "' (chute.material)";
+  return false;
+}
+
+bool SetFriction(double value, v1::Scene* scene, std::string* error) {
+  const std::string& material = scene->chute().material();
   for (v1::PairProperties& pair : *scene->mutable_pairs()) {
     if (pair.material_a() != material || pair.material_b() != material) continue;
     pair.set_sliding_friction(value);
@@ -86,6 +75,19 @@ bool SetParameter(const Parameter& p, double value, v1::Scene* scene, std::strin
   *error = "the scene has no pair of '" + material + "' with itself (pairs[])";
   return false;
 }
+
+// What is fitted: its label, its axis, its default range and where it lives.
+struct Parameter {
+  std::string label;  // the job label's key
+  std::string axis;   // the figure's x axis
+  bool log_scale = false;
+  double default_low = 0.0;
+  double default_high = 0.0;
+  bool (*set)(double value, v1::Scene* scene, std::string* error) = nullptr;
+};
+
+const Parameter kAlpha{"alpha", "α (s²)", true, 1e-6, 1e-4, &SetAlpha};
+const Parameter kFriction{"sliding_friction", "sliding friction μ", false, 0.1, 0.7, &SetFriction};
 
 std::string ValueLabel(double value) {
   char text[32];
@@ -127,7 +129,7 @@ grpc::Status RunValues(const Connection& conn, const Settings& s, const std::vec
       v1::SubmitJobRequest& r = *batch.add_jobs();
       *r.mutable_scene() = s.scene;
       std::string error;
-      (void)SetParameter(*s.parameter, value, r.mutable_scene(), &error);  // checked up front
+      (void)s.parameter->set(value, r.mutable_scene(), &error);  // checked up front
       r.mutable_scene()->mutable_numerics()->set_seed(run.seed);
       *r.mutable_client() = ThisClient();
       r.set_name(s.name + "[" + s.parameter->label + "=" + ValueLabel(value) +
@@ -320,7 +322,7 @@ bool ReadSettings(const ParsedArgs& parsed, Settings* s, std::ostream& err) {
   const std::string fit = parsed.Get("fit", "alpha");
   if (fit != "alpha" && fit != "friction") return fail("--fit is alpha or friction");
   s->parameter = fit == "alpha" ? &kAlpha : &kFriction;
-  if (v1::Scene probe = s->scene; !SetParameter(*s->parameter, 0.0, &probe, &error)) {
+  if (v1::Scene probe = s->scene; !s->parameter->set(0.0, &probe, &error)) {
     return fail(error);
   }
   if (!parsed.Has("angle")) return fail("--angle DEG, the measured angle of repose, is required");

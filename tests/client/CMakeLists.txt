@@ -22,6 +22,13 @@ target_link_libraries(segfill_calibration_tests PRIVATE segfill_cli_offline GTes
                       segfill_warnings)
 gtest_discover_tests(segfill_calibration_tests)
 
+# segfill calibrate against a real segfilld: labelled runs, the cache, alpha fitted.
+add_executable(segfill_calibrate_tests calibrate_command_test.cc)
+target_link_libraries(segfill_calibrate_tests PRIVATE segfill_test_daemon segfill_engine
+                      GTest::gtest_main segfill_warnings)
+target_compile_definitions(segfill_calibrate_tests PRIVATE SEGFILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(segfill_calibrate_tests PROPERTIES TIMEOUT 300)
+
 # The option parser every command shares (client/offline/cli.h).
 add_executable(segfill_cli_args_tests args_test.cc)
 target_link_libraries(segfill_cli_args_tests PRIVATE segfill_cli_args GTest::gtest_main
