@@ -57,7 +57,7 @@ std::string OutcomeJson(bool ok, const std::string& reason, double angle_deg, do
 }
 
 std::string FlankJson(const FlankFit& f) {
-  return "{" + OutcomeJson(f.ok, f.reason, f.angle_deg, f.angle_se_deg) +
+  return std::string("{") + OutcomeJson(f.ok, f.reason, f.angle_deg, f.angle_se_deg) +
          ",\"points\":" + std::to_string(f.points) +
          ",\"x_first_m\":" + (f.ok ? JsonNumber(f.x_first) : "null") +
          ",\"x_last_m\":" + (f.ok ? JsonNumber(f.x_last) : "null") + "}";
@@ -66,7 +66,7 @@ std::string FlankJson(const FlankFit& f) {
 }  // namespace
 
 std::string ReposeAngleJson(const ReposeAngle& heap) {
-  return "{" + OutcomeJson(heap.ok, heap.reason, heap.angle_deg, heap.angle_se_deg) +
+  return std::string("{") + OutcomeJson(heap.ok, heap.reason, heap.angle_deg, heap.angle_se_deg) +
          ",\"heap_height_m\":" + JsonNumber(heap.heap_height) +
          ",\"apex_x_m\":" + JsonNumber(heap.apex_x) +
          ",\"bin_width_m\":" + JsonNumber(heap.bin_width) + ",\"left\":" + FlankJson(heap.left) +
