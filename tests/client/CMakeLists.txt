@@ -42,7 +42,8 @@ endif()
 # engine tests' scenes).
 add_executable(segfill_trace_cli_tests trace_cli_test.cc
                ${PROJECT_SOURCE_DIR}/tests/engine/test_scenes.cc)
-target_include_directories(segfill_trace_cli_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/engine)
+target_include_directories(segfill_trace_cli_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/engine
+                           ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(segfill_trace_cli_tests PRIVATE segfill_engine GTest::gtest_main
                       segfill_warnings)
 target_compile_definitions(segfill_trace_cli_tests PRIVATE SEGFILL_BIN="$<TARGET_FILE:segfill>")

@@ -1,8 +1,9 @@
 // A second user, on the same machine but without access to the daemon's data
 // directory (the CLI runs as `nobody` when the test runs as root), gets
 // everything a local user gets: a job's files fetched and checked, analyze
-// and report of remote jobs, submissions as records (a cache hit keeps its
-// own name and labels), labels and notes, resubmit --set, grouped tables.
+// and report of remote jobs, their contact traces summarised, submissions
+// as records (a cache hit keeps its own name and labels), labels and notes,
+// resubmit --set, grouped tables.
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
@@ -271,6 +272,37 @@ TEST_F(RemoteTest, AnalyzesAndReportsARemoteJob) {
   r = Remote({"analyze", "9999"});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("9999"), std::string::npos) << r.err;
+}
+
+// segfill trace summarize JOB: the job's traces.csv, kept as a file of kind
+// "trace", fetched into the cache and summarised; a job whose scene traces
+// nothing says so
+TEST_F(RemoteTest, SummarizesARemoteJobsContactTraces) {
+  const std::string json = SmallSceneJson(0.08, false, 9);
+  const std::string head = R"({"name": "small",)";
+  const int64_t id = SubmitWait(WriteScene(
+      "traced.json", std::string(R"({"name": "small", "output": {"trace_interval": 5,)") +
+                         R"( "traces": [{"particle": 0, "any_wall": true}]},)" +
+                         json.substr(head.size())));
+  ASSERT_GT(id, 0);
+  const v1::Result result = Result(id);
+  std::string kind;
+  for (const auto& a : result.artifacts())
+    if (a.path() == "traces.csv") kind = a.kind();
+  EXPECT_EQ(kind, "trace");
+  CommandResult r = Remote({"trace", "summarize", std::to_string(id), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Struct summary = ParseJson(r.out);
+  const auto& contacts = summary.fields().at("contacts").list_value();
+  ASSERT_GT(contacts.values_size(), 0) << r.out;
+  const auto& floor = contacts.values(0).struct_value().fields();
+  EXPECT_EQ(floor.at("i").number_value(), 0);
+  EXPECT_EQ(floor.at("wall").string_value(), "container.floor");
+  EXPECT_GT(floor.at("peak_overlap").number_value(), 0.0);
+  const int64_t untraced = SubmitWait(WriteScene("untraced.json", SmallSceneJson(0.05, false, 10)));
+  r = Remote({"trace", "summarize", std::to_string(untraced)});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("kept no traces.csv"), std::string::npos) << r.err;
 }
 
 TEST_F(RemoteTest, ACacheHitKeepsItsSubmissionsLabels) {

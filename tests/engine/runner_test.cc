@@ -397,25 +397,13 @@ TEST(Runner, SnapshotsFormOneCollectionAcrossAResume) {
 
   // stopped at a checkpoint after a few snapshots, then resumed
   std::atomic<bool> request{false};
-  RunControl first;
-  first.threads = 2;
+  RunControl first = testing::StopAtCheckpoint(dir / "run.ckpt", 0.17, &request, 2);
   first.snapshot_dir = dir / "resumed";
-  first.checkpoint_path = dir / "run.ckpt";
-  first.checkpoint_request = &request;
-  first.stop_after_checkpoint_request = true;
-  first.progress_interval_s = 0.0;
-  first.on_progress = [&](const Progress& p) {
-    if (p.simulated_time > 0.17) request.store(true);
-  };
   ASSERT_EQ(RunScene(TinyFillingWithSnapshots(), first).status, RunStatus::kCancelled);
   const auto before = PvdDataSets(first.snapshot_dir / "snapshots.pvd");
   EXPECT_GE(before.size(), 8u);
   EXPECT_LT(before.size(), expected.size());
-  RunControl second;
-  second.threads = 1;
-  second.snapshot_dir = first.snapshot_dir;
-  second.checkpoint_path = first.checkpoint_path;
-  const RunOutcome resumed = RunScene(TinyFillingWithSnapshots(), second);
+  const RunOutcome resumed = RunScene(TinyFillingWithSnapshots(), testing::ResumeAfter(first));
   ASSERT_EQ(resumed.status, RunStatus::kCompleted) << resumed.error.message();
   ASSERT_TRUE(resumed.resumed);
   EXPECT_EQ(PvdDataSets(first.snapshot_dir / "snapshots.pvd"), expected);

@@ -117,6 +117,29 @@ v1::Scene TinyFilling() {
 })");
 }
 
+RunControl StopAtCheckpoint(const std::filesystem::path& checkpoint, double stop_after,
+                            std::atomic<bool>* request, int threads) {
+  RunControl control;
+  control.threads = threads;
+  control.checkpoint_path = checkpoint;
+  control.checkpoint_request = request;
+  control.stop_after_checkpoint_request = true;
+  control.progress_interval_s = 0.0;
+  control.on_progress = [request, stop_after](const Progress& p) {
+    if (p.simulated_time > stop_after) request->store(true);
+  };
+  return control;
+}
+
+RunControl ResumeAfter(const RunControl& first) {
+  RunControl second;
+  second.threads = 1;
+  second.checkpoint_path = first.checkpoint_path;
+  second.snapshot_dir = first.snapshot_dir;
+  second.trace_path = first.trace_path;
+  return second;
+}
+
 Simulation::Simulation(Model m, int threads, bool force_general, size_t spatial_sort_min_particles)
     : model(std::move(m)) {
   ws.threads = threads;

@@ -1,11 +1,13 @@
 // Small scenes for engine tests, written as JSON like a user would.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <string>
 
 #include "model.h"
+#include "runner.h"
 #include "state.h"
 #include "step.h"
 
@@ -46,6 +48,17 @@ FloorImpact FloorImpactScene(double youngs, double restitution, double friction,
 // A small filling: 4-8 mm spheres fed from a 2 x 2 cm chute into a 12 x 2 cm
 // box, E/1000, to rest or 0.6 s.
 v1::Scene TinyFilling();
+
+// The control of the first part of a resumed run: on threads threads, a
+// checkpoint at checkpoint requested (and the run stopped after it) once the
+// simulated time passes stop_after (s); request is the flag it sets, which
+// must outlive the run. Reports progress at every poll.
+RunControl StopAtCheckpoint(const std::filesystem::path& checkpoint, double stop_after,
+                            std::atomic<bool>* request, int threads);
+
+// The control that resumes the run first stopped (StopAtCheckpoint), on
+// one thread, writing its snapshots and traces where first did.
+RunControl ResumeAfter(const RunControl& first);
 
 // Runs a compiled model for steps steps from a fresh state.
 struct Simulation {

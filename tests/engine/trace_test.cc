@@ -120,9 +120,8 @@ TEST(Trace, RowsAreTheForcesTheStepApplied) {
 
 // An undamped, frictionless impact on the floor at 1 m/s, 400 steps per
 // contact: the traced peak overlap and peak force are Hertz's within 1e-4,
-// the contact duration within one step, every row's normal force is (4/3) E* sqrt(R*) delta^1.5 at its
-// overlap (to rounding: the law forms it as 2/3 S_n delta), and the
-// rebound's restitution is 1.
+// the contact duration within one step, every row's normal force is (4/3) E* sqrt(R*) delta^1.5 at
+// its overlap (to rounding: the law forms it as 2/3 S_n delta), and the rebound's restitution is 1.
 TEST(Trace, AnUndampedImpactMatchesHertzTheory) {
   const double speed = 1.0;  // m/s
   const testing::FloorImpact impact =
@@ -242,27 +241,15 @@ TEST(Trace, RowsDoNotDependOnTheThreadCountOrAResume) {
   EXPECT_FALSE(walls.empty());
 
   std::atomic<bool> request{false};
-  RunControl first;
-  first.threads = 2;
+  RunControl first = testing::StopAtCheckpoint(dir / "run.ckpt", 0.15, &request, 2);
   first.trace_path = dir / "resumed.csv";
-  first.checkpoint_path = dir / "run.ckpt";
-  first.checkpoint_request = &request;
-  first.stop_after_checkpoint_request = true;
-  first.progress_interval_s = 0.0;
-  first.on_progress = [&](const Progress& p) {
-    if (p.simulated_time > 0.15) request.store(true);
-  };
   ASSERT_EQ(RunScene(TracedFilling(), first).status, RunStatus::kCancelled);
   const std::string before = ReadText(first.trace_path);
   EXPECT_LT(before.size(), expected.size());
   EXPECT_EQ(expected.substr(0, before.size()), before);
   // rows past the checkpoint, as a run killed after it leaves them
   std::ofstream(first.trace_path, std::ios::app) << expected.substr(before.size(), 2000);
-  RunControl second;
-  second.threads = 1;
-  second.trace_path = first.trace_path;
-  second.checkpoint_path = first.checkpoint_path;
-  const RunOutcome resumed = RunScene(TracedFilling(), second);
+  const RunOutcome resumed = RunScene(TracedFilling(), testing::ResumeAfter(first));
   ASSERT_EQ(resumed.status, RunStatus::kCompleted) << resumed.error.message();
   ASSERT_TRUE(resumed.resumed);
   EXPECT_EQ(ReadText(first.trace_path), expected);
@@ -281,9 +268,8 @@ TEST(Trace, ChungAndOoisImpactTestsMatchHertzTheory) {
     SCOPED_TRACE(name);
     v1::Scene scene;
     std::string error;
-    ASSERT_TRUE(LoadSceneFile(std::string(SEGFILL_SOURCE_DIR) + "/scenes/validation/" + name +
-                                  ".json",
-                              &scene, &error))
+    ASSERT_TRUE(LoadSceneFile(
+        std::string(SEGFILL_SOURCE_DIR) + "/scenes/validation/" + name + ".json", &scene, &error))
         << error;
     const fs::path path = dir / (std::string(name) + ".csv");
     RunTraced(scene, path);
@@ -300,9 +286,9 @@ TEST(Trace, ChungAndOoisImpactTestsMatchHertzTheory) {
     };
     const double speed = (pair ? velocity(0) - velocity(1) : velocity(0)).norm();
     const double m_star = pair ? 0.5 * mass : mass, r_star = pair ? 0.5 * r : r;
-    const double e_star = contact::EffectiveYoungsModulus(
-        sphere.youngs_modulus(), sphere.poisson_ratio(), other.youngs_modulus(),
-        other.poisson_ratio());
+    const double e_star =
+        contact::EffectiveYoungsModulus(sphere.youngs_modulus(), sphere.poisson_ratio(),
+                                        other.youngs_modulus(), other.poisson_ratio());
     const double restitution = scene.pairs(0).restitution();
     RecordProperty(std::string(name) + "_peak_overlap", Shortest(c.peak_overlap));
     RecordProperty(std::string(name) + "_peak_normal_force", Shortest(c.peak_normal_force));

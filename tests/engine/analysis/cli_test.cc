@@ -2,33 +2,21 @@
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include "analysis/segregation.h"
+#include "command_line.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using Result = segfill::testing::ShellResult;
+using segfill::testing::ReadWholeFile;
 
 class SegfillCli : public ::testing::Test {
  protected:
@@ -52,16 +40,7 @@ class SegfillCli : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   Result Run(const std::string& args) {
-    const fs::path out = dir_ / "stdout.txt";
-    const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd =
-        std::string(SEGFILL_BIN) + " " + args + " >" + out.string() + " 2>" + err.string();
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = Slurp(out);
-    r.err = Slurp(err);
-    return r;
+    return segfill::testing::RunShellCommand(std::string(SEGFILL_BIN) + " " + args, dir_);
   }
 
   fs::path dir_;
@@ -161,7 +140,7 @@ TEST_F(SegfillCli, ReportFromResultDirAndCsv) {
   const Result r = Run("report " + run.string() + " " + (dir_ / "bed.csv").string() +
                        " --x-range 0,0.9 --label glass --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
-  const std::string html = Slurp(out / "index.html");
+  const std::string html = ReadWholeFile(out / "index.html");
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find(">glass<"), std::string::npos);  // the label given
   EXPECT_NE(html.find(">bed<"), std::string::npos);    // the CSV's default label
@@ -169,11 +148,11 @@ TEST_F(SegfillCli, ReportFromResultDirAndCsv) {
                         "fig5_segregation_index.svg", "fig6_log_ratio_1_2.svg",
                         "fig6_log_ratio_4_5.svg", "fig8_percolation.svg"}) {
     EXPECT_TRUE(fs::exists(out / f)) << f;
-    EXPECT_EQ(Slurp(out / f).rfind("<svg", 0), 0u) << f;
+    EXPECT_EQ(ReadWholeFile(out / f).rfind("<svg", 0), 0u) << f;
   }
   // the scene's name labels a result directory when no --label is given
   EXPECT_EQ(Run("report " + run.string() + " --out " + out.string()).code, 0);
-  EXPECT_NE(Slurp(out / "index.html").find(">glass beads<"), std::string::npos);
+  EXPECT_NE(ReadWholeFile(out / "index.html").find(">glass beads<"), std::string::npos);
   // too many labels, and a CSV without --x-range, are usage errors
   EXPECT_EQ(Run("report " + run.string() + " --label a --label b").code, 2);
   EXPECT_EQ(Run("report " + (dir_ / "bed.csv").string()).code, 2);
