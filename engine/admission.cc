@@ -7,6 +7,7 @@
 
 #include "model.h"
 #include "size_distribution.h"
+#include "trace.h"
 
 namespace segfill {
 
@@ -65,10 +66,10 @@ double TracedContactsAtOnce(const Model& model) {
   double contacts = 0.0;
   const auto walls = static_cast<double>(model.walls.size());
   for (const v1::TracedContact& t : model.scene.output().traces()) {
-    const double each = t.has_other_particle() ? 1.0
-                        : t.has_wall()         ? 6.0
-                        : t.has_any_wall()     ? walls
-                                               : static_cast<double>(t.first_contacts());
+    double each = static_cast<double>(t.first_contacts());
+    if (t.has_other_particle()) each = 1.0;
+    if (t.has_wall()) each = static_cast<double>(PlanesOfSceneWall(model, t.wall()).size());
+    if (t.has_any_wall()) each = walls;
     contacts += std::min(each, kTracedContactsPerParticle);
   }
   return contacts;

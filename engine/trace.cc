@@ -122,18 +122,6 @@ std::vector<int64_t> TracedIds(const v1::Output& output) {
   return ids;
 }
 
-// The planes of the scene's walls[index]: "walls[index]" or its box's faces
-// "walls[index].x_min" and the like.
-std::vector<int> PlanesOfSceneWall(const Model& model, int index) {
-  const std::string label = "walls[" + std::to_string(index) + "]";
-  std::vector<int> planes;
-  for (size_t w = 0; w < model.walls.size(); ++w) {
-    const std::string& l = model.walls[w].label;
-    if (l == label || l.starts_with(label + ".")) planes.push_back(static_cast<int>(w));
-  }
-  return planes;
-}
-
 // The sample seen from body j's side.
 TraceSample FromOtherSide(TraceSample t) {
   std::swap(t.particle, t.other);
@@ -174,6 +162,17 @@ int64_t RowStep(std::string_view line) {
 }
 
 }  // namespace
+
+std::vector<int> PlanesOfSceneWall(const Model& model, int index) {
+  // labelled "walls[index]", a box's faces "walls[index].x_min" and the like
+  const std::string label = "walls[" + std::to_string(index) + "]";
+  std::vector<int> planes;
+  for (size_t w = 0; w < model.walls.size(); ++w) {
+    const std::string& l = model.walls[w].label;
+    if (l == label || l.starts_with(label + ".")) planes.push_back(static_cast<int>(w));
+  }
+  return planes;
+}
 
 ContactTracer::ContactTracer(const Model& model)
     : model_(model), capture_(model, TracedIds(model.scene.output())) {

@@ -142,6 +142,10 @@ class ContactTracer {
   bool armed_ = false;
 };
 
+// The planes (indices into Model::walls) of the scene's walls[index]: the
+// plane, or the box's faces.
+std::vector<int> PlanesOfSceneWall(const Model& model, int index);
+
 // traces.csv: analysis::kTraceCsvHeader, then a row per sample, every number
 // the shortest decimal that reads back as the same double.
 class TraceFile {
