@@ -114,6 +114,28 @@ TEST(CalibrateCommand, LabelsItsRunsReusesThemAndPrintsAlpha) {
   int ran = 0;
   for (const v1::Job& job : listed.jobs()) ran += job.result_job_id() == 0 ? 1 : 0;
   EXPECT_EQ(ran, 2) << "the second call ran nothing new";
+
+  // the sliding friction instead: the chute material's pair with itself, on a linear grid
+  const CommandResult friction =
+      Segfill(daemon,
+              {"calibrate", scene.string(), "--fit", "friction", "--range", "0.1,0.5", "--points",
+               "2", "--seeds", "1", "--refine", "0", "--name", "small-friction", "--angle", "80",
+               "--out", (dir / "friction").string(), "--json"},
+              env);
+  ASSERT_EQ(friction.exit_code, 1) << friction.out << friction.err;
+  const Struct friction_record = ParseRecord(friction.out);
+  EXPECT_EQ(friction_record.fields().at("parameter").string_value(), "sliding_friction");
+  EXPECT_EQ(friction_record.fields().at("scale").string_value(), "linear");
+  const auto& friction_points = friction_record.fields().at("points").list_value();
+  ASSERT_EQ(friction_points.values_size(), 2);
+  EXPECT_DOUBLE_EQ(Field(friction_points.values(1), "value").number_value(), 0.5);
+  v1::GetJobRequest req;
+  req.set_job_id(static_cast<int64_t>(
+      Field(Field(friction_points.values(1), "runs").list_value().values(0), "job_id")
+          .number_value()));
+  v1::Job job;
+  ASSERT_TRUE(stub->GetJob(Context().get(), req, &job).ok());
+  EXPECT_EQ(job.labels().at("sliding_friction"), "0.5");
 }
 
 // usage errors are found before any daemon is asked
