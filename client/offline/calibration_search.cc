@@ -136,11 +136,11 @@ CalibrationFit FitCalibration(const std::vector<CalibrationPoint>& sorted,
   const double slope = fit.line.slope;
   if (!fit.line.ok || slope == 0.0 || std::abs(slope) < 2.0 * fit.line.slope_se) {
     fit.status = FitStatus::kNotResolved;
-    char text[160];
+    char text[200];
     std::snprintf(text, sizeof(text),
-                  "the angle changes by %.3g +- %.3g deg per unit of the coordinate: "
-                  "within two standard errors of no change, so the angle does not resolve it",
-                  slope, fit.line.slope_se);
+                  "the angle changes by %.3g +- %.3g deg per %s: within two standard errors of "
+                  "no change, so the angle does not resolve it",
+                  slope, fit.line.slope_se, search.log_scale ? "decade" : "unit");
     fit.note = text;
   } else {
     fit.status = FitStatus::kFitted;
