@@ -133,8 +133,12 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
           const double slowing = -b.arm_inertia[l] * lane::Dot(lane::Cross(n, f_t), w_r) / w2;
           allowed = std::max(0.0, allowed - std::max(0.0, slowing));
         }
-        const double per_rate = std::min(b.alpha[l] * std::sqrt(w2) * b.r_roll[l] * f_n,
-                                         allowed / b.inv_inertia_sum[l]);
+        // below rolling.spin_floor the coefficient holds at alpha floor^2:
+        // per unit |w_r|, alpha floor^2 / |w_r| (the limiter stops the rest)
+        double spin = std::sqrt(w2);
+        if (k.spin_floor2 > 0.0) spin = std::max(spin, k.spin_floor2 / spin);
+        const double per_rate =
+            std::min(b.alpha[l] * spin * b.r_roll[l] * f_n, allowed / b.inv_inertia_sum[l]);
         moment = lane::Select(w2 > 0.0, (-per_rate) * w_r, moment);
       } else {
         // EPSD (Ai et al. 2011): spring k_r = 2.25 S_n mu_r^2 R*^2, plastic

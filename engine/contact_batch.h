@@ -48,6 +48,7 @@ struct StepConstants {
   double epsd_damping;              // EPSD rolling damping ratio
   double first_half_weight = 0.0;   // s, of this step's dissipative power
   double second_half_weight = 0.0;  // s, of the last step's forces at this step's velocities
+  double spin_floor2 = 0.0;         // (rad/s)^2, rolling.spin_floor squared (paper's law)
 };
 
 // The geometry and kinematics of one contact, from body i's side.

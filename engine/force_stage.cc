@@ -77,7 +77,9 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
   const double dt = model.numerics.time_step;
   const double booked = closing_kick ? 0.5 * dt : 0.25 * dt;  // s, each half
   const double pending = cl.pending_booking_dt;
-  const StepConstants constants{dt, 1.0 / dt, model.numerics.epsd_damping_ratio, booked, pending};
+  const StepConstants constants{
+      dt,     1.0 / dt, model.numerics.epsd_damping_ratio,
+      booked, pending,  model.numerics.spin_floor * model.numerics.spin_floor};
   using Share = ShareRecord<kFriction, kRolling>;
   using Ledger = LedgerRecord<kFriction, kRolling>;
   const size_t partners = cl.partner.size();

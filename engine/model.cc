@@ -230,40 +230,81 @@ Effects CompileEffects(const Model& model, const std::vector<int>& particle_mate
   return fx;
 }
 
-// The design impact speed, unless the scene sets one: the fastest approach
-// plus the fall from the highest start (the chute's exit) to the lowest wall.
-double DesignImpactSpeed(const Model& model) {
+// The design impact, unless the scene sets its speed: the largest relative
+// speed the scene can produce. A body falling from its start onto a wall or
+// a bed at rest arrives at sqrt(v^2 + 2 g h) (h from its start down to the
+// lowest wall); two explicit particles in free flight keep their relative
+// velocity v_i - v_j (gravity moves both alike); a start in contact
+// releases its elastic energy into the pair's relative motion.
+struct DesignImpact {
+  double speed = 0.0;  // m/s
+  std::string source;  // TimeStepReport.impact_source
+};
+
+// m/s, the largest |v_i - v_j| over distinct velocities: every pair of up to
+// 2048 of them, else the diagonal of their bounding box (an upper bound)
+double LargestRelativeSpeed(std::vector<Vec3> velocities) {
+  std::sort(velocities.begin(), velocities.end(), [](const Vec3& a, const Vec3& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  velocities.erase(std::unique(velocities.begin(), velocities.end()), velocities.end());
+  if (velocities.size() > 2048) {
+    Vec3 lo = velocities.front(), hi = velocities.front();
+    for (const Vec3& v : velocities) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+    return (hi - lo).norm();
+  }
+  double largest = 0.0;
+  for (size_t i = 0; i < velocities.size(); ++i) {
+    for (size_t j = i + 1; j < velocities.size(); ++j) {
+      largest = std::max(largest, (velocities[i] - velocities[j]).norm());
+    }
+  }
+  return largest;
+}
+
+DesignImpact DesignImpactOf(const Model& model, double release_speed) {
   const v1::Scene& scene = model.scene;
-  if (scene.numerics().has_max_impact_speed()) return scene.numerics().max_impact_speed();
-  double max_speed = 0.0, top = -INFINITY, bottom = INFINITY;
-  for (const auto& p : model.particles) {
-    max_speed = std::max(max_speed, p.velocity.norm());
-    top = std::max(top, p.position.z());
-    bottom = std::min(bottom, p.position.z());
-  }
-  if (scene.has_chute()) {
-    top = std::max(top, scene.chute().exit_height());
-    bottom = 0.0;
-  }
+  if (scene.numerics().has_max_impact_speed())
+    return {scene.numerics().max_impact_speed(), "numerics.max_impact_speed"};
+  double bottom = INFINITY;
   for (const auto& w : model.walls) bottom = std::min(bottom, w.point.z());
-  const double fall = std::max(0.0, top - bottom);
-  // two explicit particles may meet head on: their approach speed is up to
-  // twice the fastest one's (the chute's particles fall onto a bed at rest)
-  const double explicit_speed = max_speed;
-  if (scene.has_chute()) max_speed = std::max(explicit_speed, scene.chute().feed_velocity());
-  return std::max(0.1, std::max(2.0 * explicit_speed, max_speed) +
-                           std::sqrt(2.0 * model.gravity.norm() * fall));
+  if (scene.has_chute()) bottom = std::min(bottom, 0.0);
+  const double g = model.gravity.norm();
+  // m/s, a body starting at height z with speed v when it reaches the bottom
+  auto falling = [&](double v, double z) {
+    return std::sqrt(v * v + 2.0 * g * (std::isfinite(bottom) ? std::max(0.0, z - bottom) : 0.0));
+  };
+  DesignImpact impact{0.0, "explicit particles"};
+  std::vector<Vec3> velocities;
+  velocities.reserve(model.particles.size());
+  for (const auto& p : model.particles) {
+    impact.speed = std::max(impact.speed, falling(p.velocity.norm(), p.position.z()));
+    velocities.push_back(p.velocity);
+  }
+  if (const double pairs = LargestRelativeSpeed(std::move(velocities)); pairs > impact.speed)
+    impact = {pairs, "explicit pairs"};
+  if (release_speed > impact.speed) impact = {release_speed, "initial overlaps"};
+  if (scene.has_chute()) {
+    const double fed = falling(scene.chute().feed_velocity(), scene.chute().exit_height());
+    if (fed > impact.speed) impact = {fed, "chute"};
+  }
+  impact.speed = std::max(0.1, impact.speed);
+  return impact;
 }
 
 // The time step (the scene's, if stable, else the automatic one), the
 // neighbour skin and the end conditions.
 bool CompileNumerics(const std::vector<int>& particle_materials,
-                     const std::vector<int>& wall_materials, double typical_mass, Model* model,
-                     std::vector<SceneIssue>* issues) {
+                     const std::vector<int>& wall_materials, double typical_mass,
+                     double release_speed, Model* model, std::vector<SceneIssue>* issues) {
   const v1::Scene& scene = model->scene;
   const auto& num = scene.numerics();
   Numerics& n = model->numerics;
-  n.max_impact_speed = DesignImpactSpeed(*model);
+  const DesignImpact impact = DesignImpactOf(*model, release_speed);
+  n.max_impact_speed = impact.speed;
   const TimeStepLimits limits = ComputeTimeStepLimits(
       *model, particle_materials, wall_materials, model->d_min, n.max_impact_speed,
       num.rayleigh_fraction(), num.restitution_tolerance());
@@ -284,6 +325,10 @@ bool CompileNumerics(const std::vector<int>& particle_materials,
   } else {
     n.time_step = limits.automatic;
   }
+  n.time_step_report =
+      DescribeTimeStep(limits, n.time_step, num.has_time_step(), num.rayleigh_fraction(),
+                       num.restitution_tolerance(), impact.speed, impact.source);
+  if (!num.accept_coarse_time_step()) n.time_step_warnings = TimeStepWarnings(n.time_step_report);
   // the skin of a particle at rest: a moving one gets its own at every
   // rebuild (ParticleHalfSkin), so the default need not cover the impact
   // speed; the preset's 0.2 d_min runs the demo and draft paper glass
@@ -298,6 +343,7 @@ bool CompileNumerics(const std::vector<int>& particle_materials,
                               : 0.5 * typical_mass * kRestSpeed * kRestSpeed;
   n.hold_time = num.end().hold_time();
   n.epsd_damping_ratio = scene.rolling().epsd_damping_ratio();
+  n.spin_floor = scene.rolling().spin_floor();
   n.snapshot_interval = scene.output().snapshot_interval();
   n.write_vtk = scene.output().write_vtk();
   n.threads = num.threads();
@@ -305,13 +351,15 @@ bool CompileNumerics(const std::vector<int>& particle_materials,
   return true;
 }
 
-// Explicit particles may start overlapping each other or a wall only as
-// little as in a settled bed (numerics.max_initial_overlap); at most 20
-// overlaps are reported.
-void CheckInitialOverlaps(const Model& model, std::vector<SceneIssue>* issues) {
-  const auto& num = model.scene.numerics();
-  const double allowed =
-      num.has_max_initial_overlap() ? num.max_initial_overlap() : kDefaultInitialOverlap;
+// The overlaps explicit particles start with: pairs (j >= 0) and walls.
+struct InitialOverlap {
+  size_t i = 0;
+  int32_t j = -1;        // the other particle, -1 for a wall
+  int32_t wall = -1;     // the wall, for j < 0
+  double overlap = 0.0;  // m
+};
+
+std::vector<InitialOverlap> FindInitialOverlaps(const Model& model) {
   std::vector<Vec3> x;
   std::vector<double> r;
   for (const auto& p : model.particles) {
@@ -320,26 +368,76 @@ void CheckInitialOverlaps(const Model& model, std::vector<SceneIssue>* issues) {
   }
   ContactList list;
   BuildContactList(x, r, model.walls, 0.0, 1, HistoryKinds{false, false}, &list);
-  for (size_t i = 0; i < x.size() && issues->size() < 20; ++i) {
+  std::vector<InitialOverlap> overlaps;
+  for (size_t i = 0; i < x.size(); ++i) {
     for (int32_t k = list.row[i]; k < list.row[i + 1]; ++k) {
-      const auto j = static_cast<size_t>(list.partner[static_cast<size_t>(k)]);
-      const double overlap = r[i] + r[j] - (x[j] - x[i]).norm();
-      if (overlap > allowed * 2.0 * std::min(r[i], r[j]) + 1e-15) {
-        issues->push_back({"particles[" + std::to_string(i) + "]",
-                           "overlaps particles[" + std::to_string(j) + "] by " + Number(overlap) +
-                               " m (" + Number(100 * overlap / (2 * std::min(r[i], r[j]))) +
+      const int32_t j = list.partner[static_cast<size_t>(k)];
+      const double overlap =
+          r[i] + r[static_cast<size_t>(j)] - (x[static_cast<size_t>(j)] - x[i]).norm();
+      if (overlap > 0.0) overlaps.push_back({i, j, -1, overlap});
+    }
+    for (int32_t k = list.wall_row[i]; k < list.wall_row[i + 1]; ++k) {
+      const int32_t wall = list.wall[static_cast<size_t>(k)];
+      const double overlap = r[i] - WallDistance(model.walls[static_cast<size_t>(wall)], x[i]);
+      if (overlap > 0.0) overlaps.push_back({i, -1, wall, overlap});
+    }
+  }
+  return overlaps;
+}
+
+// m/s, the largest speed a start in contact gives a pair (or a particle on
+// a wall) when its Hertz energy (8/15) E* sqrt(R*) delta^(5/2) is released
+// into their relative motion: sqrt(2 E / m*)
+double LargestReleaseSpeed(const Model& model, const std::vector<InitialOverlap>& overlaps) {
+  double largest = 0.0;
+  for (const InitialOverlap& o : overlaps) {
+    const InitialParticle& a = model.particles[o.i];
+    const double mass_a = model.materials[static_cast<size_t>(a.material)].density *
+                          std::numbers::pi / 6.0 * a.diameter * a.diameter * a.diameter;
+    double m_star = mass_a, r_star = 0.5 * a.diameter;
+    int other_material = -1;
+    if (o.j >= 0) {
+      const InitialParticle& b = model.particles[static_cast<size_t>(o.j)];
+      const double mass_b = model.materials[static_cast<size_t>(b.material)].density *
+                            std::numbers::pi / 6.0 * b.diameter * b.diameter * b.diameter;
+      m_star = mass_a * mass_b / (mass_a + mass_b);
+      r_star = contact::EffectiveRadius(0.5 * a.diameter, 0.5 * b.diameter);
+      other_material = b.material;
+    } else {
+      other_material = model.walls[static_cast<size_t>(o.wall)].material;
+    }
+    const double stored =
+        contact::HertzEnergy(model.Pair(a.material, other_material).youngs_star, r_star, o.overlap);
+    largest = std::max(largest, std::sqrt(2.0 * stored / m_star));
+  }
+  return largest;
+}
+
+// Explicit particles may start overlapping each other or a wall only as
+// little as in a settled bed (numerics.max_initial_overlap); at most 20
+// overlaps are reported.
+void CheckInitialOverlaps(const Model& model, const std::vector<InitialOverlap>& overlaps,
+                          std::vector<SceneIssue>* issues) {
+  const auto& num = model.scene.numerics();
+  const double allowed =
+      num.has_max_initial_overlap() ? num.max_initial_overlap() : kDefaultInitialOverlap;
+  for (const InitialOverlap& o : overlaps) {
+    if (issues->size() >= 20) break;
+    const double d_i = model.particles[o.i].diameter;
+    if (o.j >= 0) {
+      const double d = std::min(d_i, model.particles[static_cast<size_t>(o.j)].diameter);
+      if (o.overlap > allowed * d + 1e-15) {
+        issues->push_back({"particles[" + std::to_string(o.i) + "]",
+                           "overlaps particles[" + std::to_string(o.j) + "] by " +
+                               Number(o.overlap) + " m (" + Number(100 * o.overlap / d) +
                                " % of the smaller diameter, above numerics.max_initial_overlap = " +
                                Number(100 * allowed) + " %)"});
       }
-    }
-    for (int32_t k = list.wall_row[i]; k < list.wall_row[i + 1]; ++k) {
-      const WallPlane& w = model.walls[static_cast<size_t>(list.wall[static_cast<size_t>(k)])];
-      const double overlap = r[i] - WallDistance(w, x[i]);
-      if (overlap > allowed * 2.0 * r[i] + 1e-15) {
-        issues->push_back({"particles[" + std::to_string(i) + "]",
-                           "overlaps wall " + w.label + " by " + Number(overlap) + " m (" +
-                               Number(100 * overlap / (2 * r[i])) + " % of its diameter)"});
-      }
+    } else if (o.overlap > allowed * d_i + 1e-15) {
+      const WallPlane& w = model.walls[static_cast<size_t>(o.wall)];
+      issues->push_back({"particles[" + std::to_string(o.i) + "]",
+                         "overlaps wall " + w.label + " by " + Number(o.overlap) + " m (" +
+                             Number(100 * o.overlap / d_i) + " % of its diameter)"});
     }
   }
 }
@@ -445,11 +543,12 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   SetDiameterRange(model);
   const std::vector<int> particle_materials = ParticleMaterials(scene, index, *model);
   model->effects = CompileEffects(*model, particle_materials, wall_materials);
-  if (!CompileNumerics(particle_materials, wall_materials, TypicalMass(scene, index, *model), model,
-                       issues)) {
+  const std::vector<InitialOverlap> overlaps = FindInitialOverlaps(*model);
+  if (!CompileNumerics(particle_materials, wall_materials, TypicalMass(scene, index, *model),
+                       LargestReleaseSpeed(*model, overlaps), model, issues)) {
     return false;
   }
-  CheckInitialOverlaps(*model, issues);
+  CheckInitialOverlaps(*model, overlaps, issues);
   if (!issues->empty()) return false;
   RecordResolvedScene(model);
   return true;

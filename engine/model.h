@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "segfill/v1/result.pb.h"
 #include "segfill/v1/scene.pb.h"
 #include "validate.h"
 
@@ -84,11 +85,16 @@ struct Numerics {
   double stability_bound = 0.0;       // s, largest stable step
   double max_impact_speed = 0.0;      // m/s
   double impact_overlap_ratio = 0.0;  // the design impact's overlap / d_min (TimeStepLimits)
-  double neighbor_skin = 0.0;         // m
-  double max_time = 0.0;              // s
-  double rest_kinetic_energy = 0.0;   // J per particle
-  double hold_time = 0.0;             // s
+  // every limit on the step and which binds (engine/time_step.h), and what
+  // an explicit step beyond one costs, unless the scene accepts it
+  v1::TimeStepReport time_step_report;
+  std::vector<std::string> time_step_warnings;
+  double neighbor_skin = 0.0;        // m
+  double max_time = 0.0;             // s
+  double rest_kinetic_energy = 0.0;  // J per particle
+  double hold_time = 0.0;            // s
   double epsd_damping_ratio = 0.0;
+  double spin_floor = 0.0;         // rad/s, the paper's law below it holds at alpha spin_floor^2
   double snapshot_interval = 0.0;  // s, 0 = none
   bool write_vtk = false;
   int threads = 0;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "analysis/segregation.h"
 #include "checkpoint.h"
@@ -165,12 +166,23 @@ void SummarizeEnergy(const Model& model, const State& state, const Workspace& ws
   balance->set_dissipated_rolling(accounts.dissipated_rolling);
   balance->set_injected(accounts.injected);
   balance->set_initial(accounts.initial);
+  balance->set_initial_elastic(accounts.initial_elastic);
   const double input = accounts.initial + accounts.injected;
   const double now_total = e.kinetic + e.potential + e.elastic + accounts.dissipated_damping +
                            accounts.dissipated_friction + accounts.dissipated_rolling;
-  // relative to the energy that could be dissipated: input minus the final potential minimum
-  const double scale = std::max(std::abs(input - e.potential), std::abs(input) * 1e-12);
-  balance->set_relative_error(scale > 0.0 ? std::abs(now_total - input) / scale : 0.0);
+  const double error = std::abs(now_total - input);
+  balance->set_absolute_error(error);
+  // relative to the energy that could be dissipated: the input (with the
+  // elastic energy of a start in contact) less the final potential; where
+  // that is zero (nothing could move) the balance holds if the error is
+  // within the rounding of the sums, 64 ulp of their magnitude (beyond it,
+  // the error over that rounding)
+  const double scale = std::abs(input - e.potential);
+  const double rounding = 64.0 * std::numeric_limits<double>::epsilon() *
+                          (std::abs(input) + std::abs(e.potential) + e.kinetic + e.elastic);
+  balance->set_relative_error(scale > rounding    ? error / scale
+                              : error <= rounding ? 0.0
+                                                  : error / rounding);
 }
 
 }  // namespace
@@ -226,6 +238,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     InitializeState(model, &state, &ws);
     record_traces();
   }
+  if (control.on_time_step)
+    control.on_time_step(model.numerics.time_step_report, model.numerics.time_step_warnings);
 
   const auto start = Clock::now();
   auto last_poll = start, last_progress = start, last_checkpoint = start;
@@ -359,6 +373,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   sum.set_max_overlap_ratio(state.max_overlap_ratio);
   sum.set_neighbor_rebuilds(state.neighbor_rebuilds);
   sum.set_rayleigh_time(model.numerics.rayleigh_time);
+  *sum.mutable_time_step_report() = model.numerics.time_step_report;
+  for (const std::string& warning : model.numerics.time_step_warnings) sum.add_warnings(warning);
   sum.set_feed_blocked_time(state.feed_blocked_time);
   sum.set_particles_unreleased(static_cast<int64_t>(model.feeder.column.size()) - state.next_feed);
   if (state.step > first_step)

@@ -36,6 +36,10 @@ struct Progress {
 struct RunControl {
   int threads = 0;  // 0 = scene's numerics.threads, then all cores
   std::function<void(const Progress&)> on_progress;
+  // Called once before the first step with the time step's limits and the
+  // warnings of an explicit step beyond one (Numerics::time_step_report).
+  std::function<void(const v1::TimeStepReport&, const std::vector<std::string>& warnings)>
+      on_time_step;
   double progress_interval_s = 0.5;  // wall s between on_progress calls
   // Polled at least every 0.5 s of wall time; true ends the run as kCancelled
   // (after writing a checkpoint when checkpoint_path is set).

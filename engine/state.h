@@ -67,7 +67,10 @@ struct EnergyAccounts {
   double dissipated_friction = 0.0;
   double dissipated_rolling = 0.0;
   double injected = 0.0;  // kinetic + potential of particles at release
-  double initial = 0.0;   // mechanical energy of the explicit particles at t = 0
+  // mechanical energy of the explicit particles at t = 0, with the elastic
+  // energy of the contacts they start in (initial_elastic)
+  double initial = 0.0;
+  double initial_elastic = 0.0;
 };
 
 struct State {

@@ -29,6 +29,9 @@ void InitializeState(const Model& model, State* state, Workspace* ws) {
   state->next_snapshot_time = 0.0;
   RebuildContacts(model, state, *ws);
   state->neighbor_rebuilds = 0;
+  // a start in contact holds elastic energy the balance must count in
+  state->energy.initial_elastic = MeasureEnergy(model, *state).elastic;
+  state->energy.initial += state->energy.initial_elastic;
   // the first kick applies these forces over half a step only
   detail::ComputeAllForces(model, *state, *ws, {.closing_kick = false});
 }

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include "contact_laws.h"
 
@@ -59,6 +61,113 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
       std::min(limits.automatic, restitution_tolerance / kDashpotLagError * limits.damping_time);
   limits.automatic = std::min(limits.automatic, 0.5 * limits.stability_bound);
   return limits;
+}
+
+}  // namespace segfill
+
+namespace segfill {
+
+namespace {
+
+// a limit of infinity (no dashpot, no particle) is reported as 0: none
+double Finite(double seconds) { return std::isfinite(seconds) ? seconds : 0.0; }
+
+std::string Seconds(double s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g s", s);
+  return text;
+}
+
+}  // namespace
+
+v1::TimeStepReport DescribeTimeStep(const TimeStepLimits& limits, double dt, bool explicit_step,
+                                    double rayleigh_fraction, double restitution_tolerance,
+                                    double impact_speed, const std::string& impact_source) {
+  v1::TimeStepReport r;
+  r.set_time_step(dt);
+  r.set_impact_speed(impact_speed);
+  r.set_impact_source(impact_source);
+  r.set_rayleigh_time(Finite(limits.rayleigh_time));
+  r.set_rayleigh_fraction(rayleigh_fraction);
+  r.set_rayleigh_limit(Finite(rayleigh_fraction * limits.rayleigh_time));
+  r.set_collision_time(Finite(limits.collision_time));
+  r.set_collision_limit(Finite(limits.collision_time / kStepsPerCollision));
+  r.set_damping_time(Finite(limits.damping_time));
+  r.set_restitution_tolerance(restitution_tolerance);
+  r.set_dashpot_limit(Finite(restitution_tolerance / kDashpotLagError * limits.damping_time));
+  r.set_stability_bound(Finite(limits.stability_bound));
+  r.set_stability_limit(Finite(0.5 * limits.stability_bound));
+  r.set_steps_per_collision(dt > 0.0 ? Finite(limits.collision_time / dt) : 0.0);
+  r.set_expected_restitution_error(
+      std::isfinite(limits.damping_time) ? kDashpotLagError * dt / limits.damping_time : 0.0);
+  if (explicit_step) {
+    r.set_binding("scene");
+  } else {
+    // the automatic step is the smallest limit; name the first that equals it
+    const std::pair<const char*, double> named[] = {{"rayleigh", r.rayleigh_limit()},
+                                                    {"collision", r.collision_limit()},
+                                                    {"dashpot", r.dashpot_limit()},
+                                                    {"stability", r.stability_limit()}};
+    for (const auto& [name, value] : named) {
+      if (value > 0.0 && value == dt) {
+        r.set_binding(name);
+        break;
+      }
+    }
+  }
+  return r;
+}
+
+std::vector<std::string> TimeStepWarnings(const v1::TimeStepReport& r) {
+  std::vector<std::string> warnings;
+  if (r.binding() != "scene") return warnings;
+  char text[400];
+  if (r.dashpot_limit() > 0.0 && r.time_step() > r.dashpot_limit()) {
+    std::snprintf(text, sizeof text,
+                  "numerics.time_step %.3g s is above the dashpot limit %.3g s (restitution "
+                  "within %.3g): the fastest impact of the smallest pair may rebound up to "
+                  "%.1f %% below its input restitution",
+                  r.time_step(), r.dashpot_limit(), r.restitution_tolerance(),
+                  100.0 * r.expected_restitution_error());
+    warnings.emplace_back(text);
+  }
+  if (r.collision_limit() > 0.0 && r.time_step() > r.collision_limit()) {
+    std::snprintf(text, sizeof text,
+                  "numerics.time_step %.3g s is above the collision cap %.3g s: the fastest "
+                  "impact of the smallest pair (%.3g m/s) lasts %.1f steps, fewer than %.0f",
+                  r.time_step(), r.collision_limit(), r.impact_speed(), r.steps_per_collision(),
+                  kStepsPerCollision);
+    warnings.emplace_back(text);
+  }
+  return warnings;
+}
+
+std::string FormatTimeStepReport(const v1::TimeStepReport& r) {
+  std::string out =
+      "time step " + Seconds(r.time_step()) + " (" +
+      (r.binding() == "scene" ? std::string("numerics.time_step") : r.binding() + " limit binds") +
+      "), for impacts at ";
+  char speed[64];
+  std::snprintf(speed, sizeof speed, "%.3g m/s (%s)\n", r.impact_speed(),
+                r.impact_source().c_str());
+  out += speed;
+  char fraction[32];
+  std::snprintf(fraction, sizeof fraction, "%.3g", r.rayleigh_fraction());
+  out += "  Rayleigh   " + Seconds(r.rayleigh_limit()) + " = " + fraction +
+         " t_R, t_R = " + Seconds(r.rayleigh_time()) + "\n";
+  out += "  collision  " + Seconds(r.collision_limit()) +
+         " = t_c / 10, t_c = " + Seconds(r.collision_time()) + "\n";
+  if (r.dashpot_limit() > 0.0) {
+    char tolerance[32];
+    std::snprintf(tolerance, sizeof tolerance, "%.3g", r.restitution_tolerance());
+    out += "  dashpot    " + Seconds(r.dashpot_limit()) + " = " + tolerance +
+           " / 0.32 tau_d, tau_d = " + Seconds(r.damping_time()) + "\n";
+  } else {
+    out += "  dashpot    none (no normal damping)\n";
+  }
+  out += "  stability  " + Seconds(r.stability_limit()) +
+         " = bound / 2, bound = " + Seconds(r.stability_bound()) + "\n";
+  return out;
 }
 
 }  // namespace segfill

@@ -5,7 +5,11 @@
 // under.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "model.h"
+#include "segfill/v1/result.pb.h"
 
 namespace segfill {
 
@@ -47,5 +51,19 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
                                      const std::vector<int>& wall_materials, double d_min,
                                      double max_impact_speed, double rayleigh_fraction,
                                      double restitution_tolerance = kRestitutionTolerance);
+
+// The report of the limits (RunSummary.time_step_report) for the step dt the
+// run takes, at the design impact (speed, m/s, and where it comes from).
+v1::TimeStepReport DescribeTimeStep(const TimeStepLimits& limits, double dt, bool explicit_step,
+                                    double rayleigh_fraction, double restitution_tolerance,
+                                    double impact_speed, const std::string& impact_source);
+
+// One sentence per limit an explicit step passes at a cost in accuracy: the
+// dashpot limit (with the restitution error it can cost) and the collision
+// cap (with the steps per collision left). Empty for an automatic step.
+std::vector<std::string> TimeStepWarnings(const v1::TimeStepReport& report);
+
+// The lines a run prints before its first step: every limit, which binds.
+std::string FormatTimeStepReport(const v1::TimeStepReport& report);
 
 }  // namespace segfill

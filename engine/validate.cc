@@ -74,7 +74,14 @@ class Checker {
 
 void CheckRestitutionAndFriction(Checker& check, const std::string& field, double restitution,
                                  double friction) {
-  check.InRange(field + ".restitution", restitution, kMinRestitution, 1.0, false, false);
+  if (restitution == 0.0) {
+    // the clamped dashpot's prefactor grows without bound as e -> 0
+    check.Add(field + ".restitution",
+              "0 (perfectly plastic) needs an unbounded normal dashpot under a force that never "
+              "pulls; the smallest accepted is 0.001");
+  } else {
+    check.InRange(field + ".restitution", restitution, kMinRestitution, 1.0, false, false);
+  }
   check.NonNegative(field + ".sliding_friction", friction);
 }
 
@@ -381,6 +388,8 @@ std::vector<SceneIssue> ValidateScene(const v1::Scene& scene) {
     check.Add("rolling.model", "unknown rolling model");
   check.InRange("rolling.epsd_damping_ratio", scene.rolling().epsd_damping_ratio(), 0.0, 1.0, false,
                 false);
+  if (scene.rolling().spin_floor() != 0.0)
+    check.Positive("rolling.spin_floor", scene.rolling().spin_floor());
   const auto& num = scene.numerics();
   if (!v1::Accuracy_IsValid(num.accuracy()))
     check.Add("numerics.accuracy", "unknown accuracy preset");

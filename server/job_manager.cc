@@ -1,12 +1,12 @@
 #include "server/job_manager.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
-
-#include <unistd.h>
 
 #include "server/artifacts.h"
 #include "server/job_figures.h"
@@ -46,7 +46,7 @@ std::string HostName() {
 
 int64_t RunJobId(const v1::Job& job) {
   return job.result_job_id() && job.state() != v1::JOB_STATE_CANCELLED ? job.result_job_id()
-                                                                        : job.id();
+                                                                       : job.id();
 }
 
 std::string PhaseOf(v1::JobState state) {
@@ -454,6 +454,8 @@ void JobManager::RunJob(const ClaimedJob& claimed, const std::shared_ptr<Live>& 
     outcome.error.set_particle(-1);
   }
   if (!outcome.discarded_checkpoint.empty()) LogWarning(id, outcome.discarded_checkpoint);
+  // what the run did that costs accuracy (an explicit step past a limit)
+  for (const std::string& warning : outcome.summary.warnings()) LogWarning(id, warning);
   double fraction = 0;
   {
     std::lock_guard lock(mu_);

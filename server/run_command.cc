@@ -3,6 +3,7 @@
 #include <google/protobuf/util/json_util.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -17,6 +18,7 @@
 #include "engine/runner.h"
 #include "engine/scene_io.h"
 #include "engine/step.h"
+#include "engine/time_step.h"
 #include "offline/cli.h"
 #include "server/runner_status.pb.h"
 #include "server/sha256.h"
@@ -232,13 +234,23 @@ int RunMain(int argc, char** argv) {
     control.cancel = &g_stop_request;
   }
   const bool tty = isatty(STDERR_FILENO);
+  control.on_time_step = [](const v1::TimeStepReport& report,
+                            const std::vector<std::string>& warnings) {
+    std::fputs(FormatTimeStepReport(report).c_str(), stderr);
+    for (const std::string& warning : warnings)
+      std::fprintf(stderr, "warning: %s\n", warning.c_str());
+  };
   control.on_progress = [tty, &status](const Progress& p) {
     status.Progress(p);
-    std::fprintf(
-        stderr, "%s%-8s t = %.4f s  %5.1f %%  %lld/%lld released  %.0f steps/s  ~%.0f s left%s",
-        tty ? "\r" : "", p.phase.c_str(), p.simulated_time, 100.0 * p.fraction,
-        static_cast<long long>(p.particles_released), static_cast<long long>(p.particles_total),
-        p.steps_per_second, p.eta_seconds, tty ? "   " : "\n");
+    // four decimals of a second, or three digits for a run shorter than 10 ms
+    const char* format =
+        p.simulated_time >= 0.01 || p.simulated_time == 0.0
+            ? "%s%-8s t = %.4f s  %5.1f %%  %lld/%lld released  %.0f steps/s  ~%.0f s left%s"
+            : "%s%-8s t = %.3g s  %5.1f %%  %lld/%lld released  %.0f steps/s  ~%.0f s left%s";
+    std::fprintf(stderr, format, tty ? "\r" : "", p.phase.c_str(), p.simulated_time,
+                 100.0 * p.fraction, static_cast<long long>(p.particles_released),
+                 static_cast<long long>(p.particles_total), p.steps_per_second, p.eta_seconds,
+                 tty ? "   " : "\n");
   };
   const RunOutcome outcome = RunScene(scene, control);
   if (tty) std::fputs("\n", stderr);
@@ -285,24 +297,40 @@ int RunMain(int argc, char** argv) {
               static_cast<long long>(sum.particles()), static_cast<long long>(sum.steps()),
               sum.simulated_time(), sum.wall_time(), sum.end_reason().c_str(), out.c_str());
   if (sum.has_energy()) {
-    std::printf("energy balance error %.2e, ", sum.energy().relative_error());
+    std::printf("energy balance error %.2e (%.3g J", sum.energy().relative_error(),
+                sum.energy().absolute_error());
+    if (sum.energy().initial_elastic() > 0.0)
+      std::printf("; the start held %.3g J of elastic energy", sum.energy().initial_elastic());
+    std::printf("), ");
   } else {
     std::printf("energy balance not kept (output.energy_balance false), ");
   }
   std::printf("largest overlap %.2f %% of the smaller diameter\n", 100.0 * sum.max_overlap_ratio());
   if (const std::string warning = OverlapWarning(sum.max_overlap_ratio()); !warning.empty())
     std::printf("%s\n", warning.c_str());
-  for (int c = 0; c < outcome.segregation.classes_size(); ++c) {
-    const auto& cls = outcome.segregation.classes(c);
+  for (const std::string& warning : sum.warnings()) std::printf("warning: %s\n", warning.c_str());
+  const auto& classes = outcome.segregation.classes();
+  if (std::all_of(classes.begin(), classes.end(),
+                  [](const v1::SizeClass& k) { return k.low_count(); })) {
+    // a bed of a few particles (an impact test): no index to speak of
+    std::printf(
+        "  I_seg and a_ij: every size class has fewer than %d particles (summary.json "
+        "keeps the values)\n",
+        outcome.segregation.min_class_count());
+    return kExitOk;
+  }
+  for (int c = 0; c < classes.size(); ++c) {
+    const auto& cls = classes[c];
     if (cls.has_segregation_index()) {
-      std::printf("  I_seg Dp%d (%.0f-%.0f mm, %lld particles) = %.3f %%\n", c + 1,
+      std::printf("  I_seg Dp%d (%.0f-%.0f mm, %lld particles) = %.3f %%%s\n", c + 1,
                   1e3 * cls.d_low(), 1e3 * cls.d_high(), static_cast<long long>(cls.count()),
-                  cls.segregation_index());
+                  cls.segregation_index(), cls.low_count() ? "  (low count)" : "");
     }
   }
   for (const auto& p : outcome.segregation.percolation()) {
     if (p.has_a())
-      std::printf("  a(%d,%d) over %d-%d = %.3f\n", p.i(), p.j(), p.first(), p.last(), p.a());
+      std::printf("  a(%d,%d) over %d-%d = %.3f%s\n", p.i(), p.j(), p.first(), p.last(), p.a(),
+                  p.low_count() ? "  (low count)" : "");
   }
   return kExitOk;
 }

@@ -9,6 +9,7 @@
 # container.height and so the chute exit: in the 0.25 m demo container the
 # piles of the rougher materials reach the chute exit and newly released
 # particles land inside stuck ones (the run stops with an overlap error).
+# SPIN_FLOOR (rad/s, default unset: the paper's law) sets rolling.spin_floor.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 segfilld="${1:-$root/build/server/segfilld}"
@@ -18,6 +19,8 @@ seeds=("$@")
 [ ${#seeds[@]} -eq 0 ] && seeds=(1 2 3)
 threads="${THREADS:-2}"
 height="${CONTAINER_HEIGHT:-0.40}"
+floor_edit=""
+[ -n "${SPIN_FLOOR:-}" ] && floor_edit=" | .rolling.spin_floor = $SPIN_FLOOR"
 mkdir -p "$out"
 for seed in "${seeds[@]}"; do
   for material in glass-beads ise-sand alumina; do
@@ -25,9 +28,9 @@ for seed in "${seeds[@]}"; do
     [ -f "$dir/summary.json" ] && continue
     scene="$out/$material-seed$seed.json"
     if [ "$height" = keep ]; then
-      jq ".numerics.seed = $seed" "$root/scenes/demo-$material.json" > "$scene"
+      jq ".numerics.seed = $seed$floor_edit" "$root/scenes/demo-$material.json" > "$scene"
     else
-      jq ".numerics.seed = $seed | .container.height = $height" "$root/scenes/demo-$material.json" > "$scene"
+      jq ".numerics.seed = $seed | .container.height = $height$floor_edit" "$root/scenes/demo-$material.json" > "$scene"
     fi
     echo "run $material seed $seed" >&2
     "$segfilld" run "$scene" --out "$dir" --threads "$threads" > "$dir.log" 2>&1 || echo "FAILED $dir" >&2

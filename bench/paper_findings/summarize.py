@@ -61,6 +61,8 @@ def read_run(d):
     out["angle"] = angle_of_repose(os.path.join(d, "bed.csv"), seg["x_max"])
     out["particles"] = float(rep["summary"]["particles"])
     out["energy_error"] = rep["summary"]["energy"]["relative_error"]
+    out["at_rest"] = 1.0 if rep["summary"]["end_reason"] == "at_rest" else 0.0
+    out["simulated_time"] = float(rep["summary"]["simulated_time"])
     return out
 
 
@@ -95,6 +97,9 @@ def main():
         row["angle"] = stats([x["angle"] for x in r])
         row["energy_error"] = stats([x["energy_error"] for x in r])
         row["particles"] = stats([x["particles"] for x in r])
+        # the share of runs that came to rest (the rest: max_time) and when
+        row["at_rest"] = stats([x["at_rest"] for x in r])
+        row["simulated_time"] = stats([x["simulated_time"] for x in r])
         table[m] = row
     if "--json" in sys.argv:
         print(json.dumps(table, indent=1, default=str))
@@ -102,7 +107,7 @@ def main():
     print("mean ± std over seeds (runs: " + ", ".join(f"{m} {table[m]['runs']}" for m in MATERIALS) + ")")
     keys = [f"iseg{k}" for k in range(1, 6)] + [f"cfirst{k}" for k in (1, 5)] + [f"clast{k}" for k in (1, 5)]
     keys += [f"a1{p}" for p in [(1, 2), (2, 3), (3, 4), (4, 5)]]
-    keys += [f"a2{p}" for p in [(1, 2), (2, 3), (3, 4), (4, 5)]] + ["angle", "energy_error", "particles"]
+    keys += [f"a2{p}" for p in [(1, 2), (2, 3), (3, 4), (4, 5)]] + ["angle", "energy_error", "particles", "at_rest", "simulated_time"]
     print(f"{'':16}" + "".join(f"{m:>16}" for m in MATERIALS))
     for key in keys:
         print(f"{key:16}" + "".join(f"{fmt(*table[m][key][:2]):>16}" for m in MATERIALS))

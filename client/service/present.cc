@@ -140,6 +140,15 @@ void PrintResult(const v1::Result& result, std::ostream& out) {
       << " % of the smaller diameter\n";
   if (const std::string warning = OverlapWarning(s.max_overlap_ratio()); !warning.empty())
     out << warning << "\n";
+  if (s.has_time_step_report()) {
+    const v1::TimeStepReport& t = s.time_step_report();
+    out << "time step:  " << t.time_step() << " s ("
+        << (t.binding() == "scene" ? std::string("numerics.time_step")
+                                   : t.binding() + " limit binds")
+        << "; " << Fixed(t.steps_per_collision(), 1) << " steps per collision at "
+        << t.impact_speed() << " m/s)\n";
+  }
+  for (const std::string& warning : s.warnings()) out << "warning: " << warning << "\n";
   out << "bed: " << result.bed_file() << " (" << result.bed_particles() << " particles)\n";
   if (result.run_job_id() != 0 && result.run_job_id() != result.job_id())
     out << "run:  job " << result.run_job_id() << " (an identical scene)\n";

@@ -18,6 +18,7 @@ set(SEGFILL_ENGINE_TESTS
     scene_schema_test.cc
     size_distribution_test.cc
     step_test.cc
+    time_step_test.cc
     trace_test.cc
     validate_test.cc)
 # output and runner tests read the VTK files with a real XML parser (expat)

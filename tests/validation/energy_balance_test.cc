@@ -10,12 +10,20 @@
 #include <tuple>
 
 #include "chute_packing.h"
+#include "contact_laws.h"
 #include "energy_helpers.h"
+#include "runner.h"
 #include "size_distribution.h"
 #include "test_scenes.h"
 
 namespace segfill {
 namespace {
+
+RunControl OneThread() {
+  RunControl control;
+  control.threads = 1;
+  return control;
+}
 
 using testing::MeasureBalance;
 
@@ -93,6 +101,72 @@ TEST(EnergyBalance, RollingResistanceTakesTheRollingEnergy) {
   const auto b = MeasureBalance(sim);
   EXPECT_NEAR(b.error(), 0.0, 0.01) << "input " << b.input << " J, now " << b.mechanical
                                     << " J, dissipated " << b.dissipated << " J";
+}
+
+// two spheres released at rest overlapping by 0.5 % of their diameter (zero
+// gravity, no friction): the start holds the Hertz energy (8/15) E* sqrt(R*)
+// delta^(5/2); at e = 1 it all flies off as kinetic energy, at e = 0.5 the
+// kinetic energy and the dashpot's account share it, and the run's summary
+// balances it
+TEST(EnergyBalance, AStartInContactCountsTheElasticEnergyItHolds) {
+  const double overlap = 0.005 * kDiameter;
+  for (double e : {1.0, 0.5}) {
+    SCOPED_TRACE("e = " + std::to_string(e));
+    v1::Scene scene = TwoMaterialScene(4.9e8, e, 0.0, 0.0);
+    scene.mutable_numerics()->set_max_initial_overlap(0.01);
+    AddParticle(&scene, 0, 0, 0, kDiameter);
+    AddParticle(&scene, kDiameter - overlap, 0, 0, kDiameter);
+    Simulation sim(CompileOrDie(scene));
+    const double stored = contact::HertzEnergy(sim.model.Pair(0, 0).youngs_star,
+                                               contact::EffectiveRadius(kRadius, kRadius), overlap);
+    EXPECT_NEAR(sim.state.energy.initial_elastic, stored, 1e-12 * stored);
+    EXPECT_NEAR(sim.state.energy.initial, stored, 1e-12 * stored);
+    while ((sim.state.x[1] - sim.state.x[0]).norm() < kDiameter) sim.Run(1);
+    sim.Run(10);
+    const EnergySnapshot now = MeasureEnergy(sim.model, sim.state);
+    const auto b = MeasureBalance(sim);
+    RecordProperty(e == 1.0 ? "elastic_kinetic_over_stored" : "damped_kinetic_over_stored",
+                   testing::Num(now.kinetic / stored));
+    EXPECT_EQ(now.elastic, 0.0);
+    // within the integration's error at the automatic step (0.3-0.5 %;
+    // below 1e-3 at half the step), as the other balances: 1 %
+    EXPECT_NEAR(now.kinetic + b.dissipated, stored, 1e-2 * stored);
+    if (e == 1.0) {
+      EXPECT_NEAR(now.kinetic, stored, 1e-2 * stored);
+    } else {
+      EXPECT_LT(now.kinetic, 0.9 * stored);
+    }
+  }
+}
+
+// the summary's balance of that release: relative to the energy that could
+// be dissipated, which is the stored energy
+TEST(EnergyBalance, TheSummaryOfAStartInContactBalances) {
+  v1::Scene scene = TwoMaterialScene(4.9e8, 0.5, 0.0, 0.0);
+  scene.mutable_numerics()->set_max_initial_overlap(0.01);
+  scene.mutable_numerics()->mutable_end()->set_max_time(2e-3);
+  AddParticle(&scene, 0, 0, 0, kDiameter);
+  AddParticle(&scene, kDiameter - 0.005 * kDiameter, 0, 0, kDiameter);
+  const RunOutcome out = RunScene(scene, OneThread());
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  const v1::EnergyBalance& b = out.summary.energy();
+  RecordProperty("relative_error", testing::Num(b.relative_error()));
+  EXPECT_GT(b.initial_elastic(), 0.0);
+  EXPECT_LT(b.relative_error(), 1e-2);
+  EXPECT_NEAR(b.absolute_error(), b.relative_error() * b.initial_elastic(),
+              1e-9 * b.initial_elastic());
+}
+
+// nothing can move (one sphere at rest, no gravity): the energy that could
+// be dissipated is zero, and the balance is exactly zero, not 0/0
+TEST(EnergyBalance, ARunWhereNothingMovesHasAZeroError) {
+  v1::Scene scene = TwoMaterialScene(4.9e8, 0.5, 0.0, 0.0);
+  scene.mutable_numerics()->mutable_end()->set_max_time(1e-4);
+  AddParticle(&scene, 0, 0, 0, kDiameter);
+  const RunOutcome out = RunScene(scene, OneThread());
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  EXPECT_EQ(out.summary.energy().relative_error(), 0.0);
+  EXPECT_EQ(out.summary.energy().absolute_error(), 0.0);
 }
 
 // one oblique impact on a floor with friction 0.5 (E = 4.9 GPa): the

@@ -6,6 +6,8 @@
 //          t_s = 2 v0 / (7 mu g) and rolls on at 5/7 v0;
 //   paper: M = alpha w^2 R m g, so w(t) = w0 / (1 + k w0 t), k = alpha g / (1.4 R);
 //          it slows for ever and never reverses;
+//   paper with rolling.spin_floor w_f, below w_f: M = alpha w_f^2 R m g, a
+//          constant deceleration k w_f^2, stopping at t = w0 / (k w_f^2);
 //   EPSD:  M = mu_r R m g once the spring yields, a constant deceleration
 //          g mu_r / 1.4, stopping at t = 1.4 v0 / (mu_r g), then held
 //          (damping ratio 0.3: with the default 0 the spring rocks it for ever).
@@ -33,8 +35,10 @@ double RestOverlap() {
   return std::pow(kMass * kG / (4.0 / 3.0 * kEStar * std::sqrt(kRadius)), 2.0 / 3.0);
 }
 
-Simulation OnFloor(v1::RollingModel model, double alpha, double epsd, double v0, double w0) {
+Simulation OnFloor(v1::RollingModel model, double alpha, double epsd, double v0, double w0,
+                   double spin_floor = 0.0) {
   v1::Scene scene = TwoMaterialScene(kYoungs, 0.5, kFriction, alpha);
+  scene.mutable_rolling()->set_spin_floor(spin_floor);
   scene.mutable_gravity()->set_z(-kG);
   scene.mutable_rolling()->set_model(model);
   scene.mutable_materials(0)->set_epsd_rolling_friction(epsd);
@@ -91,6 +95,41 @@ TEST(Rolling, PaperModelDeceleratesAsOneOverTimeAndNeverReverses) {
     EXPECT_LT(sim.state.w[0].y(), previous);
     previous = sim.state.w[0].y();
   }
+}
+
+// 5 mm/s, below a spin floor of 10 rad/s: the paper's law alone would keep
+// 98.6 % of the spin after 0.5 s; the floor stops it at w0 / (k w_f^2)
+TEST(Rolling, BelowTheSpinFloorThePapersLawStopsARollerAtAConstantDeceleration) {
+  const double v0 = 0.005, w0 = v0 / kRadius, alpha = 2e-5, floor = 10.0;
+  const double k = alpha * kG / (1.4 * kRadius);
+  const double t_stop = w0 / (k * floor * floor);
+  Simulation sim = OnFloor(v1::ROLLING_PAPER, alpha, 0.0, v0, w0, floor);
+  Simulation without = OnFloor(v1::ROLLING_PAPER, alpha, 0.0, v0, w0);
+  sim.Run(StepsFor(sim, 0.5 * t_stop));
+  without.Run(StepsFor(without, 0.5 * t_stop));
+  RecordProperty("w_over_theory_half_stop", testing::Num(sim.state.w[0].y() / (0.5 * w0)));
+  EXPECT_NEAR(sim.state.w[0].y(), 0.5 * w0, 0.02 * w0);
+  EXPECT_GT(without.state.w[0].y(), 0.99 * w0);
+  double stopped_at = -1.0;
+  for (int64_t i = 0; i < StepsFor(sim, t_stop); ++i) {
+    sim.Run(1);
+    ASSERT_GT(sim.state.w[0].y(), -1e-6 * w0) << "reversed at t = " << sim.state.time;
+    if (stopped_at < 0 && sim.state.w[0].y() <= 1e-9 * w0) stopped_at = sim.state.time;
+  }
+  RecordProperty("stop_over_theory", testing::Num(stopped_at / t_stop));
+  EXPECT_NEAR(stopped_at, t_stop, 0.03 * t_stop);
+  EXPECT_LT(std::abs(sim.state.v[0].x()), 1e-3 * v0);
+}
+
+// above the floor the paper's law is untouched: the same motion, bit for bit
+TEST(Rolling, AboveTheSpinFloorThePapersLawIsUnchanged) {
+  const double v0 = 0.5, w0 = v0 / kRadius, alpha = 2e-5;
+  Simulation with = OnFloor(v1::ROLLING_PAPER, alpha, 0.0, v0, w0, 10.0);
+  Simulation without = OnFloor(v1::ROLLING_PAPER, alpha, 0.0, v0, w0);
+  with.Run(StepsFor(with, 0.2));
+  without.Run(StepsFor(without, 0.2));
+  EXPECT_EQ(with.state.w[0].y(), without.state.w[0].y());
+  EXPECT_EQ(with.state.v[0].x(), without.state.v[0].x());
 }
 
 TEST(Rolling, EpsdModelStopsAtTheConstantDecelerationAndHolds) {
