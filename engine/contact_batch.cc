@@ -140,6 +140,17 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
         const double per_rate =
             std::min(b.alpha[l] * spin * b.r_roll[l] * f_n, allowed / b.inv_inertia_sum[l]);
         moment = lane::Select(w2 > 0.0, (-per_rate) * w_r, moment);
+        if (k.spin_floor2 > 0.0) {
+          // with the floor, twisting (spin about n, which neither the
+          // paper's law nor friction resists) meets the same constant
+          // coefficient alpha floor^2, under the same limiter
+          const V3 w_n = lane::Dot(n, w_rel) * n;
+          const double twist2 = lane::Dot(w_n, w_n);
+          const double per_twist =
+              std::min(b.alpha[l] * k.spin_floor2 / std::sqrt(twist2) * b.r_roll[l] * f_n,
+                       b.limit_share[l] * k.inv_dt / b.inv_inertia_sum[l]);
+          moment = lane::Select(twist2 > 0.0, moment - per_twist * w_n, moment);
+        }
       } else {
         // EPSD (Ai et al. 2011): spring k_r = 2.25 S_n mu_r^2 R*^2, plastic
         // at mu_r R* F_n, dashpot 2 zeta sqrt(I_r k_r) while elastic

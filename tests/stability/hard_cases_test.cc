@@ -262,6 +262,20 @@ TEST(SizeRatio, DISABLED_PapersDistributionPiledInABoxComesToRest) {
   EXPECT_LT(MeanKineticEnergy(sim.state), sim.model.numerics.rest_kinetic_energy);
 }
 
+// The opt-in remedy (rolling.spin_floor, docs/model.md): with the paper's
+// coefficient held at alpha (10 rad/s)^2 below 10 rad/s, and twisting
+// resisted by it too, the same pile comes to rest within the same 2 s
+// (mean kinetic energy 9.3e-11 J at 2 s, 1.5e-21 J at 3 s; without the
+// twisting term a sphere spinning about the vertical kept 8.6e-9 J)
+TEST(SizeRatio, WithASpinFloorThePapersDistributionPiledInABoxComesToRest) {
+  v1::Scene scene = PapersDistributionInABox();
+  scene.mutable_rolling()->set_spin_floor(10.0);
+  Simulation sim(CompileOrDie(scene), 1);
+  sim.Run(StepsFor(sim, 2.0));
+  RecordProperty("mean_kinetic_energy_J", testing::Num(MeanKineticEnergy(sim.state)));
+  EXPECT_LT(MeanKineticEnergy(sim.state), sim.model.numerics.rest_kinetic_energy);
+}
+
 // --- real stiffness with the automatic time step -----------------------------
 
 // 2 mm spheres (the smallest of the paper, E = 4.9 GPa) at 10 m/s, pair and
