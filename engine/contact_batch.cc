@@ -45,9 +45,11 @@ namespace kernel {
 
 // The contact law on every lane of the batch, compiled into each variant
 // below for its instruction set; with kLedger also what the springs stored
-// and the dissipative forces' power.
-template <bool kFriction, RollingKind kRolling, bool kLedger>
-[[gnu::always_inline]] inline void EvaluateLanes(const StepConstants& k, ContactBatch& b) {
+// and the dissipative forces' power; with kSpinFloor the paper's law held
+// at rolling.spin_floor (a loop of its own, so that without a floor the
+// paper's loop computes nothing of it).
+template <bool kFriction, RollingKind kRolling, bool kLedger, bool kSpinFloor>
+[[gnu::always_inline]] inline void EvaluateLanesOf(const StepConstants& k, ContactBatch& b) {
   using lane::V3;
   const double dt = k.dt;
   const int count = b.count;
@@ -136,11 +138,11 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
         // below rolling.spin_floor the coefficient holds at alpha floor^2:
         // per unit |w_r|, alpha floor^2 / |w_r| (the limiter stops the rest)
         double spin = std::sqrt(w2);
-        if (k.spin_floor2 > 0.0) spin = std::max(spin, k.spin_floor2 / spin);
+        if constexpr (kSpinFloor) spin = std::max(spin, k.spin_floor2 / spin);
         const double per_rate =
             std::min(b.alpha[l] * spin * b.r_roll[l] * f_n, allowed / b.inv_inertia_sum[l]);
         moment = lane::Select(w2 > 0.0, (-per_rate) * w_r, moment);
-        if (k.spin_floor2 > 0.0) {
+        if constexpr (kSpinFloor) {
           // with the floor, twisting (spin about n, which neither the
           // paper's law nor friction resists) meets the same constant
           // coefficient alpha floor^2, under the same limiter
@@ -235,6 +237,14 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
         lane::Store(b.last_rolling, l, lane::Load(b.rolling, l));
     }
   }
+}
+
+template <bool kFriction, RollingKind kRolling, bool kLedger>
+[[gnu::always_inline]] inline void EvaluateLanes(const StepConstants& k, ContactBatch& b) {
+  if constexpr (kRolling == RollingKind::kPaper) {
+    if (k.spin_floor2 > 0.0) return EvaluateLanesOf<kFriction, kRolling, kLedger, true>(k, b);
+  }
+  EvaluateLanesOf<kFriction, kRolling, kLedger, false>(k, b);
 }
 
 template <bool kFriction, RollingKind kRolling, bool kLedger>

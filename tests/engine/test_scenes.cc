@@ -97,6 +97,12 @@ FloorImpact FloorImpactScene(double youngs, double restitution, double friction,
   return impact;
 }
 
+RunControl OneThread() {
+  RunControl control;
+  control.threads = 1;
+  return control;
+}
+
 v1::Scene TinyFilling() {
   return SceneFromJson(R"({
   "name": "tiny-filling",

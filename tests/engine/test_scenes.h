@@ -49,6 +49,9 @@ FloorImpact FloorImpactScene(double youngs, double restitution, double friction,
 // box, E/1000, to rest or 0.6 s.
 v1::Scene TinyFilling();
 
+// A RunScene control of one thread and nothing else.
+RunControl OneThread();
+
 // The control of the first part of a resumed run: on threads threads, a
 // checkpoint at checkpoint requested (and the run stopped after it) once the
 // simulated time passes stop_after (s); request is the flag it sets, which

@@ -17,11 +17,7 @@
 namespace segfill {
 namespace {
 
-RunControl OneThread() {
-  RunControl control;
-  control.threads = 1;
-  return control;
-}
+using testing::OneThread;
 
 using testing::AddFloor;
 using testing::AddParticle;

@@ -19,13 +19,8 @@
 namespace segfill {
 namespace {
 
-RunControl OneThread() {
-  RunControl control;
-  control.threads = 1;
-  return control;
-}
-
 using testing::MeasureBalance;
+using testing::OneThread;
 
 constexpr double kDiameter = 0.01;  // m
 constexpr double kRadius = 0.5 * kDiameter;
