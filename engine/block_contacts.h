@@ -66,6 +66,7 @@ struct BlockStage {
   // its record acts (so only the parted need clearing); false on a fresh
   // list, whose springs came from the old list
   bool springs_follow_records;
+  bool impacts;               // the list keeps impact cycles (engine/impact_cycle.h)
   uint8_t* touched;           // per pair candidate, the ledger's (Workspace::touched)
   Dissipation* pending_lost;  // takes the pending halves of the parted
 };
@@ -139,6 +140,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     if (stage.springs_follow_records) {
       if constexpr (kFriction) cl.tangential[k].setZero();
       if constexpr (kEpsd) cl.rolling[k].setZero();
+      if (stage.impacts) cl.impact[k].setZero();
     }
   }
   // the springs and share records relax (but where they follow the
@@ -150,6 +152,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     ClearContact<kFriction, kRolling>(stage.batcher.ShareOf(k), nullptr,
                                       kFriction ? &cl.tangential[k] : nullptr,
                                       kEpsd ? &cl.rolling[k] : nullptr);
+    if (stage.impacts) cl.impact[k].setZero();
   }
   for (size_t q = 0; q < touching_count; ++q) {
     const auto k = static_cast<size_t>(touching_k[q]);
@@ -177,7 +180,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     const int64_t second = j < stage.end ? static_cast<int64_t>(j) : -2 - static_cast<int64_t>(k);
     stage.batcher.Add(in, stage.model.Pair(s.material[i], s.material[j]), i, second,
                       kLedger ? &stage.ledger[k] : nullptr, kFriction ? &cl.tangential[k] : nullptr,
-                      kEpsd ? &cl.rolling[k] : nullptr);
+                      kEpsd ? &cl.rolling[k] : nullptr, stage.impacts ? &cl.impact[k] : nullptr);
   }
 }
 
@@ -197,6 +200,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
       const WallPlane& wall = stage.model.walls[static_cast<size_t>(cl.wall[k])];
       Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
       Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
+      Vec3* const impact = stage.impacts ? &cl.wall_impact[k] : nullptr;
       const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
       const RelativeMotion motion = WallMotion<kFriction, kRolling>(s, i);
       // (a wall has no share record)
@@ -207,6 +211,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
           if (rec->acting()) BookPending(*rec, motion, stage.pending, stage.pending_lost);
         }
         ClearContact<kFriction, kRolling>(nullptr, rec, spring, rolling_spring);
+        if (impact != nullptr) impact->setZero();
         continue;
       }
       ContactInput in;
@@ -227,7 +232,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
       in.r_star = s.radius[i];
       in.m_star = s.mass[i];
       stage.batcher.Add(in, stage.model.Pair(s.material[i], wall.material), i, -1, rec, spring,
-                        rolling_spring);
+                        rolling_spring, impact);
     }
   }
 }

@@ -2,6 +2,8 @@
 
 #include <atomic>
 
+#include "impact_cycle.h"
+
 namespace segfill {
 
 bool CpuRuns(KernelIsa isa) {
@@ -43,6 +45,36 @@ bool UseKernelIsa(KernelIsa isa) {
 // The variants of the kernel, one per instruction set (KernelIsa).
 namespace kernel {
 
+// The mean normal force of each lane whose impact is sub-cycled
+// (engine/impact_cycle.h), and the lanes' cycle states updated; a lane on
+// the explicit law is passed over (cycled 0). A loop of scalars between the
+// geometry and the law: few lanes are impacts at once.
+[[gnu::always_inline]] inline void SubCycleImpacts(const StepConstants& k, ContactBatch& b) {
+  const double g =
+      std::sqrt(k.gravity_x * k.gravity_x + k.gravity_y * k.gravity_y + k.gravity_z * k.gravity_z);
+  for (int l = 0; l < b.count; ++l) {
+    b.cycled[l] = 0.0;
+    // without a dashpot the explicit law keeps the rebound (velocity Verlet
+    // keeps the energy of an undamped impact)
+    if (b.impact.y[l] < 0.0 || b.damping_prefactor[l] == 0.0) continue;
+    const lane::V3 n = lane::Load(b.normal, l);
+    const double v_n = lane::Dot(lane::Load(b.v_rel, l), n);
+    const double e_star = b.youngs_star[l], r_star = b.r_star[l], m_star = b.m_star[l];
+    const double stiffness = 2.0 * e_star * std::sqrt(r_star);  // S_n / sqrt(delta)
+    // a wall does not fall: gravity closes the particle on it
+    const double closing_gravity = k.gravity_x * n.x + k.gravity_y * n.y + k.gravity_z * n.z;
+    const impact::NormalLaw law{stiffness * (2.0 / 3.0),
+                                b.damping_prefactor[l] * std::sqrt(stiffness * m_star), m_star,
+                                b.is_pair[l] != 0.0 ? 0.0 : closing_gravity};
+    double state[3] = {b.impact.x[l], b.impact.y[l], b.impact.z[l]};
+    const double force =
+        impact::SubCycledForce(law, k.dt, b.overlap[l], v_n, g, e_star, r_star, state);
+    b.impact.x[l] = state[0], b.impact.y[l] = state[1], b.impact.z[l] = state[2];
+    b.cycled[l] = force >= 0.0 ? 1.0 : 0.0;
+    b.cycled_force[l] = force;
+  }
+}
+
 // The contact law on every lane of the batch, compiled into each variant
 // below for its instruction set; with kLedger also what the springs stored
 // and the dissipative forces' power; with kSpinFloor the paper's law held
@@ -75,6 +107,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger, bool kSpinFloor>
       b.limit_share[l] = pair ? 1.0 / b.busiest[l] : b.limit_share[l];
     }
   }
+  if (k.sub_cycle_impacts) SubCycleImpacts(k, b);
   for (int l = 0; l < count; ++l) {
     const V3 n = lane::Load(b.normal, l);
     const double overlap = b.overlap[l], r_star = b.r_star[l];
@@ -84,7 +117,8 @@ template <bool kFriction, RollingKind kRolling, bool kLedger, bool kSpinFloor>
     const V3 v_rel = lane::Load(b.v_rel, l);
     const double v_n = lane::Dot(v_rel, n);  // approach speed, m/s
     const double eta_n = b.damping_prefactor[l] * std::sqrt(s_n * b.m_star[l]);
-    const double f_n = std::max(0.0, f_elastic + eta_n * v_n);
+    const double f_explicit = std::max(0.0, f_elastic + eta_n * v_n);
+    const double f_n = b.cycled[l] != 0.0 ? b.cycled_force[l] : f_explicit;
     b.normal_force[l] = f_n;
     b.damping[l] = f_n - f_elastic;
     // the springs' energy as measured at the end of the last step, at the

@@ -49,6 +49,10 @@ struct StepConstants {
   double first_half_weight = 0.0;   // s, of this step's dissipative power
   double second_half_weight = 0.0;  // s, of the last step's forces at this step's velocities
   double spin_floor2 = 0.0;         // (rad/s)^2, rolling.spin_floor squared (paper's law)
+  // impacts sub-cycled (engine/impact_cycle.h): the lanes' impact states
+  // are read and updated; gravity, m/s^2, closes a wall contact
+  bool sub_cycle_impacts = false;
+  double gravity_x = 0.0, gravity_y = 0.0, gravity_z = 0.0;
 };
 
 // The geometry and kinematics of one contact, from body i's side.
@@ -133,8 +137,12 @@ struct ContactBatch {
   // the pair's coefficients (PairCoefficients, lane by lane)
   alignas(64) LaneScalars youngs_star, shear_star, damping_prefactor,
       tangential_damping_scale, friction, alpha, rolling_friction;
-  // history, updated in place: tangential spring (m) and EPSD spring (N m)
-  LaneVectors spring, rolling_spring;
+  // history, updated in place: tangential spring (m) and EPSD spring (N m);
+  // the impact cycle's state (engine/impact_cycle.h; (0, -1, 0): the
+  // explicit law) and, for a lane it sub-cycles (cycled 1), the step's mean
+  // normal force (N)
+  LaneVectors spring, rolling_spring, impact;
+  alignas(64) LaneScalars cycled, cycled_force;
   // a pair lane's raw geometry (PairInput; is_pair 1), from which the kernel
   // sets its inputs above; a lane put in with its inputs has is_pair 0
   LaneVectors separation, spin_arms;

@@ -57,11 +57,12 @@ class ContactBatcher {
   // from the share record of pair candidate k (second = -2 - k: a slot
   // looked up only for these), or is a wall (-1), whose ledger record is
   // ledger (kLedger) and whose history springs are spring (friction) and
-  // rolling_spring (EPSD).
+  // rolling_spring (EPSD), and whose impact cycle's state is impact (null:
+  // impacts are not sub-cycled).
   template <typename Input>
   [[gnu::always_inline]] void Add(const Input& in, const PairCoefficients& c, size_t i,
                                   int64_t second, Ledger* ledger, Vec3* spring,
-                                  Vec3* rolling_spring) {
+                                  Vec3* rolling_spring, Vec3* impact) {
     const Vec3 zero = Vec3::Zero();
     const Vec3& spring_in = kFriction ? *spring : zero;
     const Vec3& rolling_in = kRolling == RollingKind::kEpsd ? *rolling_spring : zero;
@@ -74,6 +75,8 @@ class ContactBatcher {
     first_[l] = i, second_[l] = second;
     ledger_[l] = ledger;
     spring_[l] = spring, rolling_spring_[l] = rolling_spring;
+    impact_[l] = impact;
+    batch_.impact.Set(l, impact != nullptr ? *impact : Vec3(0.0, -1.0, 0.0));
     if (batch_.count == kContactLanes) Flush();
   }
 
@@ -114,6 +117,7 @@ class ContactBatcher {
       if constexpr (kFriction) *spring_[l] = batch_.spring.Get(l);
       if constexpr (kRolling == RollingKind::kEpsd)
         *rolling_spring_[l] = batch_.rolling_spring.Get(l);
+      if (impact_[l] != nullptr) *impact_[l] = batch_.impact.Get(l);
       // on the first body the force and the torque r_i arm + M; on the
       // second the opposite force and r_j arm - M
       const size_t i = first_[l];
@@ -231,6 +235,7 @@ class ContactBatcher {
   Ledger* ledger_[kContactLanes];
   Vec3* spring_[kContactLanes];
   Vec3* rolling_spring_[kContactLanes];
+  Vec3* impact_[kContactLanes];
 };
 
 }  // namespace segfill::detail

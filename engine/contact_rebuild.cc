@@ -105,6 +105,7 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   HistoryKinds kinds;
   kinds.tangential = model.effects.friction || ws.force_general;
   kinds.rolling = model.effects.rolling == RollingKind::kEpsd;
+  kinds.impact = model.numerics.sub_cycle_impacts;
   // each particle's half skin from its speed now: a fast one (a filling's
   // falling stream) gets a wider one, so that it does not rebuild the bed
   // every few steps

@@ -77,9 +77,19 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
   const double dt = model.numerics.time_step;
   const double booked = closing_kick ? 0.5 * dt : 0.25 * dt;  // s, each half
   const double pending = cl.pending_booking_dt;
-  const StepConstants constants{
-      dt,     1.0 / dt, model.numerics.epsd_damping_ratio,
-      booked, pending,  model.numerics.spin_floor * model.numerics.spin_floor};
+  // impacts are sub-cycled where the list keeps their cycles
+  const bool impacts = model.numerics.sub_cycle_impacts && cl.impact.size() == cl.partner.size() &&
+                       cl.wall_impact.size() == cl.wall.size();
+  const StepConstants constants{dt,
+                                1.0 / dt,
+                                model.numerics.epsd_damping_ratio,
+                                booked,
+                                pending,
+                                model.numerics.spin_floor * model.numerics.spin_floor,
+                                impacts,
+                                model.gravity.x(),
+                                model.gravity.y(),
+                                model.gravity.z()};
   using Share = ShareRecord<kFriction, kRolling>;
   using Ledger = LedgerRecord<kFriction, kRolling>;
   const size_t partners = cl.partner.size();
@@ -243,9 +253,8 @@ ForceStageOutcome ComputeForces(const Model& model, State& s, Workspace& ws,
           ws.sorted_candidates[static_cast<size_t>(omp_get_thread_num())];
       ResizeForRefill(&sorted, (kLedger ? 3 : 2) * static_cast<size_t>(fullest));
       const BlockStage<kFriction, kRolling, kLedger> stage{
-          model,        s,       batcher,  ledger,         wall_ledger,
-          end,          pending, prefetch, springs_follow, ws.touched.data(),
-          &pending_lost};
+          model,   s,        batcher,        ledger,  wall_ledger,       end,
+          pending, prefetch, springs_follow, impacts, ws.touched.data(), &pending_lost};
       for (size_t rows_begin = begin; rows_begin < end; rows_begin += kBlock) {
         const size_t rows_end = std::min(end, rows_begin + kBlock);
         const size_t chunk = rows_begin / kBlock;

@@ -307,7 +307,7 @@ bool CompileNumerics(const std::vector<int>& particle_materials,
   n.max_impact_speed = impact.speed;
   const TimeStepLimits limits = ComputeTimeStepLimits(
       *model, particle_materials, wall_materials, model->d_min, n.max_impact_speed,
-      num.rayleigh_fraction(), num.restitution_tolerance());
+      num.rayleigh_fraction(), num.restitution_tolerance(), !num.explicit_impacts());
   n.rayleigh_time = limits.rayleigh_time;
   n.stability_bound = limits.stability_bound;
   n.impact_overlap_ratio = limits.impact_overlap / model->d_min;
@@ -344,6 +344,7 @@ bool CompileNumerics(const std::vector<int>& particle_materials,
   n.hold_time = num.end().hold_time();
   n.epsd_damping_ratio = scene.rolling().epsd_damping_ratio();
   n.spin_floor = scene.rolling().spin_floor();
+  n.sub_cycle_impacts = !num.explicit_impacts();
   n.snapshot_interval = scene.output().snapshot_interval();
   n.write_vtk = scene.output().write_vtk();
   n.threads = num.threads();

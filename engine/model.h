@@ -95,6 +95,7 @@ struct Numerics {
   double hold_time = 0.0;            // s
   double epsd_damping_ratio = 0.0;
   double spin_floor = 0.0;         // rad/s, the paper's law below it holds at alpha spin_floor^2
+  bool sub_cycle_impacts = true;   // impacts' normal law sub-cycled (engine/impact_cycle.h)
   double snapshot_interval = 0.0;  // s, 0 = none
   bool write_vtk = false;
   int threads = 0;

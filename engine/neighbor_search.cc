@@ -38,6 +38,8 @@ void ZeroHistory(const HistoryKinds& kinds, ContactList* list) {
   AssignForRefill(&list->rolling, kinds.rolling ? list->partner.size() : 0, Vec3::Zero());
   AssignForRefill(&list->wall_tangential, kinds.tangential ? list->wall.size() : 0, Vec3::Zero());
   AssignForRefill(&list->wall_rolling, kinds.rolling ? list->wall.size() : 0, Vec3::Zero());
+  AssignForRefill(&list->impact, kinds.impact ? list->partner.size() : 0, Vec3::Zero());
+  AssignForRefill(&list->wall_impact, kinds.impact ? list->wall.size() : 0, Vec3::Zero());
 }
 
 // CSR rows of what for_each(i, emit) emits for each of n rows, each row
@@ -319,6 +321,7 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
   };
   saved->tangential.clear(), saved->rolling.clear();
   saved->wall_tangential.clear(), saved->wall_rolling.clear();
+  saved->impact.clear(), saved->wall_impact.clear();
   const size_t rows = list.row.empty() ? 0 : list.row.size() - 1;
   // sized first, with the refill slack: push_back's doubling would hold up
   // to twice what is saved, for the whole run
@@ -334,6 +337,8 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
   reserve(list.rolling, &saved->rolling);
   reserve(list.wall_tangential, &saved->wall_tangential);
   reserve(list.wall_rolling, &saved->wall_rolling);
+  reserve(list.impact, &saved->impact);
+  reserve(list.wall_impact, &saved->wall_impact);
   auto save = [&](const std::vector<Vec3>& values, size_t k, int32_t i, int32_t other,
                   std::vector<SavedHistory::Entry>* into) {
     if (!values.empty() && values[k] != Vec3::Zero()) into->push_back({i, other, values[k]});
@@ -344,6 +349,7 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
       const int32_t i = renumber(a), j = renumber(static_cast<size_t>(list.partner[k]));
       save(list.tangential, k, i, j, &saved->tangential);
       save(list.rolling, k, i, j, &saved->rolling);
+      save(list.impact, k, i, j, &saved->impact);
     }
   }
   const size_t wall_rows = list.wall_row.empty() ? 0 : list.wall_row.size() - 1;
@@ -352,6 +358,7 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
       const auto k = static_cast<size_t>(kk);
       save(list.wall_tangential, k, renumber(a), list.wall[k], &saved->wall_tangential);
       save(list.wall_rolling, k, renumber(a), list.wall[k], &saved->wall_rolling);
+      save(list.wall_impact, k, renumber(a), list.wall[k], &saved->wall_impact);
     }
   }
 }
@@ -361,9 +368,10 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list) {
   // a pair may be listed under either of its particles in the new list; a
   // history vector is seen from the row's particle (the tangential spring
   // follows v_i - v_j, the EPSD moment acts on i), so listed under the other
-  // particle it changes sign
+  // particle it changes sign (the impact cycle's state is not a vector:
+  // it keeps its sign)
   auto restore_pairs = [&](const std::vector<SavedHistory::Entry>& entries,
-                           std::vector<Vec3>* values) {
+                           std::vector<Vec3>* values, double flip_sign = -1.0) {
     if (values->empty()) return;
     for (const SavedHistory::Entry& e : entries) {
       const auto i = static_cast<size_t>(e.particle), j = static_cast<size_t>(e.other);
@@ -374,11 +382,12 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list) {
         continue;
       }
       const int64_t flipped = FindInRow(list->row, list->partner, j, e.particle);
-      if (flipped >= 0) (*values)[static_cast<size_t>(flipped)] = -e.value;
+      if (flipped >= 0) (*values)[static_cast<size_t>(flipped)] = flip_sign * e.value;
     }
   };
   restore_pairs(saved.tangential, &list->tangential);
   restore_pairs(saved.rolling, &list->rolling);
+  restore_pairs(saved.impact, &list->impact, 1.0);
   auto restore_walls = [&](const std::vector<SavedHistory::Entry>& entries,
                            std::vector<Vec3>* values) {
     if (values->empty()) return;
@@ -391,6 +400,7 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list) {
   };
   restore_walls(saved.wall_tangential, &list->wall_tangential);
   restore_walls(saved.wall_rolling, &list->wall_rolling);
+  restore_walls(saved.wall_impact, &list->wall_impact);
 }
 
 void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,

@@ -19,6 +19,7 @@ namespace segfill {
 struct HistoryKinds {
   bool tangential = true;  // Mindlin spring (friction)
   bool rolling = true;     // EPSD rolling spring
+  bool impact = true;      // the impact cycle's state (engine/impact_cycle.h)
 };
 
 // Builds the half list and the wall candidates of the particles in x (m) with
@@ -43,7 +44,7 @@ struct SavedHistory {
     int32_t other;     // the pair's other particle, or the wall
     Vec3 value;
   };
-  std::vector<Entry> tangential, rolling, wall_tangential, wall_rolling;
+  std::vector<Entry> tangential, rolling, wall_tangential, wall_rolling, impact, wall_impact;
 };
 
 // Saves list's non-zero history into saved (its capacity is kept, so a run

@@ -23,6 +23,8 @@ struct ContactList {
   std::vector<int32_t> owner;
   std::vector<Vec3> tangential;  // Mindlin spring displacement, m (friction)
   std::vector<Vec3> rolling;     // EPSD spring moment, N m (EPSD only)
+  // the impact cycle's state (engine/impact_cycle.h; impacts sub-cycled)
+  std::vector<Vec3> impact;
   // transposed index: the pairs in which particle j is the partner, in
   // ascending pair order, so forces gather in a fixed order
   std::vector<int32_t> partner_row;
@@ -32,6 +34,7 @@ struct ContactList {
   std::vector<int32_t> wall;
   std::vector<Vec3> wall_tangential;
   std::vector<Vec3> wall_rolling;
+  std::vector<Vec3> wall_impact;
   // candidates per particle (pairs as either side, and walls): the rolling
   // limiter shares one step's stopping moment among them
   std::vector<int32_t> degree;
@@ -58,7 +61,7 @@ template <typename List, typename F>
 void ForEachListArray(List& l, F&& f) {
   f(l.row), f(l.partner), f(l.owner), f(l.tangential), f(l.rolling), f(l.partner_row);
   f(l.partner_pair), f(l.wall_row), f(l.wall), f(l.wall_tangential), f(l.wall_rolling);
-  f(l.degree);
+  f(l.degree), f(l.impact), f(l.wall_impact);
 }
 
 // Energy accounts, J, integrated over the run.

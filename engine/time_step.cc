@@ -8,14 +8,16 @@
 #include <utility>
 
 #include "contact_laws.h"
+#include "impact_cycle.h"
 
 namespace segfill {
 
 TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>& particle_materials,
                                      const std::vector<int>& wall_materials, double d_min,
                                      double max_impact_speed, double rayleigh_fraction,
-                                     double restitution_tolerance) {
+                                     double restitution_tolerance, bool sub_cycled) {
   TimeStepLimits limits;
+  limits.sub_cycled = sub_cycled;
   limits.rayleigh_time = std::numeric_limits<double>::infinity();
   limits.collision_time = std::numeric_limits<double>::infinity();
   limits.damping_time = std::numeric_limits<double>::infinity();
@@ -40,6 +42,12 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
       limits.damping_time = std::min(limits.damping_time, 1.0 / (c.damping_prefactor * omega));
     }
     limits.stability_bound = std::min(limits.stability_bound, bound);
+    // v = 10 |g| t_c(v): v^6 = (28.683 |g|)^5 m*^2 / (R* E*^2) (engine/impact_cycle.h)
+    const double stop = impact::kGravityDurations * 2.8683 * model.gravity.norm();
+    const double slowest =
+        std::pow(std::pow(stop, 5.0) * m_star * m_star / (r_star * c.youngs_star * c.youngs_star),
+                 1.0 / 6.0);
+    limits.slowest_sub_cycled_impact = std::max(limits.slowest_sub_cycled_impact, slowest);
   };
   for (int a : particle_materials) {
     const MaterialProperties& m = model.materials[static_cast<size_t>(a)];
@@ -57,8 +65,10 @@ TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>&
   limits.stability_bound = std::min(limits.stability_bound, limits.rayleigh_time);
   limits.automatic = std::min(rayleigh_fraction * limits.rayleigh_time,
                               limits.collision_time / kStepsPerCollision);
-  limits.automatic =
-      std::min(limits.automatic, restitution_tolerance / kDashpotLagError * limits.damping_time);
+  if (!sub_cycled) {
+    limits.automatic =
+        std::min(limits.automatic, restitution_tolerance / kDashpotLagError * limits.damping_time);
+  }
   limits.automatic = std::min(limits.automatic, 0.5 * limits.stability_bound);
   return limits;
 }
@@ -100,6 +110,8 @@ v1::TimeStepReport DescribeTimeStep(const TimeStepLimits& limits, double dt, boo
   r.set_steps_per_collision(dt > 0.0 ? Finite(limits.collision_time / dt) : 0.0);
   r.set_expected_restitution_error(
       std::isfinite(limits.damping_time) ? kDashpotLagError * dt / limits.damping_time : 0.0);
+  r.set_impacts_sub_cycled(limits.sub_cycled);
+  r.set_slowest_sub_cycled_impact(limits.sub_cycled ? limits.slowest_sub_cycled_impact : 0.0);
   if (explicit_step) {
     r.set_binding("scene");
   } else {
@@ -109,6 +121,7 @@ v1::TimeStepReport DescribeTimeStep(const TimeStepLimits& limits, double dt, boo
                                                     {"dashpot", r.dashpot_limit()},
                                                     {"stability", r.stability_limit()}};
     for (const auto& [name, value] : named) {
+      if (limits.sub_cycled && std::string(name) == "dashpot") continue;
       if (value > 0.0 && value == dt) {
         r.set_binding(name);
         break;
@@ -122,7 +135,7 @@ std::vector<std::string> TimeStepWarnings(const v1::TimeStepReport& r) {
   std::vector<std::string> warnings;
   if (r.binding() != "scene") return warnings;
   char text[400];
-  if (r.dashpot_limit() > 0.0 && r.time_step() > r.dashpot_limit()) {
+  if (!r.impacts_sub_cycled() && r.dashpot_limit() > 0.0 && r.time_step() > r.dashpot_limit()) {
     std::snprintf(text, sizeof text,
                   "numerics.time_step %.3g s is above the dashpot limit %.3g s (restitution "
                   "within %.3g): the fastest impact of the smallest pair may rebound up to "
@@ -157,7 +170,12 @@ std::string FormatTimeStepReport(const v1::TimeStepReport& r) {
          " t_R, t_R = " + Seconds(r.rayleigh_time()) + "\n";
   out += "  collision  " + Seconds(r.collision_limit()) +
          " = t_c / 10, t_c = " + Seconds(r.collision_time()) + "\n";
-  if (r.dashpot_limit() > 0.0) {
+  if (r.dashpot_limit() > 0.0 && r.impacts_sub_cycled()) {
+    char slowest[48];
+    std::snprintf(slowest, sizeof slowest, "%.3g m/s", r.slowest_sub_cycled_impact());
+    out += "  dashpot    none: impacts faster than " + std::string(slowest) +
+           " are sub-cycled (tau_d = " + Seconds(r.damping_time()) + ")\n";
+  } else if (r.dashpot_limit() > 0.0) {
     char tolerance[32];
     std::snprintf(tolerance, sizeof tolerance, "%.3g", r.restitution_tolerance());
     out += "  dashpot    " + Seconds(r.dashpot_limit()) + " = " + tolerance +

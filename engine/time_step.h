@@ -38,19 +38,24 @@ struct TimeStepLimits {
   // the wall impact: what the design speed asks of the stiffness (a damped
   // impact stays below it; a bed's weight, or several impacts at once, add)
   double impact_overlap = 0.0;
-  // s, min(fraction * t_R, t_c / kStepsPerCollision,
-  //        restitution_tolerance / kDashpotLagError * tau_d, bound / 2)
+  // impacts sub-cycled (engine/impact_cycle.h): the dashpot limit does not
+  // bind; m/s, the slowest impact of a smallest pair that is sub-cycled
+  bool sub_cycled = false;
+  double slowest_sub_cycled_impact = 0.0;
+  // s, min(fraction * t_R, t_c / kStepsPerCollision, bound / 2, and unless
+  // impacts are sub-cycled restitution_tolerance / kDashpotLagError * tau_d)
   double automatic = 0.0;
 };
 
 // For the particle materials in use (indices), the smallest diameter d_min
 // (m), the largest impact speed (m/s), the Rayleigh fraction and the relative
-// restitution error allowed. Walls count as infinitely large bodies of their
-// material.
+// restitution error allowed, and whether impacts are sub-cycled. Walls count
+// as infinitely large bodies of their material.
 TimeStepLimits ComputeTimeStepLimits(const Model& model, const std::vector<int>& particle_materials,
                                      const std::vector<int>& wall_materials, double d_min,
                                      double max_impact_speed, double rayleigh_fraction,
-                                     double restitution_tolerance = kRestitutionTolerance);
+                                     double restitution_tolerance = kRestitutionTolerance,
+                                     bool sub_cycled = false);
 
 // The report of the limits (RunSummary.time_step_report) for the step dt the
 // run takes, at the design impact (speed, m/s, and where it comes from).

@@ -10,6 +10,10 @@ from 8 contact phases; the worst |e_dt / e - 1| per scheme is printed:
   B  the half-step velocity plus dt/2 of the last step's acceleration
   C  implicit for the pair alone: v_end = (v_half - dt/2 F_el) / (1 + dt eta / 2)
   S  Strang split: the dashpot as an exact exponential decay over each half kick
+  P  sub-cycled (engine/impact_cycle.h, the engine's scheme): the mean force of
+     the pair's own motion over the half-step span, RK4 in 80 dt / t_c
+     sub-steps, from the contact's own overlap (the positions' estimate plus
+     the offset it keeps) and, when first seen touching, from the touch
 
 Usage: python3 bench/accuracy/dashpot_schemes.py
 """
@@ -22,19 +26,22 @@ def force(c0, d, v):
     return max(0.0, d**1.5 + c0 * math.sqrt(1.5) * d**0.25 * v) if d > 0 else 0.0
 
 
-def exact_restitution(c0, h=2e-4):
+def rk4_step(c0, d, v, h):
     accel = lambda d, v: -force(c0, d, v)
+    k1x, k1v = v, accel(d, v)
+    k2x = v + 0.5 * h * k1v
+    k2v = accel(d + 0.5 * h * k1x, k2x)
+    k3x = v + 0.5 * h * k2v
+    k3v = accel(d + 0.5 * h * k2x, k3x)
+    k4x = v + h * k3v
+    k4v = accel(d + h * k3x, k4x)
+    return d + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x), v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+
+
+def exact_restitution(c0, h=2e-4):
     d, v, first = 0.0, 1.0, True
     while True:
-        k1x, k1v = v, accel(d, v)
-        k2x = v + 0.5 * h * k1v
-        k2v = accel(d + 0.5 * h * k1x, k2x)
-        k3x = v + 0.5 * h * k2v
-        k3v = accel(d + 0.5 * h * k2x, k3x)
-        k4x = v + h * k3v
-        k4v = accel(d + h * k3x, k4x)
-        nd = d + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
-        nv = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        nd, nv = rk4_step(c0, d, v, h)
         if nd <= 0 and not first:
             return -nv
         d, v, first = nd, nv, False
@@ -88,16 +95,40 @@ def split(c0, dt, phase):
             return -v
 
 
+def sub_cycled(c0, dt, phase):
+    substeps = min(64, max(4, math.ceil(80 * dt / T_C)))
+    d, v, offset = -phase * dt, 1.0, None  # d at t_n, v at t_n - dt/2
+    for n in range(100000):
+        f = 0.0
+        if d > 0:
+            if offset is None:  # touched at t_n - d/v: from there to t_n + dt/2
+                span = min(1.5 * dt, 0.5 * dt + d / v)
+                x, u = d - v * (span - 0.5 * dt), v
+            else:
+                span, x, u = dt, d - 0.5 * v * dt + offset, v
+            for _ in range(substeps):
+                x, u = rk4_step(c0, x, u, span / substeps)
+            f = (v - u) / dt
+            offset = x - (d + 0.5 * dt * u)
+        else:
+            offset = None
+        v -= dt * f
+        d += dt * v
+        if d < 0 and n > 2 and v < 0:
+            return -v
+
+
 def main():
     print("worst |e_dt/e - 1| over 8 contact phases, % (dt = t_c/10 | t_c/20)")
-    print(f"{'e':>7} {'c0':>6}" + "".join(f"{s + '10':>7}{s + '20':>7}" for s in "ABCS"))
+    print(f"{'e':>7} {'c0':>6}" + "".join(f"{s + '10':>7}{s + '20':>7}" for s in "ABCSP"))
     for e in [0.05, 0.0799, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9]:
         c0 = solve_prefactor(e)
         row = f"{e:7.4f} {c0:6.3f}"
-        for scheme in "ABCS":
+        for scheme in "ABCSP":
             for steps in (10, 20):
                 dt = T_C / steps
-                runs = [split(c0, dt, p / 8) if scheme == "S" else verlet(c0, dt, p / 8, scheme)
+                runs = [split(c0, dt, p / 8) if scheme == "S" else
+                        sub_cycled(c0, dt, p / 8) if scheme == "P" else verlet(c0, dt, p / 8, scheme)
                         for p in range(8)]
                 row += f"{100 * max(abs(x / e - 1) for x in runs):7.1f}"
         print(row)

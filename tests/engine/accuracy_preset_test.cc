@@ -51,13 +51,14 @@ TEST(AccuracyPreset, PresetResolvesToItsValues) {
   EXPECT_EQ(PresetValues(v1::ACCURACY_FINE).restitution_tolerance, 0.03);
 }
 
-// e = 0.0799 at full stiffness: the dashpot term dt = (tolerance / 0.32) m*/eta
-// is the binding limit at 3 % and at 10 %, so the step grows with the tolerance
-// in proportion.
+// The explicit law (numerics.explicit_impacts), e = 0.0799 at full stiffness:
+// the dashpot term dt = (tolerance / 0.32) m*/eta is the binding limit at 3 %
+// and at 10 %, so the step grows with the tolerance in proportion.
 TEST(AccuracyPreset, RestitutionToleranceBuysSteps) {
   auto step_at = [](double tolerance) {
     v1::Scene scene = SmallFilling();
     scene.mutable_numerics()->set_restitution_tolerance(tolerance);
+    scene.mutable_numerics()->set_explicit_impacts(true);
     return testing::CompileOrDie(scene).numerics.time_step;
   };
   EXPECT_NEAR(step_at(0.1) / step_at(0.03), 0.1 / 0.03, 1e-9);

@@ -1,14 +1,13 @@
 #include "admission.h"
 
 #include <gtest/gtest.h>
-
-#include <ctime>
 #include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <limits>
 
 #include "chute_packing.h"
@@ -210,7 +209,8 @@ TEST(Admission, ExtremePhysicsLeavesNoFiniteStepAndDoesNotCrash) {
   }
   {
     v1::Scene scene = Demo();
-    scene.mutable_numerics()->set_restitution_tolerance(1e-300);
+    scene.mutable_numerics()->set_restitution_tolerance(1e-300);  // (binds the explicit law)
+    scene.mutable_numerics()->set_explicit_impacts(true);
     EXPECT_REFUSED_AT(Admit(scene), "numerics.time_step");
   }
 }

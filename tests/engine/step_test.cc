@@ -442,6 +442,11 @@ TEST(Step, ARebuildNumbersTheParticlesByCellLongestAxisSlowest) {
 // halves, they would be short by up to half.
 TEST(Step, TheDissipationBookedDoesNotDependOnHowOftenTheListIsRebuilt) {
   v1::Scene scene = Pile(400, 0.4, 4e-5, v1::ROLLING_PAPER);
+  // at 1e-5 s, near the step the explicit law's dashpot limit gave this
+  // pile: at the sub-cycled automatic step (3.6e-5 s) the two runs part
+  // after 62 steps under either law (the lists see a pair's first touch in
+  // different steps), which is the list's matter, not the ledger's
+  scene.mutable_numerics()->set_time_step(1e-5);
   Simulation rare(CompileOrDie(scene));
   scene.mutable_numerics()->set_neighbor_skin(1e-9);
   Simulation every(CompileOrDie(scene));

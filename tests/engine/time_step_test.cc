@@ -80,53 +80,61 @@ TEST(TimeStep, AChuteIsDesignedForItsFeedFallingFromTheExit) {
 }
 
 // every limit from its closed form at the design impact (m* = m/2, R* = r/2),
-// and the automatic step is the smallest, named
+// and the automatic step is the smallest, named; with impacts sub-cycled
+// (the default) the dashpot limit is reported and does not bind
 TEST(TimeStep, TheAutomaticStepIsTheSmallestLimitAndNamesIt) {
-  for (double e : {0.05, 0.5, 1.0}) {
-    SCOPED_TRACE("e = " + std::to_string(e));
-    const Model model = CompileOrDie(HeadOn(e));
-    const v1::TimeStepReport& r = model.numerics.time_step_report;
-    const double e_star = model.Pair(0, 0).youngs_star, m_star = 0.5 * Mass();
-    const double r_star = 0.5 * kRadius;
-    const double t_c = contact::HertzContactDuration(m_star, e_star, r_star, kSpeed);
-    const double t_r = contact::RayleighTime(kRadius, 2500, kYoungs, 0.25);
-    const double peak = contact::HertzPeakOverlap(m_star, e_star, r_star, kSpeed);
-    const double omega = std::sqrt(contact::HertzNormalStiffness(e_star, r_star, peak) / m_star);
-    const double c0 = contact::PrefactorForRestitution(e);
-    EXPECT_NEAR(r.collision_limit(), t_c / 10, 1e-12 * t_c);
-    EXPECT_NEAR(r.rayleigh_limit(), 0.2 * t_r, 1e-12 * t_r);
-    if (e < 1.0) {
-      EXPECT_NEAR(r.damping_time(), 1 / (c0 * omega), 1e-9 / (c0 * omega));
-      EXPECT_NEAR(r.dashpot_limit(), 0.03 / 0.32 * r.damping_time(), 1e-12 * r.damping_time());
-    } else {
-      EXPECT_EQ(r.dashpot_limit(), 0.0);  // no dashpot, no limit
+  for (const bool explicit_impacts : {true, false})
+    for (double e : {0.05, 0.5, 1.0}) {
+      SCOPED_TRACE("e = " + std::to_string(e) + (explicit_impacts ? ", explicit" : ", sub-cycled"));
+      v1::Scene scene = HeadOn(e);
+      scene.mutable_numerics()->set_explicit_impacts(explicit_impacts);
+      const Model model = CompileOrDie(scene);
+      const v1::TimeStepReport& r = model.numerics.time_step_report;
+      const double e_star = model.Pair(0, 0).youngs_star, m_star = 0.5 * Mass();
+      const double r_star = 0.5 * kRadius;
+      const double t_c = contact::HertzContactDuration(m_star, e_star, r_star, kSpeed);
+      const double t_r = contact::RayleighTime(kRadius, 2500, kYoungs, 0.25);
+      const double peak = contact::HertzPeakOverlap(m_star, e_star, r_star, kSpeed);
+      const double omega = std::sqrt(contact::HertzNormalStiffness(e_star, r_star, peak) / m_star);
+      const double c0 = contact::PrefactorForRestitution(e);
+      EXPECT_NEAR(r.collision_limit(), t_c / 10, 1e-12 * t_c);
+      EXPECT_NEAR(r.rayleigh_limit(), 0.2 * t_r, 1e-12 * t_r);
+      if (e < 1.0) {
+        EXPECT_NEAR(r.damping_time(), 1 / (c0 * omega), 1e-9 / (c0 * omega));
+        EXPECT_NEAR(r.dashpot_limit(), 0.03 / 0.32 * r.damping_time(), 1e-12 * r.damping_time());
+      } else {
+        EXPECT_EQ(r.dashpot_limit(), 0.0);  // no dashpot, no limit
+      }
+      const double zeta = 0.5 * c0;
+      const double bound = std::min(2 / omega * (std::sqrt(1 + zeta * zeta) - zeta), t_r);
+      EXPECT_NEAR(r.stability_bound(), bound, 1e-12 * bound);
+      double smallest = std::min({r.rayleigh_limit(), r.collision_limit(), r.stability_limit()});
+      EXPECT_EQ(r.impacts_sub_cycled(), !explicit_impacts);
+      if (explicit_impacts && r.dashpot_limit() > 0.0)
+        smallest = std::min(smallest, r.dashpot_limit());
+      EXPECT_EQ(r.time_step(), smallest);
+      EXPECT_EQ(model.numerics.time_step, smallest);
+      const double named = r.binding() == "rayleigh"    ? r.rayleigh_limit()
+                           : r.binding() == "collision" ? r.collision_limit()
+                           : r.binding() == "dashpot"   ? r.dashpot_limit()
+                           : r.binding() == "stability" ? r.stability_limit()
+                                                        : -1.0;
+      EXPECT_EQ(named, smallest) << r.binding();
+      EXPECT_NEAR(r.steps_per_collision(), t_c / smallest, 1e-9 * t_c / smallest);
+      EXPECT_TRUE(model.numerics.time_step_warnings.empty());
     }
-    const double zeta = 0.5 * c0;
-    const double bound = std::min(2 / omega * (std::sqrt(1 + zeta * zeta) - zeta), t_r);
-    EXPECT_NEAR(r.stability_bound(), bound, 1e-12 * bound);
-    double smallest = std::min({r.rayleigh_limit(), r.collision_limit(), r.stability_limit()});
-    if (r.dashpot_limit() > 0.0) smallest = std::min(smallest, r.dashpot_limit());
-    EXPECT_EQ(r.time_step(), smallest);
-    EXPECT_EQ(model.numerics.time_step, smallest);
-    const double named = r.binding() == "rayleigh"    ? r.rayleigh_limit()
-                         : r.binding() == "collision" ? r.collision_limit()
-                         : r.binding() == "dashpot"   ? r.dashpot_limit()
-                         : r.binding() == "stability" ? r.stability_limit()
-                                                      : -1.0;
-    EXPECT_EQ(named, smallest) << r.binding();
-    EXPECT_NEAR(r.steps_per_collision(), t_c / smallest, 1e-9 * t_c / smallest);
-    EXPECT_TRUE(model.numerics.time_step_warnings.empty());
-  }
 }
 
-// an explicit step between the dashpot limit and the stability limit runs,
-// with a warning that names the restitution it may cost; the rebound is low
-// by no more than that (and by something: the warning is due)
+// the explicit law (numerics.explicit_impacts): an explicit step between the
+// dashpot limit and the stability limit runs, with a warning that names the
+// restitution it may cost; the rebound is low by no more than that (and by
+// something: the warning is due)
 TEST(TimeStep, AnExplicitStepPastTheDashpotLimitWarnsWithTheRestitutionItCosts) {
   constexpr double e = 0.05;
-  const v1::TimeStepReport automatic = CompileOrDie(HeadOn(e)).numerics.time_step_report;
-  ASSERT_LT(automatic.dashpot_limit(), 0.5 * automatic.stability_limit());
   v1::Scene scene = HeadOn(e);
+  scene.mutable_numerics()->set_explicit_impacts(true);
+  const v1::TimeStepReport automatic = CompileOrDie(scene).numerics.time_step_report;
+  ASSERT_LT(automatic.dashpot_limit(), 0.5 * automatic.stability_limit());
   const double dt = 4.0 * automatic.dashpot_limit();
   ASSERT_LT(dt, automatic.stability_limit());
   scene.mutable_numerics()->set_time_step(dt);
@@ -165,6 +173,32 @@ TEST(TimeStep, AnExplicitStepPastTheDashpotLimitWarnsWithTheRestitutionItCosts) 
   const RunOutcome accepted = RunScene(scene, OneThread());
   EXPECT_EQ(accepted.summary.warnings_size(), 0);
   EXPECT_EQ(accepted.summary.time_step_report().dashpot_limit(), r.dashpot_limit());
+}
+
+// sub-cycled impacts (the default): the same step past the dashpot limit
+// runs without a warning and rebounds at the input e within 2 %
+TEST(TimeStep, SubCycledImpactsNeedNoDashpotLimit) {
+  constexpr double e = 0.05;
+  v1::Scene scene = HeadOn(e);
+  const v1::TimeStepReport automatic = CompileOrDie(scene).numerics.time_step_report;
+  EXPECT_NE(automatic.binding(), "dashpot");
+  const double dt = 4.0 * automatic.dashpot_limit();
+  ASSERT_LT(dt, automatic.stability_limit());
+  scene.mutable_numerics()->set_time_step(dt);
+  Simulation sim(CompileOrDie(scene));
+  EXPECT_TRUE(sim.model.numerics.time_step_warnings.empty());
+  EXPECT_NE(FormatTimeStepReport(sim.model.numerics.time_step_report).find("sub-cycled"),
+            std::string::npos);
+  bool touched = false;
+  for (int i = 0; i < 100000; ++i) {
+    sim.Run(1);
+    const double gap = (sim.state.x[1] - sim.state.x[0]).norm() - kDiameter;
+    touched |= gap < 0.0;
+    if (touched && gap > 0.0) break;
+  }
+  ASSERT_TRUE(touched);
+  const double rebound = (sim.state.v[1].x() - sim.state.v[0].x()) / kSpeed;
+  EXPECT_NEAR(rebound, e, 0.02 * e);
 }
 
 // past the collision cap: fewer than 10 steps per impact, said so

@@ -2,6 +2,7 @@
 # limits, rolling) and the energy balance; see docs/validation.md.
 add_executable(validation_tests
     energy_balance_test.cc
+    impact_cycle_test.cc
     oblique_impact_test.cc
     normal_impact_test.cc
     rolling_test.cc

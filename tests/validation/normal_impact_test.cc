@@ -53,9 +53,9 @@ TEST_P(AutomaticStepRestitution, ReboundsAtTheInputRestitution) {
   }
   ASSERT_TRUE(touched);
   const double measured = -approach() / speed;
-  // the automatic step resolves the dashpot (engine/time_step.h): the input e
-  // within kRestitutionTolerance (3 %) at every e. Before it did (the step
-  // ignored the dashpot) e = 0.08 came out 4-11 % low: docs/validation.md
+  // impacts are sub-cycled (engine/impact_cycle.h) at the automatic step,
+  // which the dashpot no longer limits: the input e within
+  // kRestitutionTolerance (3 %) at every e
   RecordProperty("restitution", testing::Num(measured));
   RecordProperty("time_step", testing::Num(sim.model.numerics.time_step));
   EXPECT_NEAR(measured, e, kRestitutionTolerance * e)
@@ -68,7 +68,8 @@ INSTANTIATE_TEST_SUITE_P(Sweep, AutomaticStepRestitution,
                                             ::testing::Values(0.2, 10.0),
                                             ::testing::Values(0.08, 0.3, 0.6, 0.9, 1.0)));
 
-// The constant the automatic step is built on (engine/time_step.h): with the
+// The constant the explicit law's automatic step is built on
+// (engine/time_step.h, numerics.explicit_impacts): with the
 // normal dashpot evaluated at the half-step velocity, the restitution of one
 // impact is off by at most kDashpotLagError dt / tau_d, tau_d = m* / eta at
 // the Hertz peak overlap, first order in dt. A 2 mm sphere on a wall at
@@ -90,6 +91,7 @@ TEST_P(DashpotLag, RestitutionErrorIsFirstOrderInTheStepOverTheDashpotTime) {
     AddFloor(&scene);
     AddParticle(&scene, 0, 0, r + 1e-7, d)->mutable_velocity()->set_z(-v);
     scene.mutable_numerics()->set_time_step(k * tau_d);
+    scene.mutable_numerics()->set_explicit_impacts(true);
     Simulation sim(CompileOrDie(scene));
     const testing::ImpactTrace trace = testing::TraceImpact(
         sim, [&] { return r - sim.state.x[0].z(); }, 0, 100000);
