@@ -68,7 +68,7 @@ constexpr double kSeedNoiseA = 0.155;
 }  // namespace
 
 ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_scale,
-                                     double restitution_tolerance) {
+                                     double restitution_tolerance, bool explicit_impacts) {
   ExpectedAccuracy e;
   e.iseg_seed_noise = kSeedNoiseIseg;
   e.a_seed_noise = kSeedNoiseA;
@@ -85,6 +85,13 @@ ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_
                        std::to_string(r.references) + " of " + std::to_string(r.materials) +
                        " materials: deviations there are 0 by definition"
                  : "measured on the study scene (docs/accuracy-cost.md)";
+    if (!explicit_impacts) {
+      e.measured = false;
+      e.note =
+          "the study ran this setting under the explicit law (numerics.explicit_impacts), "
+          "whose rebound the sub-cycled impacts correct; not yet measured with them "
+          "(docs/accuracy-cost.md)";
+    }
     return e;
   }
   e.note =
@@ -94,9 +101,10 @@ ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_
   return e;
 }
 
-ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy) {
+ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy, bool explicit_impacts) {
   const AccuracyPreset p = PresetValues(accuracy);
-  return ExpectedAccuracyFor(p.rayleigh_fraction, p.stiffness_scale, p.restitution_tolerance);
+  return ExpectedAccuracyFor(p.rayleigh_fraction, p.stiffness_scale, p.restitution_tolerance,
+                             explicit_impacts);
 }
 
 std::string AccuracyName(v1::Accuracy accuracy) {

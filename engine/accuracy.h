@@ -35,12 +35,14 @@ struct ExpectedAccuracy {
 
 // The study's numbers for a resolved (rayleigh_fraction, stiffness_scale,
 // restitution_tolerance): measured = false, with a note, for a setting the
-// study did not run.
+// study did not run. The study ran the explicit law
+// (numerics.explicit_impacts): with impacts sub-cycled its row is given, as
+// the explicit law's, with measured = false and a note that says so.
 ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_scale,
-                                     double restitution_tolerance);
+                                     double restitution_tolerance, bool explicit_impacts);
 
 // The same for a preset's values.
-ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy);
+ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy, bool explicit_impacts);
 
 // "draft", "standard", "fine", "unspecified".
 std::string AccuracyName(v1::Accuracy accuracy);

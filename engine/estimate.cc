@@ -46,10 +46,9 @@ RunEstimate EstimateModelRun(const v1::Scene& scene, const Model& model) {
   e.preset_as_is = !given.has_time_step() && num.rayleigh_fraction() == preset.rayleigh_fraction &&
                    num.stiffness_scale() == preset.stiffness_scale &&
                    num.restitution_tolerance() == preset.restitution_tolerance;
-  e.expected = given.has_time_step()
-                   ? ExpectedAccuracyFor(-1.0, num.stiffness_scale(), num.restitution_tolerance())
-                   : ExpectedAccuracyFor(num.rayleigh_fraction(), num.stiffness_scale(),
-                                         num.restitution_tolerance());
+  e.expected = ExpectedAccuracyFor(given.has_time_step() ? -1.0 : num.rayleigh_fraction(),
+                                   num.stiffness_scale(), num.restitution_tolerance(),
+                                   num.explicit_impacts());
 
   const double max_time = model.numerics.max_time;
   const std::vector<double>& release = model.feeder.release_time;

@@ -8,6 +8,7 @@ set(SEGFILL_ENGINE_TESTS
     checkpoint_test.cc
     contact_laws_test.cc
     estimate_test.cc
+    impact_cycle_test.cc
     impact_test.cc
     neighbor_search_test.cc
     output_test.cc

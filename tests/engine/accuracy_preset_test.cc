@@ -70,20 +70,27 @@ TEST(AccuracyPreset, RestitutionToleranceBuysSteps) {
 TEST(AccuracyPreset, ExpectedAccuracyIsKeyedByTheTolerance) {
   const AccuracyPreset d = PresetValues(v1::ACCURACY_DRAFT);
   const ExpectedAccuracy at =
-      ExpectedAccuracyFor(d.rayleigh_fraction, d.stiffness_scale, d.restitution_tolerance);
+      ExpectedAccuracyFor(d.rayleigh_fraction, d.stiffness_scale, d.restitution_tolerance, true);
   EXPECT_TRUE(at.measured);  // the study's seed setting
-  EXPECT_EQ(at.iseg_deviation, ExpectedAccuracyOf(v1::ACCURACY_DRAFT).iseg_deviation);
+  EXPECT_EQ(at.iseg_deviation, ExpectedAccuracyOf(v1::ACCURACY_DRAFT, true).iseg_deviation);
   EXPECT_GT(at.iseg_seed_noise, 0.0);
   EXPECT_GT(at.a_seed_noise, 0.0);
-  const ExpectedAccuracy off = ExpectedAccuracyFor(d.rayleigh_fraction, d.stiffness_scale, 0.5);
+  const ExpectedAccuracy off =
+      ExpectedAccuracyFor(d.rayleigh_fraction, d.stiffness_scale, 0.5, true);
   EXPECT_FALSE(off.measured);
   EXPECT_NE(off.note.find("restitution_tolerance"), std::string::npos) << off.note;
 }
 
-// The presets follow from the study: each one's setting is a row of it.
-TEST(AccuracyPreset, EveryPresetWasMeasuredByTheStudy) {
+// The presets follow from the study, which ran the explicit law: each one's
+// setting is a row of it, and with impacts sub-cycled the row is not passed
+// off as a measurement of them.
+TEST(AccuracyPreset, EveryPresetWasMeasuredByTheStudyUnderTheExplicitLaw) {
   for (v1::Accuracy a : {v1::ACCURACY_DRAFT, v1::ACCURACY_STANDARD, v1::ACCURACY_FINE}) {
-    EXPECT_TRUE(ExpectedAccuracyOf(a).measured) << AccuracyName(a);
+    EXPECT_TRUE(ExpectedAccuracyOf(a, true).measured) << AccuracyName(a);
+    const ExpectedAccuracy sub_cycled = ExpectedAccuracyOf(a, false);
+    EXPECT_FALSE(sub_cycled.measured) << AccuracyName(a);
+    EXPECT_EQ(sub_cycled.iseg_deviation, ExpectedAccuracyOf(a, true).iseg_deviation);
+    EXPECT_NE(sub_cycled.note.find("explicit_impacts"), std::string::npos) << sub_cycled.note;
   }
 }
 

@@ -89,8 +89,11 @@ TEST(Estimate, AccuracyOfThePresetAndOffIt) {
   ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
   EXPECT_TRUE(e.preset_as_is);
   EXPECT_EQ(e.resolved.stiffness_scale, 1e-3);
+  EXPECT_FALSE(e.expected.measured);  // the study ran the explicit law only
+  scene.mutable_numerics()->set_explicit_impacts(true);
+  ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
   EXPECT_TRUE(e.expected.measured);  // the study ran the draft setting
-  EXPECT_EQ(e.expected.iseg_deviation, ExpectedAccuracyOf(v1::ACCURACY_DRAFT).iseg_deviation);
+  EXPECT_EQ(e.expected.iseg_deviation, ExpectedAccuracyOf(v1::ACCURACY_DRAFT, true).iseg_deviation);
   // the preset's fraction and stiffness at a tolerance the study did not run
   scene.mutable_numerics()->set_restitution_tolerance(0.5);
   ASSERT_TRUE(EstimateRun(scene, ".", &e, &issues));
