@@ -39,6 +39,19 @@ v1::Scene HeadOn(double restitution) {
   return scene;
 }
 
+// Runs a HeadOn scene through its impact: the rebound restitution (-1 if
+// the spheres never touched).
+double HeadOnRebound(Simulation* sim) {
+  bool touched = false;
+  for (int i = 0; i < 100000; ++i) {
+    sim->Run(1);
+    const double gap = (sim->state.x[1] - sim->state.x[0]).norm() - kDiameter;
+    touched |= gap < 0.0;
+    if (touched && gap > 0.0) break;
+  }
+  return touched ? (sim->state.v[1].x() - sim->state.v[0].x()) / kSpeed : -1.0;
+}
+
 TEST(TimeStep, ALoneSphereIsDesignedForItsSpeedAndItsFallNotTwiceItsSpeed) {
   v1::Scene scene = TwoMaterialScene(kYoungs, 0.5, 0.0, 0.0);
   scene.mutable_gravity()->set_z(-9.81);
@@ -147,15 +160,8 @@ TEST(TimeStep, AnExplicitStepPastTheDashpotLimitWarnsWithTheRestitutionItCosts) 
   EXPECT_NE(warning.find("numerics.time_step"), std::string::npos) << warning;
   EXPECT_NE(warning.find("dashpot limit"), std::string::npos) << warning;
 
-  bool touched = false;
-  for (int i = 0; i < 100000; ++i) {
-    sim.Run(1);
-    const double gap = (sim.state.x[1] - sim.state.x[0]).norm() - kDiameter;
-    touched |= gap < 0.0;
-    if (touched && gap > 0.0) break;
-  }
-  ASSERT_TRUE(touched);
-  const double rebound = (sim.state.v[1].x() - sim.state.v[0].x()) / kSpeed;
+  const double rebound = HeadOnRebound(&sim);
+  ASSERT_GE(rebound, 0.0);
   const double shortfall = 1.0 - rebound / e;
   RecordProperty("restitution", std::to_string(rebound));
   RecordProperty("expected_error", std::to_string(r.expected_restitution_error()));
@@ -189,15 +195,8 @@ TEST(TimeStep, SubCycledImpactsNeedNoDashpotLimit) {
   EXPECT_TRUE(sim.model.numerics.time_step_warnings.empty());
   EXPECT_NE(FormatTimeStepReport(sim.model.numerics.time_step_report).find("sub-cycled"),
             std::string::npos);
-  bool touched = false;
-  for (int i = 0; i < 100000; ++i) {
-    sim.Run(1);
-    const double gap = (sim.state.x[1] - sim.state.x[0]).norm() - kDiameter;
-    touched |= gap < 0.0;
-    if (touched && gap > 0.0) break;
-  }
-  ASSERT_TRUE(touched);
-  const double rebound = (sim.state.v[1].x() - sim.state.v[0].x()) / kSpeed;
+  const double rebound = HeadOnRebound(&sim);
+  ASSERT_GE(rebound, 0.0);
   EXPECT_NEAR(rebound, e, 0.02 * e);
 }
 
