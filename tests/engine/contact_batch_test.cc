@@ -337,6 +337,8 @@ ContactBatch VariedBatch() {
       {"arm", same(a.arm, b.arm)},
       {"spring", same(a.spring, b.spring)},
       {"rolling_spring", same(a.rolling_spring, b.rolling_spring)},
+      {"impact", same(a.impact, b.impact)},
+      {"cycled", same(a.cycled, b.cycled)},
       {"normal", same(a.normal, b.normal)}};
   for (const auto& [name, equal] : fields)
     if (!equal) return ::testing::AssertionFailure() << name << " differs";
@@ -345,15 +347,22 @@ ContactBatch VariedBatch() {
 
 // Every variant of the kernel the CPU runs computes the same bits as the
 // baseline: the same IEEE operations in the same order (no contraction into
-// fused multiply-adds), so a run does not depend on the CPU it ran on.
+// fused multiply-adds), so a run does not depend on the CPU it ran on; with
+// impacts sub-cycled (engine/impact_cycle.h) too.
 template <bool kFriction, RollingKind kRolling>
-void ExpectEveryVariantComputesTheSameBits() {
+void ExpectEveryVariantComputesTheSameBits(bool sub_cycled = false) {
   const KernelIsa chosen = ActiveKernelIsa();
   ASSERT_TRUE(UseKernelIsa(KernelIsa::kBaseline));
   StepConstants step = kStep;
   step.first_half_weight = 5e-6, step.second_half_weight = 5e-6;  // s
+  step.sub_cycle_impacts = sub_cycled, step.gravity_z = -9.81;
   ContactBatch baseline = VariedBatch<kFriction, kRolling>();
   EvaluateContacts<kFriction, kRolling>(step, baseline);
+  int cycled = 0;
+  for (int l = 0; l < kContactLanes; ++l) cycled += baseline.cycled[l] != 0.0;
+  if (sub_cycled) {
+    EXPECT_GT(cycled, 0);  // the approaching lanes are fresh impacts
+  }
   int compared = 0;
   for (const KernelIsa isa : {KernelIsa::kAvx2, KernelIsa::kAvx512}) {
     if (!UseKernelIsa(isa)) continue;
@@ -377,6 +386,8 @@ TEST(ContactBatch, EveryInstructionSetTheCpuRunsComputesTheSameBits) {
   ExpectEveryVariantComputesTheSameBits<true, RollingKind::kPaper>();
   ExpectEveryVariantComputesTheSameBits<true, RollingKind::kEpsd>();
   ExpectEveryVariantComputesTheSameBits<false, RollingKind::kNone>();
+  ExpectEveryVariantComputesTheSameBits<true, RollingKind::kPaper>(/*sub_cycled=*/true);
+  ExpectEveryVariantComputesTheSameBits<false, RollingKind::kNone>(/*sub_cycled=*/true);
 }
 
 // Without the energy ledger the kernel skips what the springs stored and the
