@@ -67,9 +67,10 @@ TEST_P(SubCycledPairImpact, ReboundsWithinTwoPercentAtTheCollisionCapsStep) {
 // The explicit law at the same step: outside 2 % for e <= 0.5 (at 0.7 and
 // 0.9 the spring's own error is below it, 1.7 % and 1.0 %), so the test
 // above fails on it.
-TEST_P(SubCycledPairImpact, TheExplicitLawMissesItAtThatStep) {
+class ExplicitPairImpact : public ::testing::TestWithParam<double> {};
+
+TEST_P(ExplicitPairImpact, MissesTheInputRestitutionAtTheCollisionCapsStep) {
   const double e = GetParam();
-  if (e > 0.5) GTEST_SKIP() << "the explicit law holds 2 % here";
   const Rebound explicit_law = PairRebound(e, true);
   RecordProperty("worst_error", testing::Num(explicit_law.worst));
   EXPECT_GT(explicit_law.worst, 0.02) << "e " << e << ", mean rebound " << explicit_law.mean;
@@ -77,6 +78,8 @@ TEST_P(SubCycledPairImpact, TheExplicitLawMissesItAtThatStep) {
 
 INSTANTIATE_TEST_SUITE_P(Restitution, SubCycledPairImpact,
                          ::testing::Values(0.05, 0.0799, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9));
+INSTANTIATE_TEST_SUITE_P(Restitution, ExplicitPairImpact,
+                         ::testing::Values(0.05, 0.0799, 0.1, 0.2, 0.3, 0.5));
 
 // A sphere dropped on a floor under gravity at the automatic step (the
 // dashpot no longer limits it): the rebound at the input e, and at rest it
