@@ -23,6 +23,18 @@
 # the engine with the smaller footprint (bench/RESULTS.md, "Against
 # LAMMPS GRANULAR"). One line per repetition:
 #   pinned VARIANT rep R segfill X lammps Y ratio X/Y
+# LIKE=1 runs the like-for-like comparison against LAMMPS built for this CPU
+# (bench/lammps/build_native_lammps.sh, built and cached on first use), each
+# engine alone on vCPU 1, alternated, REPS rounds of three pairs with the
+# energy ledger on (the engine's default) and the same three without it:
+#   no rolling resistance on both sides (--rolling none / granular_none),
+#   a spring rolling model on both (the engine's EPSD / rolling sds),
+#   the paper's law against LAMMPS's nearest (sds: not the same physics),
+# and Debian's packaged lmp on the spring pair as a fourth line:
+#   like PAIR ledger L rep R segfill X lammps_native Y ratio X/Y
+#   debian PAIR rep R lammps_debian Y native_over_debian Z
+# then per pair the median ratio over the rounds:
+#   median PAIR ledger L ratio M
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUILD=${BUILD:-build}
@@ -55,11 +67,12 @@ ours() {  # VARIANT THREADS [bench flags]
     --steps "$STEPS" --bed "$bed" "$@" | rate_of)
   echo "segfill $variant threads $threads particle_steps_per_s $rate"
 }
-lammps() {  # MODEL PROCS
+lammps() {  # MODEL PROCS (LMP: the binary, default lmp)
   local model=$1 procs=$2 log
   log=$(mktemp)
-  local launch=(lmp)
-  [[ -z ${CPU:-} ]] || launch=(taskset -c "$CPU" lmp)
+  local binary=${LMP:-lmp}
+  local launch=("$binary")
+  [[ -z ${CPU:-} ]] || launch=(taskset -c "$CPU" "$binary")
   if ((procs > 1)); then
     launch=(env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
       mpirun -np "$procs" --bind-to none lmp)
@@ -71,6 +84,40 @@ lammps() {  # MODEL PROCS
         printf "lammps %s threads %d particle_steps_per_s %.4g\n", model, procs, $9 * $12 / $4 }' "$log"
   rm -f "$log"
 }
+
+if [[ ${LIKE:-0} == 1 ]]; then
+  native=$(bench/lammps/build_native_lammps.sh | tail -1)
+  declare -A ratios
+  pairs=(none:none:granular_none spring:epsd:granular_sds paper:paper:granular_sds)
+  for ((rep = 1; rep <= REPS; ++rep)); do
+    for entry in "${pairs[@]}"; do
+      IFS=: read -r pair rolling model <<<"$entry"
+      for ledger in 1 0; do
+        x=$(CPU=1 ours "$pair" 1 --rolling "$rolling" --energy-balance "$ledger" | rate_of)
+        y=$(CPU=1 LMP=$native lammps "$model" 1 | rate_of)
+        r=$(awk -v x="$x" -v y="$y" 'BEGIN { printf "%.3f", x / y }')
+        ratios[$pair:$ledger]+="$r "
+        echo "like $pair ledger $ledger rep $rep segfill $x lammps_native $y ratio $r"
+        if [[ $pair == spring && $ledger == 1 ]]; then
+          d=$(CPU=1 lammps "$model" 1 | rate_of)
+          awk -v p="$pair" -v r="$rep" -v d="$d" -v y="$y" \
+            'BEGIN { printf "debian %s rep %d lammps_debian %s native_over_debian %.3f\n", p, r, d, y / d }'
+        fi
+      done
+    done
+  done
+  for entry in "${pairs[@]}"; do
+    pair=${entry%%:*}
+    for ledger in 1 0; do
+      # shellcheck disable=SC2086
+      printf "%s\n" ${ratios[$pair:$ledger]} | sort -g |
+        awk -v p="$pair" -v l="$ledger" '{ v[NR] = $1 } END {
+          m = NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2
+          printf "median %s ledger %d ratio %.3f\n", p, l, m }'
+    done
+  done
+  exit 0
+fi
 
 if [[ ${PINNED:-0} == 1 ]]; then
   for ((rep = 1; rep <= REPS; ++rep)); do
