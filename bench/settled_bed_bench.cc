@@ -6,10 +6,11 @@
 //
 //   bench_settled_bed [--threads N] [--steps S] [--particles N] [--bed FILE]
 //                     [--rolling none|paper|epsd] [--friction MU]
-//                     [--energy-balance 0|1]
-// The last three switch effects for the cost-per-effect table (the bed is the
+//                     [--energy-balance 0|1] [--explicit-impacts 0|1]
+// The last four switch effects for the cost-per-effect table (the bed is the
 // same; only the measured run changes); --energy-balance 0 runs without the
-// energy ledger (output.energy_balance false; echoed as energy_balance).
+// energy ledger (output.energy_balance false; echoed as energy_balance);
+// --explicit-impacts 1 without sub-cycled impacts (numerics.explicit_impacts).
 //
 // Other beds, for the scaling curves (bench/scaling/):
 //   --tiles NX NY --crop F   a bed built from the cached settled bed (--bed, or
@@ -270,6 +271,7 @@ int main(int argc, char** argv) {
   double friction = 0.3, crop = 1.0, d_max = 0.008, width = kBaseWidth, skin = 0.0;
   double prefetch_min_mib = static_cast<double>(segfill::kPrefetchMinBytes) / (1 << 20);
   bool derived = false, energy_balance = true, drift_in_force_stage = true;
+  bool explicit_impacts = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--threads") threads = std::stoi(argv[i + 1]);
@@ -291,6 +293,7 @@ int main(int argc, char** argv) {
     if (flag == "--skin") skin = std::stod(argv[i + 1]);
     if (flag == "--kernel") kernel = argv[i + 1];
     if (flag == "--energy-balance") energy_balance = std::string(argv[i + 1]) != "0";
+    if (flag == "--explicit-impacts") explicit_impacts = std::string(argv[i + 1]) != "0";
     if (flag == "--prefetch-min-mib") prefetch_min_mib = std::stod(argv[i + 1]);
     // 0: the kick and drift always in a pass of their own (Workspace::fuse_drift)
     if (flag == "--drift-in-force-stage") drift_in_force_stage = std::string(argv[i + 1]) != "0";
@@ -343,6 +346,7 @@ int main(int argc, char** argv) {
   scene.set_particles_csv(std::filesystem::absolute(bed).string());
   if (skin > 0.0) scene.mutable_numerics()->set_neighbor_skin(skin);
   scene.mutable_output()->set_energy_balance(energy_balance);
+  scene.mutable_numerics()->set_explicit_impacts(explicit_impacts);
   segfill::Model model;
   if (!Compile(scene, &model)) return 1;
   segfill::State state;
