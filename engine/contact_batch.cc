@@ -84,6 +84,9 @@ template <bool kFriction, RollingKind kRolling, bool kLedger, bool kSpinFloor>
 [[gnu::always_inline]] inline void EvaluateLanesOf(const StepConstants& k, ContactBatch& b) {
   using lane::V3;
   const double dt = k.dt;
+  // read once: a load of k under a lane's condition (EPSD's dashpot acts
+  // only while elastic) is a masked load GCC 12 cannot vectorise
+  const double epsd_damping = k.epsd_damping;
   const int count = b.count;
   // plain loops: GCC 12 vectorises them (-fopt-info-vec), but gives up under
   // `omp simd`, which makes per-lane arrays of the V3 temporaries
@@ -206,7 +209,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger, bool kSpinFloor>
         const bool plastic = m2 > m_max * m_max;
         rolling_spring =
             lane::Select(plastic, (m_max / std::sqrt(m2)) * rolling_spring, rolling_spring);
-        const double eta_r = 2.0 * k.epsd_damping * std::sqrt(b.rolling_inertia[l] * k_r);
+        const double eta_r = 2.0 * epsd_damping * std::sqrt(b.rolling_inertia[l] * k_r);
         moment = lane::Select(plastic, rolling_spring, rolling_spring - eta_r * w_r);
         lane::Store(b.rolling_spring, l, rolling_spring);
         if constexpr (kLedger) {
