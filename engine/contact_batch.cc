@@ -46,17 +46,24 @@ bool UseKernelIsa(KernelIsa isa) {
 namespace kernel {
 
 // The mean normal force of each lane whose impact is sub-cycled
-// (engine/impact_cycle.h), and the lanes' cycle states updated; a lane on
-// the explicit law is passed over (cycled 0). A loop of scalars between the
-// geometry and the law: few lanes are impacts at once.
+// (engine/impact_cycle.h), and the lanes' cycle states in the list updated;
+// a lane on the explicit law is passed over (cycled 0). A loop of scalars
+// between the geometry and the law: few lanes are impacts at once, and a
+// batch with none, as in a settled bed, costs one vectorised pass.
 [[gnu::always_inline]] inline void SubCycleImpacts(const StepConstants& k, ContactBatch& b) {
+  // without a dashpot the explicit law keeps the rebound (velocity Verlet
+  // keeps the energy of an undamped impact)
+  int to_cycle = 0;
+  for (int l = 0; l < b.count; ++l) {
+    b.cycled[l] = 0.0;
+    to_cycle += static_cast<int>(b.impact_steps_left[l] >= 0.0) &
+                static_cast<int>(b.damping_prefactor[l] != 0.0);
+  }
+  if (to_cycle == 0) return;
   const double g =
       std::sqrt(k.gravity_x * k.gravity_x + k.gravity_y * k.gravity_y + k.gravity_z * k.gravity_z);
   for (int l = 0; l < b.count; ++l) {
-    b.cycled[l] = 0.0;
-    // without a dashpot the explicit law keeps the rebound (velocity Verlet
-    // keeps the energy of an undamped impact)
-    if (b.impact.y[l] < 0.0 || b.damping_prefactor[l] == 0.0) continue;
+    if (b.impact_steps_left[l] < 0.0 || b.damping_prefactor[l] == 0.0) continue;
     const lane::V3 n = lane::Load(b.normal, l);
     const double v_n = lane::Dot(lane::Load(b.v_rel, l), n);
     const double e_star = b.youngs_star[l], r_star = b.r_star[l], m_star = b.m_star[l];
@@ -66,10 +73,11 @@ namespace kernel {
     const impact::NormalLaw law{stiffness * (2.0 / 3.0),
                                 b.damping_prefactor[l] * std::sqrt(stiffness * m_star), m_star,
                                 b.is_pair[l] != 0.0 ? 0.0 : closing_gravity};
-    double state[3] = {b.impact.x[l], b.impact.y[l], b.impact.z[l]};
+    Vec3& kept = *b.impact_state[l];
+    double state[3] = {kept.x(), kept.y(), kept.z()};
     const double force =
         impact::SubCycledForce(law, k.dt, b.overlap[l], v_n, g, e_star, r_star, state);
-    b.impact.x[l] = state[0], b.impact.y[l] = state[1], b.impact.z[l] = state[2];
+    kept = Vec3(state[0], state[1], state[2]);
     b.cycled[l] = force >= 0.0 ? 1.0 : 0.0;
     b.cycled_force[l] = force;
   }

@@ -137,12 +137,16 @@ struct ContactBatch {
   // the pair's coefficients (PairCoefficients, lane by lane)
   alignas(64) LaneScalars youngs_star, shear_star, damping_prefactor,
       tangential_damping_scale, friction, alpha, rolling_friction;
-  // history, updated in place: tangential spring (m) and EPSD spring (N m);
-  // the impact cycle's state (engine/impact_cycle.h; (0, -1, 0): the
-  // explicit law) and, for a lane it sub-cycles (cycled 1), the step's mean
-  // normal force (N)
-  LaneVectors spring, rolling_spring, impact;
-  alignas(64) LaneScalars cycled, cycled_force;
+  // history, updated in place: tangential spring (m) and EPSD spring (N m)
+  LaneVectors spring, rolling_spring;
+  // the impact cycle (engine/impact_cycle.h): each lane's state in the
+  // contact list (null: not kept), which only the kernel's sub-cycle reads
+  // and updates, and its steps left (-1: the explicit law), so that the
+  // lanes on the explicit law are passed over without a load through the
+  // pointer; cycled 1 for a lane the kernel sub-cycles, with the step's
+  // mean normal force (N) in cycled_force
+  alignas(64) LaneScalars impact_steps_left, cycled, cycled_force;
+  Vec3* impact_state[kContactLanes];
   // a pair lane's raw geometry (PairInput; is_pair 1), from which the kernel
   // sets its inputs above; a lane put in with its inputs has is_pair 0
   LaneVectors separation, spin_arms;

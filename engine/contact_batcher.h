@@ -75,8 +75,8 @@ class ContactBatcher {
     first_[l] = i, second_[l] = second;
     ledger_[l] = ledger;
     spring_[l] = spring, rolling_spring_[l] = rolling_spring;
-    impact_[l] = impact;
-    batch_.impact.Set(l, impact != nullptr ? *impact : Vec3(0.0, -1.0, 0.0));
+    batch_.impact_state[l] = impact;
+    batch_.impact_steps_left[l] = impact != nullptr ? impact->y() : -1.0;
     if (batch_.count == kContactLanes) Flush();
   }
 
@@ -117,7 +117,6 @@ class ContactBatcher {
       if constexpr (kFriction) *spring_[l] = batch_.spring.Get(l);
       if constexpr (kRolling == RollingKind::kEpsd)
         *rolling_spring_[l] = batch_.rolling_spring.Get(l);
-      if (impact_[l] != nullptr) *impact_[l] = batch_.impact.Get(l);
       // on the first body the force and the torque r_i arm + M; on the
       // second the opposite force and r_j arm - M
       const size_t i = first_[l];
@@ -235,7 +234,6 @@ class ContactBatcher {
   Ledger* ledger_[kContactLanes];
   Vec3* spring_[kContactLanes];
   Vec3* rolling_spring_[kContactLanes];
-  Vec3* impact_[kContactLanes];
 };
 
 }  // namespace segfill::detail

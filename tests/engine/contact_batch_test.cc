@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -269,10 +270,20 @@ TEST(ContactBatch, APairLaneDerivesTheInputsOfItsGeometry) {
   EXPECT_NEAR((p.rolling - a.rolling).norm(), 0.0, 1e-9 * a.rolling.norm());
 }
 
+// The impact cycles' states of a batch's contacts, as a contact list keeps
+// them: zeros, each a fresh contact.
+using ImpactStates = std::array<Vec3, kContactLanes>;
+ImpactStates FreshImpacts() {
+  ImpactStates states;
+  states.fill(Vec3::Zero());
+  return states;
+}
+
 // A full batch of contacts unlike each other: deep and shallow, approaching
-// and separating, sticking and sliding, spinning and not.
+// and separating, sticking and sliding, spinning and not; their impact
+// cycles kept in impacts (null: on the explicit law).
 template <bool kFriction, RollingKind kRolling>
-ContactBatch VariedBatch() {
+ContactBatch VariedBatch(ImpactStates* impacts = nullptr) {
   ContactBatch b{};
   for (int l = 0; l < kContactLanes; ++l) {
     ContactInput in = Touching(1e-7 * (1 + 3 * l));
@@ -309,6 +320,8 @@ ContactBatch VariedBatch() {
     b.last_slide[l] = l % 3 == 0 ? 1.0f : 0.0f;
     b.last_tangential.Set(l, Eigen::Vector3f(1e-3f * l, -2e-3f, 5e-4f));
     b.last_rolling.Set(l, Eigen::Vector3f(-1e-7f, 2e-8f * l, 3e-7f));
+    b.impact_state[l] = impacts != nullptr ? &(*impacts)[static_cast<size_t>(l)] : nullptr;
+    b.impact_steps_left[l] = impacts != nullptr ? (*impacts)[static_cast<size_t>(l)].y() : -1.0;
   }
   return b;
 }
@@ -337,7 +350,6 @@ ContactBatch VariedBatch() {
       {"arm", same(a.arm, b.arm)},
       {"spring", same(a.spring, b.spring)},
       {"rolling_spring", same(a.rolling_spring, b.rolling_spring)},
-      {"impact", same(a.impact, b.impact)},
       {"cycled", same(a.cycled, b.cycled)},
       {"normal", same(a.normal, b.normal)}};
   for (const auto& [name, equal] : fields)
@@ -356,7 +368,9 @@ void ExpectEveryVariantComputesTheSameBits(bool sub_cycled = false) {
   StepConstants step = kStep;
   step.first_half_weight = 5e-6, step.second_half_weight = 5e-6;  // s
   step.sub_cycle_impacts = sub_cycled, step.gravity_z = -9.81;
-  ContactBatch baseline = VariedBatch<kFriction, kRolling>();
+  ImpactStates baseline_impacts = FreshImpacts();
+  ContactBatch baseline =
+      VariedBatch<kFriction, kRolling>(sub_cycled ? &baseline_impacts : nullptr);
   EvaluateContacts<kFriction, kRolling>(step, baseline);
   int cycled = 0;
   for (int l = 0; l < kContactLanes; ++l) cycled += baseline.cycled[l] != 0.0;
@@ -366,9 +380,12 @@ void ExpectEveryVariantComputesTheSameBits(bool sub_cycled = false) {
   int compared = 0;
   for (const KernelIsa isa : {KernelIsa::kAvx2, KernelIsa::kAvx512}) {
     if (!UseKernelIsa(isa)) continue;
-    ContactBatch b = VariedBatch<kFriction, kRolling>();
+    ImpactStates impacts = FreshImpacts();
+    ContactBatch b = VariedBatch<kFriction, kRolling>(sub_cycled ? &impacts : nullptr);
     EvaluateContacts<kFriction, kRolling>(step, b);
     EXPECT_TRUE(SameResults(b, baseline)) << "variant " << static_cast<int>(isa);
+    EXPECT_EQ(std::memcmp(&impacts, &baseline_impacts, sizeof impacts), 0)
+        << "impact states, variant " << static_cast<int>(isa);
     ++compared;
   }
   UseKernelIsa(chosen);
