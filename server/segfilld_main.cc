@@ -11,6 +11,9 @@
 
 namespace {
 
+// Turns an idle engine thread spins before it sleeps, with the passive policy.
+constexpr const char* kPassiveSpinCount = "1000";
+
 const char* const kUsage = R"(usage: segfilld COMMAND [options]   (COMMAND --help for more)
 
   run SCENE.json --out DIR [--threads N]   one scene through the runner, here
@@ -23,15 +26,18 @@ const char* const kUsage = R"(usage: segfilld COMMAND [options]   (COMMAND --hel
 // (another job, a build, a second segfilld) a spinning thread holds a core
 // the thread it waits for needs: the same 2-thread filling at the same point
 // (3,640 particles) ran 31 steps/s spinning and about 500 passive beside one
-// other busy process. Unless the user chose a
-// policy, segfilld re-executes itself once with OMP_WAIT_POLICY=PASSIVE (the
-// OpenMP runtime reads it when it loads, before main); on an idle machine it
-// costs about 5 % on a 20k bed and 1.6x on a small demo filling
-// (bench/run_wait_policy.sh, bench/RESULTS.md). If the exec fails,
-// it runs as it is.
+// other busy process. Unless the user chose a policy, segfilld re-executes
+// itself once with OMP_WAIT_POLICY=PASSIVE (the OpenMP runtime reads it when
+// it loads, before main) and, unless GOMP_SPINCOUNT is set, a bounded spin of
+// 1,000 turns (libgomp's estimate: 10 us) before a thread sleeps. Sleeping at
+// once costs a wake-up per parallel region, 1.9x the time of a small demo
+// filling; the short spin takes that back and costs nothing measurable beside
+// one busy process, where 10,000 turns cost 14 % (bench/run_wait_policy.sh,
+// bench/RESULTS.md). If the exec fails, it runs as it is.
 void PreferPassiveOpenMPWaits(char** argv) {
   if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
   if (setenv("OMP_WAIT_POLICY", "PASSIVE", 1) != 0) return;
+  if (setenv("GOMP_SPINCOUNT", kPassiveSpinCount, 0) != 0) return;
   execv("/proc/self/exe", argv);
 }
 

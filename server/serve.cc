@@ -182,6 +182,7 @@ int ServeMain(int argc, char** argv) {
     std::filesystem::rename(tmp, cfg.port_file, ec);
   }
   const char* wait_policy = std::getenv("OMP_WAIT_POLICY");
+  const char* spin_count = std::getenv("GOMP_SPINCOUNT");
   const std::string workers =
       cfg.executor == "slurm" ? "Slurm job(s) at once, shared dir " + cfg.slurm.shared_dir.string()
       : cfg.executor == "local" ? "worker(s), each job a child process"
@@ -189,7 +190,8 @@ int ServeMain(int argc, char** argv) {
   LogInfo("serving on " + cfg.listen + " (port " + std::to_string(port) + "), database " + cfg.db +
           ", " + std::to_string(cfg.core.workers) + " " + workers +
           (auth.requires_tokens() ? ", tokens required" : "") +
-          ", OMP_WAIT_POLICY=" + (wait_policy ? wait_policy : "(OpenMP default)"));
+          ", OMP_WAIT_POLICY=" + (wait_policy ? wait_policy : "(OpenMP default)") +
+          (spin_count ? std::string(", GOMP_SPINCOUNT=") + spin_count : std::string()));
 
   int sig = 0;
   sigwait(&signals, &sig);

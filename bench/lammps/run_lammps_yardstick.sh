@@ -35,6 +35,10 @@
 #   debian PAIR rep R lammps_debian Y native_over_debian Z
 # then per pair the median ratio over the rounds:
 #   median PAIR ledger L ratio M
+# LIKE=1 THREADS=2 runs the same on two: the engine on two threads against
+# LAMMPS built for this CPU with MPI (build_native_lammps.sh MPI=1, Debian's
+# OpenMPI) on two ranks bound to a core each, and Debian's lmp on two ranks
+# as the fourth line; "like" and "median" lines then read "like2", "median2".
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUILD=${BUILD:-build}
@@ -75,7 +79,7 @@ lammps() {  # MODEL PROCS (LMP: the binary, default lmp)
   [[ -z ${CPU:-} ]] || launch=(taskset -c "$CPU" "$binary")
   if ((procs > 1)); then
     launch=(env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-      mpirun -np "$procs" --bind-to none lmp)
+      mpirun -np "$procs" --bind-to "${BIND:-none}" "$binary")
   fi
   (cd bench/lammps && "${launch[@]}" -in bed.in -var data "$lammps_data" -var steps "$STEPS" \
     -var model "$model" -log "$log" -screen none)
@@ -86,20 +90,26 @@ lammps() {  # MODEL PROCS (LMP: the binary, default lmp)
 }
 
 if [[ ${LIKE:-0} == 1 ]]; then
-  native=$(bench/lammps/build_native_lammps.sh | tail -1)
-  declare -A ratios
+  THREADS=${THREADS:-1}
+  # one thread: each engine alone on vCPU 1; two: the engine's threads and
+  # LAMMPS's ranks on both vCPUs
+  like=like cpu=1 mpi=0
+  if ((THREADS > 1)); then like=like$THREADS cpu="" mpi=1; fi
+  native=$(MPI=$mpi bench/lammps/build_native_lammps.sh | tail -1)
+  declare -A like_ratios
   pairs=(none:none:granular_none spring:epsd:granular_sds paper:paper:granular_sds)
   for ((rep = 1; rep <= REPS; ++rep)); do
     for entry in "${pairs[@]}"; do
       IFS=: read -r pair rolling model <<<"$entry"
       for ledger in 1 0; do
-        x=$(CPU=1 ours "$pair" 1 --rolling "$rolling" --energy-balance "$ledger" | rate_of)
-        y=$(CPU=1 LMP=$native lammps "$model" 1 | rate_of)
+        x=$(CPU=$cpu ours "$pair" "$THREADS" --rolling "$rolling" --energy-balance "$ledger" |
+          rate_of)
+        y=$(CPU=$cpu BIND=core LMP=$native lammps "$model" "$THREADS" | rate_of)
         r=$(awk -v x="$x" -v y="$y" 'BEGIN { printf "%.3f", x / y }')
-        ratios[$pair:$ledger]+="$r "
-        echo "like $pair ledger $ledger rep $rep segfill $x lammps_native $y ratio $r"
+        like_ratios[$pair:$ledger]+="$r "
+        echo "$like $pair ledger $ledger rep $rep segfill $x lammps_native $y ratio $r"
         if [[ $pair == spring && $ledger == 1 ]]; then
-          d=$(CPU=1 lammps "$model" 1 | rate_of)
+          d=$(CPU=$cpu BIND=core lammps "$model" "$THREADS" | rate_of)
           awk -v p="$pair" -v r="$rep" -v d="$d" -v y="$y" \
             'BEGIN { printf "debian %s rep %d lammps_debian %s native_over_debian %.3f\n", p, r, d, y / d }'
         fi
@@ -110,10 +120,10 @@ if [[ ${LIKE:-0} == 1 ]]; then
     pair=${entry%%:*}
     for ledger in 1 0; do
       # shellcheck disable=SC2086
-      printf "%s\n" ${ratios[$pair:$ledger]} | sort -g |
-        awk -v p="$pair" -v l="$ledger" '{ v[NR] = $1 } END {
+      printf "%s\n" ${like_ratios[$pair:$ledger]} | sort -g |
+        awk -v p="$pair" -v l="$ledger" -v t="${like#like}" '{ v[NR] = $1 } END {
           m = NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2
-          printf "median %s ledger %d ratio %.3f\n", p, l, m }'
+          printf "median%s %s ledger %d ratio %.3f\n", t, p, l, m }'
     done
   done
   exit 0

@@ -142,10 +142,14 @@ struct BadCase {
 };
 
 // Spinning OpenMP waits collapse a run on a busy machine: segfilld makes its
-// engine threads wait passively unless the user chose a policy.
+// engine threads wait passively, after a bounded spin, unless the user chose
+// a policy.
 TEST(Daemon, EngineThreadsWaitPassivelyUnlessTheUserChoseAPolicy) {
   const char* inherited = std::getenv("OMP_WAIT_POLICY");
   const std::string restore = inherited ? inherited : "";
+  const char* inherited_spin = std::getenv("GOMP_SPINCOUNT");
+  const std::string restore_spin = inherited_spin ? inherited_spin : "";
+  unsetenv("GOMP_SPINCOUNT");
   auto served_with = [](const std::string& name) {
     Daemon d(FreshDir(name));
     EXPECT_TRUE(d.Start({"--workers", "0"})) << d.log();
@@ -159,9 +163,13 @@ TEST(Daemon, EngineThreadsWaitPassivelyUnlessTheUserChoseAPolicy) {
     return at == std::string::npos ? log : log.substr(at, log.find('\n', at) - at);
   };
   unsetenv("OMP_WAIT_POLICY");
-  EXPECT_EQ(served_with("wait-unset"), "OMP_WAIT_POLICY=PASSIVE");
+  EXPECT_EQ(served_with("wait-unset"), "OMP_WAIT_POLICY=PASSIVE, GOMP_SPINCOUNT=1000");
+  setenv("GOMP_SPINCOUNT", "50", 1);
+  EXPECT_EQ(served_with("wait-spin-set"), "OMP_WAIT_POLICY=PASSIVE, GOMP_SPINCOUNT=50");
+  unsetenv("GOMP_SPINCOUNT");
   setenv("OMP_WAIT_POLICY", "ACTIVE", 1);
   EXPECT_EQ(served_with("wait-active"), "OMP_WAIT_POLICY=ACTIVE");
+  if (inherited_spin) setenv("GOMP_SPINCOUNT", restore_spin.c_str(), 1);
   if (inherited) {
     setenv("OMP_WAIT_POLICY", restore.c_str(), 1);
   } else {
