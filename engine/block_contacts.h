@@ -140,7 +140,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     if (stage.springs_follow_records) {
       if constexpr (kFriction) cl.tangential[k].setZero();
       if constexpr (kEpsd) cl.rolling[k].setZero();
-      if (stage.impacts) cl.impact[k].setZero();
+      if (stage.impacts) cl.impact[k] = ImpactCycle{};
     }
   }
   // the springs and share records relax (but where they follow the
@@ -152,7 +152,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     ClearContact<kFriction, kRolling>(stage.batcher.ShareOf(k), nullptr,
                                       kFriction ? &cl.tangential[k] : nullptr,
                                       kEpsd ? &cl.rolling[k] : nullptr);
-    if (stage.impacts) cl.impact[k].setZero();
+    if (stage.impacts) cl.impact[k] = ImpactCycle{};
   }
   for (size_t q = 0; q < touching_count; ++q) {
     const auto k = static_cast<size_t>(touching_k[q]);
@@ -200,7 +200,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
       const WallPlane& wall = stage.model.walls[static_cast<size_t>(cl.wall[k])];
       Vec3* const spring = kFriction ? &cl.wall_tangential[k] : nullptr;
       Vec3* const rolling_spring = kEpsd ? &cl.wall_rolling[k] : nullptr;
-      Vec3* const impact = stage.impacts ? &cl.wall_impact[k] : nullptr;
+      ImpactCycle* const impact = stage.impacts ? &cl.wall_impact[k] : nullptr;
       const double overlap = s.radius[i] - WallDistance(wall, s.x[i]);
       const RelativeMotion motion = WallMotion<kFriction, kRolling>(s, i);
       // (a wall has no share record)
@@ -211,7 +211,7 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
           if (rec->acting()) BookPending(*rec, motion, stage.pending, stage.pending_lost);
         }
         ClearContact<kFriction, kRolling>(nullptr, rec, spring, rolling_spring);
-        if (impact != nullptr) impact->setZero();
+        if (impact != nullptr) *impact = ImpactCycle{};
         continue;
       }
       ContactInput in;

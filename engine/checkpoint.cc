@@ -18,8 +18,9 @@ namespace {
 // booked; 04: the row owner of each pair candidate; 05: the engine version
 // on its own, before the scene's fingerprint; 06: each particle's half skin;
 // 07: the ledger's records in single precision, the shares apart; 08: the
-// ledger's records padded to whole 16 B; 09: the contacts' impact cycles
-constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '0', '9'};
+// ledger's records padded to whole 16 B; 09: the contacts' impact cycles;
+// 10: the impact cycles in 16 B
+constexpr char kMagic[8] = {'S', 'E', 'G', 'F', 'C', 'K', '1', '0'};
 
 class Writer {
  public:

@@ -73,11 +73,12 @@ namespace kernel {
     const impact::NormalLaw law{stiffness * (2.0 / 3.0),
                                 b.damping_prefactor[l] * std::sqrt(stiffness * m_star), m_star,
                                 b.is_pair[l] != 0.0 ? 0.0 : closing_gravity};
-    Vec3& kept = *b.impact_state[l];
-    double state[3] = {kept.x(), kept.y(), kept.z()};
+    ImpactCycle& kept = *b.impact_state[l];
+    double state[3] = {kept.offset, static_cast<double>(kept.steps_left),
+                       static_cast<double>(kept.substeps)};
     const double force =
         impact::SubCycledForce(law, k.dt, b.overlap[l], v_n, g, e_star, r_star, state);
-    kept = Vec3(state[0], state[1], state[2]);
+    kept = {state[0], static_cast<int32_t>(state[1]), static_cast<int32_t>(state[2])};
     b.cycled[l] = force >= 0.0 ? 1.0 : 0.0;
     b.cycled_force[l] = force;
   }

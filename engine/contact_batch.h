@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "impact_cycle.h"
 #include "model.h"
 
 namespace segfill {
@@ -146,7 +147,7 @@ struct ContactBatch {
   // pointer; cycled 1 for a lane the kernel sub-cycles, with the step's
   // mean normal force (N) in cycled_force
   alignas(64) LaneScalars impact_steps_left, cycled, cycled_force;
-  Vec3* impact_state[kContactLanes];
+  ImpactCycle* impact_state[kContactLanes];
   // a pair lane's raw geometry (PairInput; is_pair 1), from which the kernel
   // sets its inputs above; a lane put in with its inputs has is_pair 0
   LaneVectors separation, spin_arms;

@@ -62,7 +62,7 @@ class ContactBatcher {
   template <typename Input>
   [[gnu::always_inline]] void Add(const Input& in, const PairCoefficients& c, size_t i,
                                   int64_t second, Ledger* ledger, Vec3* spring,
-                                  Vec3* rolling_spring, Vec3* impact) {
+                                  Vec3* rolling_spring, ImpactCycle* impact) {
     const Vec3 zero = Vec3::Zero();
     const Vec3& spring_in = kFriction ? *spring : zero;
     const Vec3& rolling_in = kRolling == RollingKind::kEpsd ? *rolling_spring : zero;
@@ -76,7 +76,7 @@ class ContactBatcher {
     ledger_[l] = ledger;
     spring_[l] = spring, rolling_spring_[l] = rolling_spring;
     batch_.impact_state[l] = impact;
-    batch_.impact_steps_left[l] = impact != nullptr ? impact->y() : -1.0;
+    batch_.impact_steps_left[l] = impact != nullptr ? impact->steps_left : -1.0;
     if (batch_.count == kContactLanes) Flush();
   }
 

@@ -20,8 +20,8 @@
 // - a contact first seen touching at t began at t - d/v: its first sub-cycle
 //   runs from that instant (overlap 0) to t + dt/2, so the impulse of the
 //   part of the impact before t - dt/2 is not lost.
-// The state of the cycle lives in the contact list beside the springs, a
-// Vec3 per contact: zero for a contact not yet evaluated.
+// The state of the cycle lives in the contact list beside the springs, an
+// ImpactCycle per contact: zeros for a contact not yet evaluated.
 // A sub-cycled contact returns to the explicit law once the impact is
 // surely over (two undamped Hertz durations at its impact speed), so a pair
 // the bed then holds together is loaded by the law the bed's contacts share.
@@ -33,6 +33,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+
+namespace segfill {
+
+// A contact's impact cycle as the contact list keeps it, in 16 bytes (every
+// pair and wall candidate has one, and the engine's memory per particle is
+// a bar): the offset (m); the steps left while sub-cycled (> 0), -1 once on
+// the explicit law, 0 for a contact the force stage has not seen; the
+// sub-steps per step. The counts are small integers, exact as doubles.
+struct ImpactCycle {
+  double offset = 0.0;
+  int32_t steps_left = 0;
+  int32_t substeps = 0;
+  bool operator==(const ImpactCycle&) const = default;
+};
+
+}  // namespace segfill
 
 namespace segfill::impact {
 
@@ -48,10 +65,8 @@ inline constexpr double kCycleDurations = 2.0;
 // contact durations to stop it: v > kGravityDurations |g| t_c(v).
 inline constexpr double kGravityDurations = 10.0;
 
-// A contact's cycle is kept as a Vec3 in the contact list (state[0..2]):
-// the offset (m); the steps left while sub-cycled (> 0), -1 once on the
-// explicit law, 0 for a contact the force stage has not seen; the sub-steps
-// per step.
+// The cycle's state while a step computes it, state[0..2]: ImpactCycle's
+// offset, steps left and sub-steps.
 
 // The normal law of one contact: F = max(0, K d^1.5 + C d^0.25 v), N, with
 // K = (4/3) E* sqrt(R*), C = c0 sqrt(2 E* sqrt(R*) m*) (engine/contact_laws.h).

@@ -38,8 +38,8 @@ void ZeroHistory(const HistoryKinds& kinds, ContactList* list) {
   AssignForRefill(&list->rolling, kinds.rolling ? list->partner.size() : 0, Vec3::Zero());
   AssignForRefill(&list->wall_tangential, kinds.tangential ? list->wall.size() : 0, Vec3::Zero());
   AssignForRefill(&list->wall_rolling, kinds.rolling ? list->wall.size() : 0, Vec3::Zero());
-  AssignForRefill(&list->impact, kinds.impact ? list->partner.size() : 0, Vec3::Zero());
-  AssignForRefill(&list->wall_impact, kinds.impact ? list->wall.size() : 0, Vec3::Zero());
+  AssignForRefill(&list->impact, kinds.impact ? list->partner.size() : 0, ImpactCycle{});
+  AssignForRefill(&list->wall_impact, kinds.impact ? list->wall.size() : 0, ImpactCycle{});
 }
 
 // CSR rows of what for_each(i, emit) emits for each of n rows, each row
@@ -304,6 +304,14 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
 
 namespace {
 
+// Whether a contact's history is worth carrying: not the fresh contact's.
+bool IsKept(const Vec3& v) { return v != Vec3::Zero(); }
+bool IsKept(const ImpactCycle& cycle) { return cycle != ImpactCycle{}; }
+
+// A history value seen from the pair's other particle.
+Vec3 SeenFromTheOther(const Vec3& v) { return -v; }
+ImpactCycle SeenFromTheOther(const ImpactCycle& cycle) { return cycle; }
+
 // Index of key in the sorted slice column[row[i] .. row[i+1]), or -1.
 int64_t FindInRow(const std::vector<int32_t>& row, const std::vector<int32_t>& column, size_t i,
                   int32_t key) {
@@ -325,11 +333,11 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
   const size_t rows = list.row.empty() ? 0 : list.row.size() - 1;
   // sized first, with the refill slack: push_back's doubling would hold up
   // to twice what is saved, for the whole run
-  auto reserve = [](const std::vector<Vec3>& values, std::vector<SavedHistory::Entry>* into) {
-    const auto count = static_cast<size_t>(std::count_if(
-        values.begin(), values.end(), [](const Vec3& v) { return v != Vec3::Zero(); }));
+  auto reserve = [](const auto& values, auto* into) {
+    const auto count = static_cast<size_t>(
+        std::count_if(values.begin(), values.end(), [](const auto& v) { return IsKept(v); }));
     if (count > into->capacity()) {
-      std::vector<SavedHistory::Entry>().swap(*into);
+      std::remove_reference_t<decltype(*into)>().swap(*into);
       into->reserve(count + count / kRefillSlackDivisor);
     }
   };
@@ -339,9 +347,8 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
   reserve(list.wall_rolling, &saved->wall_rolling);
   reserve(list.impact, &saved->impact);
   reserve(list.wall_impact, &saved->wall_impact);
-  auto save = [&](const std::vector<Vec3>& values, size_t k, int32_t i, int32_t other,
-                  std::vector<SavedHistory::Entry>* into) {
-    if (!values.empty() && values[k] != Vec3::Zero()) into->push_back({i, other, values[k]});
+  auto save = [&](const auto& values, size_t k, int32_t i, int32_t other, auto* into) {
+    if (!values.empty() && IsKept(values[k])) into->push_back({i, other, values[k]});
   };
   for (size_t a = 0; a < rows; ++a) {
     for (int32_t kk = list.row[a]; kk < list.row[a + 1]; ++kk) {
@@ -370,10 +377,9 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list) {
   // follows v_i - v_j, the EPSD moment acts on i), so listed under the other
   // particle it changes sign (the impact cycle's state is not a vector:
   // it keeps its sign)
-  auto restore_pairs = [&](const std::vector<SavedHistory::Entry>& entries,
-                           std::vector<Vec3>* values, double flip_sign = -1.0) {
+  auto restore_pairs = [&](const auto& entries, auto* values) {
     if (values->empty()) return;
-    for (const SavedHistory::Entry& e : entries) {
+    for (const auto& e : entries) {
       const auto i = static_cast<size_t>(e.particle), j = static_cast<size_t>(e.other);
       if (i >= rows || j >= rows) continue;
       const int64_t slot = FindInRow(list->row, list->partner, i, e.other);
@@ -382,16 +388,15 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list) {
         continue;
       }
       const int64_t flipped = FindInRow(list->row, list->partner, j, e.particle);
-      if (flipped >= 0) (*values)[static_cast<size_t>(flipped)] = flip_sign * e.value;
+      if (flipped >= 0) (*values)[static_cast<size_t>(flipped)] = SeenFromTheOther(e.value);
     }
   };
   restore_pairs(saved.tangential, &list->tangential);
   restore_pairs(saved.rolling, &list->rolling);
-  restore_pairs(saved.impact, &list->impact, 1.0);
-  auto restore_walls = [&](const std::vector<SavedHistory::Entry>& entries,
-                           std::vector<Vec3>* values) {
+  restore_pairs(saved.impact, &list->impact);
+  auto restore_walls = [&](const auto& entries, auto* values) {
     if (values->empty()) return;
-    for (const SavedHistory::Entry& e : entries) {
+    for (const auto& e : entries) {
       const auto i = static_cast<size_t>(e.particle);
       if (i >= rows) continue;
       const int64_t slot = FindInRow(list->wall_row, list->wall, i, e.other);

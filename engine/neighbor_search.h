@@ -39,12 +39,15 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
 // The non-zero history of a contact list, keyed by particle indices (and wall
 // index), so that the list itself can be freed before the next one is built.
 struct SavedHistory {
-  struct Entry {
+  template <typename Value>
+  struct EntryOf {
     int32_t particle;  // index in the (renumbered) particle order
     int32_t other;     // the pair's other particle, or the wall
-    Vec3 value;
+    Value value;
   };
-  std::vector<Entry> tangential, rolling, wall_tangential, wall_rolling, impact, wall_impact;
+  using Entry = EntryOf<Vec3>;
+  std::vector<Entry> tangential, rolling, wall_tangential, wall_rolling;
+  std::vector<EntryOf<ImpactCycle>> impact, wall_impact;
 };
 
 // Saves list's non-zero history into saved (its capacity is kept, so a run
@@ -56,7 +59,8 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
 
 // Puts saved history into the contacts of list that still exist. A history
 // vector is seen from its row's particle, so a pair the new list lists under
-// its other particle gets the negated vector.
+// its other particle gets the negated vector (an impact cycle, not a vector,
+// stays as it is).
 void RestoreHistory(const SavedHistory& saved, ContactList* list);
 
 // Copies the tangential and rolling history of every pair and wall contact

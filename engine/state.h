@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "impact_cycle.h"
 #include "model.h"
 
 namespace segfill {
@@ -24,7 +25,7 @@ struct ContactList {
   std::vector<Vec3> tangential;  // Mindlin spring displacement, m (friction)
   std::vector<Vec3> rolling;     // EPSD spring moment, N m (EPSD only)
   // the impact cycle's state (engine/impact_cycle.h; impacts sub-cycled)
-  std::vector<Vec3> impact;
+  std::vector<ImpactCycle> impact;
   // transposed index: the pairs in which particle j is the partner, in
   // ascending pair order, so forces gather in a fixed order
   std::vector<int32_t> partner_row;
@@ -34,7 +35,7 @@ struct ContactList {
   std::vector<int32_t> wall;
   std::vector<Vec3> wall_tangential;
   std::vector<Vec3> wall_rolling;
-  std::vector<Vec3> wall_impact;
+  std::vector<ImpactCycle> wall_impact;
   // candidates per particle (pairs as either side, and walls): the rolling
   // limiter shares one step's stopping moment among them
   std::vector<int32_t> degree;

@@ -99,7 +99,7 @@ TEST(Checkpoint, AnOlderFormatIsRefusedByName) {
   CheckpointRefusal refusal = CheckpointRefusal::kNone;
   EXPECT_FALSE(ReadCheckpoint(path, model, &s, &error, &refusal));
   EXPECT_EQ(refusal, CheckpointRefusal::kOtherEngine);
-  EXPECT_NE(error.find("checkpoint format 04, this engine reads format 09"), std::string::npos)
+  EXPECT_NE(error.find("checkpoint format 04, this engine reads format 10"), std::string::npos)
       << error;
   std::filesystem::remove(path);
 }

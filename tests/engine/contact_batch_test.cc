@@ -272,12 +272,8 @@ TEST(ContactBatch, APairLaneDerivesTheInputsOfItsGeometry) {
 
 // The impact cycles' states of a batch's contacts, as a contact list keeps
 // them: zeros, each a fresh contact.
-using ImpactStates = std::array<Vec3, kContactLanes>;
-ImpactStates FreshImpacts() {
-  ImpactStates states;
-  states.fill(Vec3::Zero());
-  return states;
-}
+using ImpactStates = std::array<ImpactCycle, kContactLanes>;
+ImpactStates FreshImpacts() { return ImpactStates{}; }
 
 // A full batch of contacts unlike each other: deep and shallow, approaching
 // and separating, sticking and sliding, spinning and not; their impact
@@ -321,7 +317,8 @@ ContactBatch VariedBatch(ImpactStates* impacts = nullptr) {
     b.last_tangential.Set(l, Eigen::Vector3f(1e-3f * l, -2e-3f, 5e-4f));
     b.last_rolling.Set(l, Eigen::Vector3f(-1e-7f, 2e-8f * l, 3e-7f));
     b.impact_state[l] = impacts != nullptr ? &(*impacts)[static_cast<size_t>(l)] : nullptr;
-    b.impact_steps_left[l] = impacts != nullptr ? (*impacts)[static_cast<size_t>(l)].y() : -1.0;
+    b.impact_steps_left[l] =
+        impacts != nullptr ? (*impacts)[static_cast<size_t>(l)].steps_left : -1.0;
   }
   return b;
 }
@@ -384,8 +381,7 @@ void ExpectEveryVariantComputesTheSameBits(bool sub_cycled = false) {
     ContactBatch b = VariedBatch<kFriction, kRolling>(sub_cycled ? &impacts : nullptr);
     EvaluateContacts<kFriction, kRolling>(step, b);
     EXPECT_TRUE(SameResults(b, baseline)) << "variant " << static_cast<int>(isa);
-    EXPECT_EQ(std::memcmp(&impacts, &baseline_impacts, sizeof impacts), 0)
-        << "impact states, variant " << static_cast<int>(isa);
+    EXPECT_EQ(impacts, baseline_impacts) << "impact states, variant " << static_cast<int>(isa);
     ++compared;
   }
   UseKernelIsa(chosen);
