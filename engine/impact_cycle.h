@@ -49,6 +49,10 @@ struct ImpactCycle {
   bool operator==(const ImpactCycle&) const = default;
 };
 
+// The state of every contact on the explicit law (SubCycledForce leaves no
+// other).
+inline constexpr ImpactCycle kExplicitCycle{0.0, -1, 0};
+
 }  // namespace segfill
 
 namespace segfill::impact {
@@ -144,7 +148,9 @@ inline double SubCycledForce(const NormalLaw& law, double dt, double d, double v
   // the positions' estimate of the overlap at t + dt/2 is d + v_end dt/2
   state[0] = end_d - (d + 0.5 * dt * end_v);
   steps_left -= 1.0;
-  if (steps_left == 0.0) steps_left = -1.0;  // the impact is over: the explicit law from now on
+  // the impact is over: the explicit law from now on, in the one state
+  // kExplicitCycle (a rebuild then carries it as a key alone)
+  if (steps_left == 0.0) state[0] = 0.0, steps_left = -1.0, substeps = 0.0;
   return std::max(0.0, law.m_star * (v - end_v + law.a_ext * span) / dt);
 }
 

@@ -306,7 +306,10 @@ namespace {
 
 // Whether a contact's history is worth carrying: not the fresh contact's.
 bool IsKept(const Vec3& v) { return v != Vec3::Zero(); }
-bool IsKept(const ImpactCycle& cycle) { return cycle != ImpactCycle{}; }
+// An impact cycle is kept with its state while under way, by its key once on
+// the explicit law.
+bool IsKept(const ImpactCycle& cycle) { return cycle.steps_left > 0; }
+bool IsKeptAsKey(const ImpactCycle& cycle) { return cycle.steps_left < 0; }
 
 // A history value seen from the pair's other particle.
 Vec3 SeenFromTheOther(const Vec3& v) { return -v; }
@@ -330,25 +333,36 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
   saved->tangential.clear(), saved->rolling.clear();
   saved->wall_tangential.clear(), saved->wall_rolling.clear();
   saved->impact.clear(), saved->wall_impact.clear();
+  saved->explicit_impact.clear(), saved->wall_explicit_impact.clear();
   const size_t rows = list.row.empty() ? 0 : list.row.size() - 1;
   // sized first, with the refill slack: push_back's doubling would hold up
   // to twice what is saved, for the whole run
-  auto reserve = [](const auto& values, auto* into) {
-    const auto count = static_cast<size_t>(
-        std::count_if(values.begin(), values.end(), [](const auto& v) { return IsKept(v); }));
+  auto reserve = [](const auto& values, auto* into, auto kept) {
+    const auto count = static_cast<size_t>(std::count_if(values.begin(), values.end(), kept));
     if (count > into->capacity()) {
       std::remove_reference_t<decltype(*into)>().swap(*into);
       into->reserve(count + count / kRefillSlackDivisor);
     }
   };
-  reserve(list.tangential, &saved->tangential);
-  reserve(list.rolling, &saved->rolling);
-  reserve(list.wall_tangential, &saved->wall_tangential);
-  reserve(list.wall_rolling, &saved->wall_rolling);
-  reserve(list.impact, &saved->impact);
-  reserve(list.wall_impact, &saved->wall_impact);
+  const auto kept = [](const auto& v) { return IsKept(v); };
+  const auto kept_as_key = [](const ImpactCycle& cycle) { return IsKeptAsKey(cycle); };
+  reserve(list.tangential, &saved->tangential, kept);
+  reserve(list.rolling, &saved->rolling, kept);
+  reserve(list.wall_tangential, &saved->wall_tangential, kept);
+  reserve(list.wall_rolling, &saved->wall_rolling, kept);
+  reserve(list.impact, &saved->impact, kept);
+  reserve(list.wall_impact, &saved->wall_impact, kept);
+  reserve(list.impact, &saved->explicit_impact, kept_as_key);
+  reserve(list.wall_impact, &saved->wall_explicit_impact, kept_as_key);
   auto save = [&](const auto& values, size_t k, int32_t i, int32_t other, auto* into) {
     if (!values.empty() && IsKept(values[k])) into->push_back({i, other, values[k]});
+  };
+  // an impact cycle, with its state or by its key
+  auto save_cycle = [&](const std::vector<ImpactCycle>& cycles, size_t k, int32_t i, int32_t other,
+                        auto* under_way, auto* past) {
+    if (cycles.empty()) return;
+    save(cycles, k, i, other, under_way);
+    if (IsKeptAsKey(cycles[k])) past->push_back({i, other});
   };
   for (size_t a = 0; a < rows; ++a) {
     for (int32_t kk = list.row[a]; kk < list.row[a + 1]; ++kk) {
@@ -356,7 +370,7 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
       const int32_t i = renumber(a), j = renumber(static_cast<size_t>(list.partner[k]));
       save(list.tangential, k, i, j, &saved->tangential);
       save(list.rolling, k, i, j, &saved->rolling);
-      save(list.impact, k, i, j, &saved->impact);
+      save_cycle(list.impact, k, i, j, &saved->impact, &saved->explicit_impact);
     }
   }
   const size_t wall_rows = list.wall_row.empty() ? 0 : list.wall_row.size() - 1;
@@ -365,7 +379,8 @@ void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new
       const auto k = static_cast<size_t>(kk);
       save(list.wall_tangential, k, renumber(a), list.wall[k], &saved->wall_tangential);
       save(list.wall_rolling, k, renumber(a), list.wall[k], &saved->wall_rolling);
-      save(list.wall_impact, k, renumber(a), list.wall[k], &saved->wall_impact);
+      save_cycle(list.wall_impact, k, renumber(a), list.wall[k], &saved->wall_impact,
+                 &saved->wall_explicit_impact);
     }
   }
 }
@@ -377,35 +392,40 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list) {
   // follows v_i - v_j, the EPSD moment acts on i), so listed under the other
   // particle it changes sign (the impact cycle's state is not a vector:
   // it keeps its sign)
-  auto restore_pairs = [&](const auto& entries, auto* values) {
+  // (value_of gives an entry's value: its own, or kExplicitCycle for a key)
+  auto restore_pairs = [&](const auto& entries, auto* values, auto value_of) {
     if (values->empty()) return;
     for (const auto& e : entries) {
       const auto i = static_cast<size_t>(e.particle), j = static_cast<size_t>(e.other);
       if (i >= rows || j >= rows) continue;
       const int64_t slot = FindInRow(list->row, list->partner, i, e.other);
       if (slot >= 0) {
-        (*values)[static_cast<size_t>(slot)] = e.value;
+        (*values)[static_cast<size_t>(slot)] = value_of(e);
         continue;
       }
       const int64_t flipped = FindInRow(list->row, list->partner, j, e.particle);
-      if (flipped >= 0) (*values)[static_cast<size_t>(flipped)] = SeenFromTheOther(e.value);
+      if (flipped >= 0) (*values)[static_cast<size_t>(flipped)] = SeenFromTheOther(value_of(e));
     }
   };
-  restore_pairs(saved.tangential, &list->tangential);
-  restore_pairs(saved.rolling, &list->rolling);
-  restore_pairs(saved.impact, &list->impact);
-  auto restore_walls = [&](const auto& entries, auto* values) {
+  const auto own_value = [](const auto& e) { return e.value; };
+  const auto explicit_cycle = [](const SavedHistory::Key&) { return kExplicitCycle; };
+  restore_pairs(saved.tangential, &list->tangential, own_value);
+  restore_pairs(saved.rolling, &list->rolling, own_value);
+  restore_pairs(saved.impact, &list->impact, own_value);
+  restore_pairs(saved.explicit_impact, &list->impact, explicit_cycle);
+  auto restore_walls = [&](const auto& entries, auto* values, auto value_of) {
     if (values->empty()) return;
     for (const auto& e : entries) {
       const auto i = static_cast<size_t>(e.particle);
       if (i >= rows) continue;
       const int64_t slot = FindInRow(list->wall_row, list->wall, i, e.other);
-      if (slot >= 0) (*values)[static_cast<size_t>(slot)] = e.value;
+      if (slot >= 0) (*values)[static_cast<size_t>(slot)] = value_of(e);
     }
   };
-  restore_walls(saved.wall_tangential, &list->wall_tangential);
-  restore_walls(saved.wall_rolling, &list->wall_rolling);
-  restore_walls(saved.wall_impact, &list->wall_impact);
+  restore_walls(saved.wall_tangential, &list->wall_tangential, own_value);
+  restore_walls(saved.wall_rolling, &list->wall_rolling, own_value);
+  restore_walls(saved.wall_impact, &list->wall_impact, own_value);
+  restore_walls(saved.wall_explicit_impact, &list->wall_impact, explicit_cycle);
 }
 
 void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,

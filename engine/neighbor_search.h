@@ -46,8 +46,16 @@ struct SavedHistory {
     Value value;
   };
   using Entry = EntryOf<Vec3>;
+  // a contact on the explicit law, whose cycle is kExplicitCycle
+  struct Key {
+    int32_t particle;
+    int32_t other;
+  };
   std::vector<Entry> tangential, rolling, wall_tangential, wall_rolling;
+  // the impact cycles under way, and the keys of the contacts past theirs
+  // (most of a bed's: 8 B each instead of 24)
   std::vector<EntryOf<ImpactCycle>> impact, wall_impact;
+  std::vector<Key> explicit_impact, wall_explicit_impact;
 };
 
 // Saves list's non-zero history into saved (its capacity is kept, so a run

@@ -77,12 +77,17 @@ TEST(ImpactCycle, AContactIsSubCycledForTwoDurationsThenLeftToTheExplicitLaw) {
   for (int i = 1; i < static_cast<int>(steps); ++i) {
     EXPECT_GE(SubCycledForce(law, dt, 1e-7, 0.0, 9.81, kEStar, kRStar, state), 0.0) << i;
   }
-  EXPECT_EQ(state[1], -1.0);
+  // past the impact the state is kExplicitCycle's, whatever the cycle left
+  EXPECT_EQ(state[0], kExplicitCycle.offset);
+  EXPECT_EQ(state[1], kExplicitCycle.steps_left);
+  EXPECT_EQ(state[2], kExplicitCycle.substeps);
   EXPECT_LT(SubCycledForce(law, dt, 1e-7, 0.0, 9.81, kEStar, kRStar, state), 0.0);
 
   double slow[3] = {0.0, 0.0, 0.0};
   EXPECT_LT(SubCycledForce(law, dt, 1e-9, 1e-4, 9.81, kEStar, kRStar, slow), 0.0);
-  EXPECT_EQ(slow[1], -1.0);
+  EXPECT_EQ(slow[0], kExplicitCycle.offset);
+  EXPECT_EQ(slow[1], kExplicitCycle.steps_left);
+  EXPECT_EQ(slow[2], kExplicitCycle.substeps);
   double coarse[3] = {0.0, 0.0, 0.0};  // dt = t_c: sub-steps capped at 64
   SubCycledForce(law, t_c, 0.5 * v0 * t_c, v0, 0.0, kEStar, kRStar, coarse);
   EXPECT_EQ(coarse[2], 64.0);

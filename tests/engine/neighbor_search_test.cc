@@ -131,13 +131,25 @@ TEST(NeighborSearchEdge, StrayParticleFarAwayDoesNotHideNeighbours) {
   EXPECT_EQ(ListedPairs(list), expected);
 }
 
-TEST(NeighborSearchEdge, WallCandidatesAndHistoryCarryOver) {
+// 300 particles above a floor (z = 0) and their list with a 0.5 mm skin.
+struct OnAFloor {
   Cloud c = RandomCloud(300, 0.001, 0.004, 0.05, 9);
-  WallPlane floor;
-  floor.normal = Vec3::UnitZ();
-  const double skin = 0.0005;
-  ContactList a;
-  BuildContactList(c.x, c.r, {floor}, skin, 1, {}, &a);
+  WallPlane floor;       // z = 0, normal +z
+  double skin = 0.0005;  // m
+
+  ContactList List(int threads) const {
+    ContactList list;
+    BuildContactList(c.x, c.r, {floor}, skin, threads, {}, &list);
+    return list;
+  }
+};
+
+TEST(NeighborSearchEdge, WallCandidatesAndHistoryCarryOver) {
+  const OnAFloor scene;
+  const Cloud& c = scene.c;
+  const WallPlane& floor = scene.floor;
+  const double skin = scene.skin;
+  ContactList a = scene.List(1);
   size_t expected_walls = 0;
   for (size_t i = 0; i < c.x.size(); ++i) expected_walls += c.x[i].z() < c.r[i] + skin;
   EXPECT_EQ(a.wall.size(), expected_walls);
@@ -154,11 +166,36 @@ TEST(NeighborSearchEdge, WallCandidatesAndHistoryCarryOver) {
     a.tangential[k] = Vec3(static_cast<double>(k), 0, 0);
   for (size_t k = 0; k < a.wall_tangential.size(); ++k)
     a.wall_tangential[k] = Vec3(0, static_cast<double>(k), 0);
-  ContactList b;
-  BuildContactList(c.x, c.r, {floor}, skin, 2, {}, &b);
+  ContactList b = scene.List(2);
   CarryHistory(a, nullptr, &b);
   EXPECT_EQ(a.tangential, b.tangential);
   EXPECT_EQ(a.wall_tangential, b.wall_tangential);
+}
+
+// Impact cycles carry over as they were: one under way with its state, one
+// past its impact (kept by its key alone) as kExplicitCycle, a fresh one
+// (not yet seen by the force stage) as fresh; on pairs and on walls alike.
+TEST(NeighborSearchEdge, ImpactCyclesCarryOverUnderWayPastOrFresh) {
+  const OnAFloor scene;
+  ContactList a = scene.List(1);
+  ASSERT_GT(a.impact.size(), 30u);
+  ASSERT_GT(a.wall_impact.size(), 3u);
+  const auto cycle_of = [](size_t k) {
+    if (k % 3 == 0) return ImpactCycle{1e-6 * static_cast<double>(k + 1), 5, 8};
+    return k % 3 == 1 ? kExplicitCycle : ImpactCycle{};
+  };
+  for (size_t k = 0; k < a.impact.size(); ++k) a.impact[k] = cycle_of(k);
+  for (size_t k = 0; k < a.wall_impact.size(); ++k) a.wall_impact[k] = cycle_of(k);
+  ContactList b = scene.List(2);
+  CarryHistory(a, nullptr, &b);
+  EXPECT_EQ(a.impact, b.impact);
+  EXPECT_EQ(a.wall_impact, b.wall_impact);
+  // past its impact a cycle is saved as a key, 8 bytes (not its 24)
+  SavedHistory saved;
+  SaveHistory(a, nullptr, &saved);
+  EXPECT_EQ(saved.impact.size(), (a.impact.size() + 2) / 3);
+  EXPECT_EQ(saved.explicit_impact.size(), (a.impact.size() + 1) / 3);
+  EXPECT_EQ(saved.wall_explicit_impact.size(), (a.wall_impact.size() + 1) / 3);
 }
 
 // History keyed by the pair's particles (original numbering), seen from the
