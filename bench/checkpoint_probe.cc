@@ -4,10 +4,12 @@
 // rate. For finding where a filling's time goes at the state it reached.
 //
 //   checkpoint_probe SCENE.json CHECKPOINT [--steps N] [--threads T]
-//                    [--scene-skins 1] [--skin S]
+//                    [--scene-skins 1] [--skin S] [--sort-from N]
 // From the first rebuild on, --skin S sets the scene's neighbour skin, m (the
 // resting particles' skin), and --scene-skins 1 gives every particle half
-// the scene's skin (no skins of their own: Workspace::particle_skins false).
+// the scene's skin (no skins of their own: Workspace::particle_skins false);
+// --sort-from N reorders the particles spatially at rebuilds from N particles
+// on (Workspace::spatial_sort_min_particles).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +18,7 @@
 #include <vector>
 
 #include "checkpoint.h"
+#include "chunk_plan.h"
 #include "model.h"
 #include "scene_io.h"
 #include "step.h"
@@ -70,18 +73,43 @@ void PrintMakeUp(const State& s) {
   }
 }
 
+// The force stage's blocks as the last step timed them (smoothed seconds
+// per block): how the cost lies over them, and the threads' shares of it as
+// ThreadBlocks splits it (the largest share against an even split).
+void PrintBlockCosts(const segfill::Workspace& ws, int threads) {
+  const std::vector<double>& seconds = ws.block_seconds;
+  if (seconds.empty()) return;
+  double total = 0.0, largest = 0.0;
+  for (double b : seconds) total += b, largest = std::max(largest, b);
+  std::vector<double> before(seconds.size() + 1, 0.0);
+  for (size_t b = 0; b < seconds.size(); ++b) before[b + 1] = before[b] + seconds[b];
+  double largest_share = 0.0;
+  for (int t = 0; t < threads; ++t) {
+    const auto [first, last] = segfill::detail::ThreadBlocks(before, t, threads);
+    largest_share = std::max(largest_share, before[last] - before[first]);
+  }
+  std::printf(
+      "force-stage blocks %zu, %.1f us per step (largest block %.1f us); largest thread "
+      "share %.1f us against an even %.1f us\n",
+      seconds.size(), 1e6 * total, 1e6 * largest, 1e6 * largest_share, 1e6 * total / threads);
+  std::printf("us per block:");
+  for (double b : seconds) std::printf(" %.1f", 1e6 * b);
+  std::printf("\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 3) {
     std::fprintf(stderr,
                  "usage: checkpoint_probe SCENE.json CHECKPOINT [--steps N] [--threads T]"
-                 " [--scene-skins 1] [--skin S]\n");
+                 " [--scene-skins 1] [--skin S] [--sort-from N]\n");
     return 2;
   }
   int steps = 200, threads = 1;
   bool scene_skins = false;
   double skin = 0.0;  // m, 0: the scene's
+  size_t sort_from = segfill::kSpatialSortMinParticles;
   for (int a = 3; a + 1 < argc; a += 2) {
     const std::string flag = argv[a];
     if (flag == "--steps")
@@ -92,6 +120,8 @@ int main(int argc, char** argv) {
       scene_skins = std::stoi(argv[a + 1]) != 0;
     else if (flag == "--skin")
       skin = std::stod(argv[a + 1]);
+    else if (flag == "--sort-from")
+      sort_from = std::stoul(argv[a + 1]);
     else {
       std::fprintf(stderr, "unknown option %s\n", flag.c_str());
       return 2;
@@ -122,6 +152,7 @@ int main(int argc, char** argv) {
   segfill::Workspace ws;
   ws.threads = threads;
   ws.particle_skins = !scene_skins;
+  ws.spatial_sort_min_particles = sort_from;
   const int64_t rebuilds_before = state.neighbor_rebuilds;
   const double particle_steps_before = state.particle_steps;
   const auto start = std::chrono::steady_clock::now();
@@ -134,9 +165,14 @@ int main(int argc, char** argv) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double particle_steps = state.particle_steps - particle_steps_before;
-  std::printf("%d steps in %.3f s: %.0f steps/s, %.3g particle-steps/s, %lld rebuilds\n", steps,
-              seconds, steps / seconds, particle_steps / seconds,
-              static_cast<long long>(state.neighbor_rebuilds - rebuilds_before));
+  std::printf(
+      "%d steps in %.3f s: %.0f steps/s, %.3g particle-steps/s, %lld rebuilds, %lld drifts in "
+      "the force stage, %lld blocks taken from another thread\n",
+      steps, seconds, steps / seconds, particle_steps / seconds,
+      static_cast<long long>(state.neighbor_rebuilds - rebuilds_before),
+      static_cast<long long>(ws.drifts_in_force_stage),
+      static_cast<long long>(ws.blocks_taken_from_others));
+  PrintBlockCosts(ws, threads);
   PrintMakeUp(state);
   return 0;
 }

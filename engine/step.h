@@ -40,10 +40,16 @@ struct HealthError {
 };
 
 // Particle counts from which the state is reordered by cell at each
-// neighbour-list rebuild: beyond a few thousand particles the arrays
-// outgrow the core's L2 cache and partners scattered in memory cost more
-// than the reordering.
-constexpr size_t kSpatialSortMinParticles = 4096;
+// neighbour-list rebuild: two force-stage blocks (chunk_plan.h's kBlock).
+// From there the threads share the bed out by blocks of consecutive
+// particles, and a block's partners should lie in it or next to it: a
+// filling's particles enter in the order of their release, and unsorted,
+// a heap's neighbours lie in many blocks, drifted and summed by the other
+// thread (at 3,000 particles of the paper's filling two threads ran 1.26x
+// one unsorted, 1.57x sorted). Beyond a few thousand particles the arrays
+// also outgrow the core's L2 cache, where scattered partners cost one
+// thread too.
+constexpr size_t kSpatialSortMinParticles = 512;
 
 // Bytes of the force stage's arrays (particles, candidates, springs and
 // records) from which its contact stage prefetches the partners of the
