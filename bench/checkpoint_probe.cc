@@ -4,12 +4,13 @@
 // rate. For finding where a filling's time goes at the state it reached.
 //
 //   checkpoint_probe SCENE.json CHECKPOINT [--steps N] [--threads T]
-//                    [--scene-skins 1] [--skin S] [--sort-from N]
+//                    [--scene-skins 1] [--skin S] [--sort-from N] [--split-by-count 1]
 // From the first rebuild on, --skin S sets the scene's neighbour skin, m (the
 // resting particles' skin), and --scene-skins 1 gives every particle half
 // the scene's skin (no skins of their own: Workspace::particle_skins false);
 // --sort-from N reorders the particles spatially at rebuilds from N particles
-// on (Workspace::spatial_sort_min_particles).
+// on (Workspace::spatial_sort_min_particles); --split-by-count 1 has the
+// force stage share its blocks out by their candidates, not by their timings.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -103,13 +104,14 @@ int main(int argc, char** argv) {
   if (argc < 3) {
     std::fprintf(stderr,
                  "usage: checkpoint_probe SCENE.json CHECKPOINT [--steps N] [--threads T]"
-                 " [--scene-skins 1] [--skin S] [--sort-from N]\n");
+                 " [--scene-skins 1] [--skin S] [--sort-from N] [--split-by-count 1]\n");
     return 2;
   }
   int steps = 200, threads = 1;
   bool scene_skins = false;
   double skin = 0.0;  // m, 0: the scene's
   size_t sort_from = segfill::kSpatialSortMinParticles;
+  bool split_by_count = false;
   for (int a = 3; a + 1 < argc; a += 2) {
     const std::string flag = argv[a];
     if (flag == "--steps")
@@ -122,6 +124,8 @@ int main(int argc, char** argv) {
       skin = std::stod(argv[a + 1]);
     else if (flag == "--sort-from")
       sort_from = std::stoul(argv[a + 1]);
+    else if (flag == "--split-by-count")
+      split_by_count = std::stoi(argv[a + 1]) != 0;
     else {
       std::fprintf(stderr, "unknown option %s\n", flag.c_str());
       return 2;
@@ -157,6 +161,8 @@ int main(int argc, char** argv) {
   const double particle_steps_before = state.particle_steps;
   const auto start = std::chrono::steady_clock::now();
   for (int k = 0; k < steps; ++k) {
+    // untimed, the force stage splits its blocks by their candidates
+    if (split_by_count) ws.block_seconds.clear();
     if (auto bad = segfill::Step(model, &state, &ws)) {
       std::fprintf(stderr, "step failed: %s\n", bad->message.c_str());
       return 1;
