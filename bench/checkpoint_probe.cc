@@ -5,12 +5,17 @@
 //
 //   checkpoint_probe SCENE.json CHECKPOINT [--steps N] [--threads T]
 //                    [--scene-skins 1] [--skin S] [--sort-from N] [--split-by-count 1]
+//                    [--any-engine 1] [--rebuilds N]
 // From the first rebuild on, --skin S sets the scene's neighbour skin, m (the
 // resting particles' skin), and --scene-skins 1 gives every particle half
 // the scene's skin (no skins of their own: Workspace::particle_skins false);
 // --sort-from N reorders the particles spatially at rebuilds from N particles
 // on (Workspace::spatial_sort_min_particles); --split-by-count 1 has the
-// force stage share its blocks out by their candidates, not by their timings.
+// force stage share its blocks out by their candidates, not by their timings;
+// --any-engine 1 takes a checkpoint another engine version wrote (of this
+// checkpoint format), so that two binaries can be timed on the same state;
+// --rebuilds N then times N neighbour-list rebuilds alone, each on a copy of
+// the state the steps reached.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -104,14 +109,16 @@ int main(int argc, char** argv) {
   if (argc < 3) {
     std::fprintf(stderr,
                  "usage: checkpoint_probe SCENE.json CHECKPOINT [--steps N] [--threads T]"
-                 " [--scene-skins 1] [--skin S] [--sort-from N] [--split-by-count 1]\n");
+                 " [--scene-skins 1] [--skin S] [--sort-from N] [--split-by-count 1]"
+                 " [--any-engine 1] [--rebuilds N]\n");
     return 2;
   }
-  int steps = 200, threads = 1;
+  int steps = 200, threads = 1, rebuilds = 0;
   bool scene_skins = false;
   double skin = 0.0;  // m, 0: the scene's
   size_t sort_from = segfill::kSpatialSortMinParticles;
   bool split_by_count = false;
+  auto engine_check = segfill::EngineCheck::kSameEngine;
   for (int a = 3; a + 1 < argc; a += 2) {
     const std::string flag = argv[a];
     if (flag == "--steps")
@@ -126,6 +133,11 @@ int main(int argc, char** argv) {
       sort_from = std::stoul(argv[a + 1]);
     else if (flag == "--split-by-count")
       split_by_count = std::stoi(argv[a + 1]) != 0;
+    else if (flag == "--rebuilds")
+      rebuilds = std::stoi(argv[a + 1]);
+    else if (flag == "--any-engine")
+      engine_check = std::stoi(argv[a + 1]) != 0 ? segfill::EngineCheck::kAnyOfThisFormat
+                                                 : segfill::EngineCheck::kSameEngine;
     else {
       std::fprintf(stderr, "unknown option %s\n", flag.c_str());
       return 2;
@@ -144,7 +156,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   State state;
-  if (!segfill::ReadCheckpoint(argv[2], model, &state, &error)) {
+  if (!segfill::ReadCheckpoint(argv[2], model, &state, &error, nullptr, engine_check)) {
     std::fprintf(stderr, "%s\n", error.c_str());
     return 1;
   }
@@ -180,5 +192,16 @@ int main(int argc, char** argv) {
       static_cast<long long>(ws.blocks_taken_from_others));
   PrintBlockCosts(ws, threads);
   PrintMakeUp(state);
+  if (rebuilds > 0) {
+    double rebuild_seconds = 0.0;
+    for (int k = 0; k < rebuilds; ++k) {
+      State copy = state;
+      const auto begin = std::chrono::steady_clock::now();
+      segfill::RebuildContacts(model, &copy, ws);
+      rebuild_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    }
+    std::printf("%d rebuilds alone: %.1f us each\n", rebuilds, 1e6 * rebuild_seconds / rebuilds);
+  }
   return 0;
 }

@@ -148,7 +148,7 @@ bool WriteCheckpoint(const std::filesystem::path& path, const Model& model, cons
 }
 
 bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State* state,
-                    std::string* error, CheckpointRefusal* refusal) {
+                    std::string* error, CheckpointRefusal* refusal, EngineCheck engine_check) {
   CheckpointRefusal ignored;
   CheckpointRefusal& why = refusal != nullptr ? *refusal : ignored;
   why = CheckpointRefusal::kUnreadable;
@@ -176,7 +176,7 @@ bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State
     *error = path.string() + ": not a segfill checkpoint";
     return false;
   }
-  if (engine != EngineVersion()) {
+  if (engine != EngineVersion() && engine_check == EngineCheck::kSameEngine) {
     *error =
         path.string() + ": checkpoint of engine " + engine + ", this is engine " + EngineVersion();
     why = CheckpointRefusal::kOtherEngine;

@@ -25,9 +25,16 @@ enum class CheckpointRefusal {
   kUnreadable,   // missing, not a checkpoint, truncated or corrupt
 };
 
+// Which engine versions' checkpoints ReadCheckpoint takes. A run resumes
+// only its own engine's (another's state continues a different trajectory);
+// a profiling tool comparing two binaries on one state takes any of this
+// format (bench/checkpoint_probe --any-engine).
+enum class EngineCheck { kSameEngine, kAnyOfThisFormat };
+
 // Fails (with the reason in error, and its kind in refusal when given) when
 // the file is unreadable, truncated, or from another scene or engine.
 bool ReadCheckpoint(const std::filesystem::path& path, const Model& model, State* state,
-                    std::string* error, CheckpointRefusal* refusal = nullptr);
+                    std::string* error, CheckpointRefusal* refusal = nullptr,
+                    EngineCheck engine_check = EngineCheck::kSameEngine);
 
 }  // namespace segfill

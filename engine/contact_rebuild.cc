@@ -1,6 +1,8 @@
 // The neighbours stage of a step: the contact list rebuilt around the
 // particles' positions, after the particles are reordered by cell in large
 // beds.
+#include <omp.h>
+
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -51,12 +53,23 @@ void ReorderSpatially(State* s, Workspace* ws) {
   const uint64_t n_mid = cells(mid), n_fast = cells(fast);
   std::vector<std::pair<uint64_t, int32_t>>& keyed = ws->cell_keys;
   ResizeForRefill(&keyed, n);
-  for (size_t i = 0; i < n; ++i) {
-    const Vec3 c = (s->x[i] - lo) / cell;
-    const auto at = [&](int axis) { return static_cast<uint64_t>(c[axis]); };
-    keyed[i] = {(at(slow) * n_mid + at(mid)) * n_fast + at(fast), static_cast<int32_t>(i)};
+  // the keys are unique (each holds its index), so the sorted order is the
+  // same for any split of the sort among the threads
+  const int threads = std::max(1, ws->threads);
+  std::vector<size_t> part(static_cast<size_t>(threads) + 1);
+  for (size_t t = 0; t < part.size(); ++t) part[t] = n * t / static_cast<size_t>(threads);
+  const auto at = [&](size_t t) { return keyed.begin() + static_cast<std::ptrdiff_t>(part[t]); };
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int t = 0; t < threads; ++t) {
+    for (size_t i = part[static_cast<size_t>(t)]; i < part[static_cast<size_t>(t) + 1]; ++i) {
+      const Vec3 c = (s->x[i] - lo) / cell;
+      const auto on = [&](int axis) { return static_cast<uint64_t>(c[axis]); };
+      keyed[i] = {(on(slow) * n_mid + on(mid)) * n_fast + on(fast), static_cast<int32_t>(i)};
+    }
+    std::sort(at(static_cast<size_t>(t)), at(static_cast<size_t>(t) + 1));
   }
-  std::sort(keyed.begin(), keyed.end());
+  for (size_t t = 1; t < static_cast<size_t>(threads); ++t)
+    std::inplace_merge(at(0), at(t), at(t + 1));
   bool unchanged = true;
   for (size_t k = 0; k < n && unchanged; ++k)
     unchanged = keyed[k].second == static_cast<int32_t>(k);
@@ -64,25 +77,32 @@ void ReorderSpatially(State* s, Workspace* ws) {
   ResizeForRefill(&ws->old_to_new, n);
   for (size_t k = 0; k < n; ++k)
     ws->old_to_new[static_cast<size_t>(keyed[k].second)] = static_cast<int32_t>(k);
-  // array[k] = old array[keyed[k].second], in place: each cycle of the
-  // permutation is walked once, one element held aside (no second array)
-  std::vector<bool> placed(n);
-  s->ForEachParticleArray([&](auto& array) {
-    placed.assign(n, false);
-    for (size_t start = 0; start < n; ++start) {
-      if (placed[start]) continue;
-      auto held = array[start];
-      size_t k = start;
-      for (;;) {
-        placed[k] = true;
-        const auto from = static_cast<size_t>(keyed[k].second);
-        if (from == start) break;
-        array[k] = array[from];
-        k = from;
+    // array[k] = old array[keyed[k].second], in place: each cycle of the
+    // permutation is walked once, one element held aside (no second array);
+    // the arrays are dealt out to the threads in turn
+#pragma omp parallel num_threads(threads)
+  {
+    const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+    std::vector<bool> placed;
+    int array_index = 0;
+    s->ForEachParticleArray([&](auto& array) {
+      if (array_index++ % team != thread) return;
+      placed.assign(n, false);
+      for (size_t start = 0; start < n; ++start) {
+        if (placed[start]) continue;
+        auto held = array[start];
+        size_t k = start;
+        for (;;) {
+          placed[k] = true;
+          const auto from = static_cast<size_t>(keyed[k].second);
+          if (from == start) break;
+          array[k] = array[from];
+          k = from;
+        }
+        array[k] = held;
       }
-      array[k] = held;
-    }
-  });
+    });
+  }
 }
 
 }  // namespace
@@ -101,7 +121,8 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
   }
   // keep only the history, then build the new list into the old one's
   // arrays: the two lists never coexist (memory)
-  SaveHistory(s->contacts, ws.old_to_new.empty() ? nullptr : &ws.old_to_new, &ws.saved_history);
+  SaveHistory(s->contacts, ws.old_to_new.empty() ? nullptr : &ws.old_to_new, ws.threads,
+              &ws.saved_history);
   HistoryKinds kinds;
   kinds.tangential = model.effects.friction || ws.force_general;
   kinds.rolling = model.effects.rolling == RollingKind::kEpsd;
@@ -116,7 +137,7 @@ void RebuildContacts(const Model& model, State* s, Workspace& ws) {
                                         : floor;
   }
   BuildContactList(s->x, s->radius, s->half_skin, model.walls, ws.threads, kinds, &s->contacts);
-  RestoreHistory(ws.saved_history, &s->contacts);
+  RestoreHistory(ws.saved_history, ws.threads, &s->contacts);
   s->x_at_build = s->x;
   ++s->neighbor_rebuilds;
   ws.next_drift_within_skin = -1;  // the skins changed: the next drift checks

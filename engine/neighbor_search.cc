@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "refill.h"
 
@@ -42,29 +43,41 @@ void ZeroHistory(const HistoryKinds& kinds, ContactList* list) {
   AssignForRefill(&list->wall_impact, kinds.impact ? list->wall.size() : 0, ImpactCycle{});
 }
 
+// This thread's contiguous share [begin, end) of n items in the enclosing
+// parallel region (all of them outside one).
+struct Share {
+  size_t thread = 0, team = 1, begin = 0, end = 0;
+};
+Share ThisThreadsShare(size_t n) {
+  Share share;
+#ifdef _OPENMP
+  share.thread = static_cast<size_t>(omp_get_thread_num());
+  share.team = static_cast<size_t>(omp_get_num_threads());
+#endif
+  share.begin = n * share.thread / share.team;
+  share.end = n * (share.thread + 1) / share.team;
+  return share;
+}
+
 // CSR rows of what for_each(i, emit) emits for each of n rows, each row
 // sorted. One query per row: each thread runs its contiguous share of rows
 // into its own buffer, then copies it to its place after the prefix sum (a
 // count pass and a fill pass would run every distance check twice: the
 // rebuild is most of a filling's cost when the falling stream triggers it
-// every few steps). The result does not depend on the thread count. row has
-// n + 1 entries (row[0] = 0 on entry).
+// every few steps). Each buffer is the thread's own local: vectors side by
+// side in one shared array would share a cache line that every push_back
+// writes (on the paper filling's 11,000-particle state two threads built
+// the rows 1.2x as fast as one so). The result does not depend on the
+// thread count. row has n + 1 entries (row[0] = 0 on entry).
 template <typename ForEach>
 void FillRows(size_t n, int threads, const ForEach& for_each, std::vector<int32_t>* row,
               std::vector<int32_t>* column) {
-  std::vector<std::vector<int32_t>> found(static_cast<size_t>(std::max(1, threads)));
 #pragma omp parallel num_threads(threads)
   {
-#ifdef _OPENMP
-    const auto team = static_cast<size_t>(omp_get_num_threads());
-    const auto t = static_cast<size_t>(omp_get_thread_num());
-#else
-    const size_t team = 1, t = 0;
-#endif
-    const size_t begin = n * t / team, end = n * (t + 1) / team;
-    std::vector<int32_t>& mine = found[t];
-    mine.reserve(4 * (end - begin));  // a few candidates per row; grows if more
-    for (size_t i = begin; i < end; ++i) {
+    const Share share = ThisThreadsShare(n);
+    std::vector<int32_t> mine;
+    mine.reserve(4 * (share.end - share.begin));  // a few candidates per row; grows if more
+    for (size_t i = share.begin; i < share.end; ++i) {
       const size_t start = mine.size();
       for_each(i, [&](size_t j) { mine.push_back(static_cast<int32_t>(j)); });
       std::sort(mine.begin() + static_cast<std::ptrdiff_t>(start), mine.end());
@@ -76,7 +89,8 @@ void FillRows(size_t n, int threads, const ForEach& for_each, std::vector<int32_
       for (size_t i = 0; i < n; ++i) (*row)[i + 1] += (*row)[i];
       ResizeForRefill(column, static_cast<size_t>((*row)[n]));
     }
-    if (begin < end) std::copy(mine.begin(), mine.end(), column->begin() + (*row)[begin]);
+    if (share.begin < share.end)
+      std::copy(mine.begin(), mine.end(), column->begin() + (*row)[share.begin]);
   }
 }
 
@@ -86,7 +100,7 @@ void FillRows(size_t n, int threads, const ForEach& for_each, std::vector<int32_
 // particle's pairs as partner from rows it has just passed, still in cache.
 // partner_row and partner_pair serve as the scratch; the caller rebuilds
 // them.
-void ListUnderTheLowerIndex(ContactList* list) {
+void ListUnderTheLowerIndex(int threads, ContactList* list) {
   const size_t n = list->row.size() - 1;
   std::vector<int32_t>& row = list->row;
   std::vector<int32_t>& start = list->partner_row;  // of each new row, then its end
@@ -107,6 +121,7 @@ void ListUnderTheLowerIndex(ContactList* list) {
   // start[i] is now where row i ends
   row[0] = 0;
   for (size_t i = 0; i < n; ++i) row[i + 1] = start[i];
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (size_t i = 0; i < n; ++i) std::sort(moved.begin() + row[i], moved.begin() + row[i + 1]);
   std::copy(moved.begin(), moved.end(), list->partner.begin());  // each keeps its storage
 }
@@ -139,6 +154,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
 
   // each particle's reach (m): a pair is a candidate within the sum of theirs
   std::vector<double> reach(n);
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (size_t i = 0; i < n; ++i) reach[i] = radius[i] + half_skin[i];
 
   // bounding box and levels
@@ -187,6 +203,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   }
   std::vector<int64_t> cell_of(n);
   std::vector<int32_t> member_slot(n);  // where each particle sits in its level's members
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (size_t i = 0; i < n; ++i) {
     const GridLevel& g = grid[static_cast<size_t>(level_of[i])];
     const int64_t cx = g.Clamp(x[i].x(), lo.x(), 0), cy = g.Clamp(x[i].y(), lo.y(), 1),
@@ -214,13 +231,13 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   }
 
   // query: each particle against its own level in a half stencil and every
-  // coarser level in all 27 cells. On its own level a particle scans only what
-  // comes after it in the members' order (cells in (z, y, x) order, ascending
-  // index within a cell) among the 27 cells, i.e. the rest of its own x-run
-  // (its cell after it, then cell x + 1) and the 4 x-runs ahead of it (y + 1
-  // at z, and y - 1 .. y + 1 at z + 1): every same-level pair is found once,
-  // by the particle that comes first, with half the distance checks of a full
-  // stencil
+  // coarser level in the (at most 27) cells its reach can meet. On its own
+  // level a particle scans only what comes after it in the members' order
+  // (cells in (z, y, x) order, ascending index within a cell) among those
+  // cells, i.e. the rest of its own x-run (its cell after it, then cell
+  // x + 1) and the x-runs ahead of it (y + 1 at z, and y - 1 .. y + 1 at
+  // z + 1): every same-level pair is found once, by the particle that comes
+  // first, with half the distance checks of a full stencil
   auto for_each_candidate = [&](size_t i, auto&& emit) {
     const int own = level_of[i];
     auto scan = [&](const GridLevel& g, int32_t first, int32_t last) {
@@ -233,30 +250,38 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
     for (int l = own; l < levels; ++l) {
       const GridLevel& g = grid[static_cast<size_t>(l)];
       if (g.members.empty()) continue;
-      const int64_t cx = g.Clamp(x[i].x(), lo.x(), 0), cy = g.Clamp(x[i].y(), lo.y(), 1),
-                    cz = g.Clamp(x[i].z(), lo.z(), 2);
-      // the cells x - 1 .. x + 1 of row (y, z), as one range of members
+      // the cells that can hold a partner: those within reach_i plus the
+      // level's largest reach of x_i along each axis. Cells are twice the
+      // level's largest reach, so that is at most one cell to either side;
+      // on a coarser level, whose reaches dwarf reach_i, mostly two cells
+      // an axis instead of three (a third of the cells to scan)
+      const double within = reach[i] + level_reach_max[static_cast<size_t>(l)];
+      std::array<int64_t, 3> first{}, last{};
+      for (int a = 0; a < 3; ++a) {
+        first[static_cast<size_t>(a)] = g.Clamp(x[i][a] - within, lo[a], a);
+        last[static_cast<size_t>(a)] = g.Clamp(x[i][a] + within, lo[a], a);
+      }
+      // the cells first[0] .. last[0] of row (y, z), as one range of members
       auto x_run = [&](int64_t y, int64_t z) {
         const int64_t base = (z * g.dims[1] + y) * g.dims[0];
-        const int64_t c0 = base + std::max<int64_t>(0, cx - 1);
-        const int64_t c1 = base + std::min(g.dims[0] - 1, cx + 1);
-        scan(g, g.cell_start[static_cast<size_t>(c0)], g.cell_start[static_cast<size_t>(c1) + 1]);
-      };
-      // the x-runs of rows y - 1 .. y + 1 in plane z
-      auto plane = [&](int64_t z) {
-        for (int64_t y = std::max<int64_t>(0, cy - 1); y <= std::min(g.dims[1] - 1, cy + 1); ++y)
-          x_run(y, z);
+        scan(g, g.cell_start[static_cast<size_t>(base + first[0])],
+             g.cell_start[static_cast<size_t>(base + last[0]) + 1]);
       };
       if (l == own) {
+        // what comes after i in the members' order: the rest of its own
+        // x-run, the rows after its own in its plane, the planes after it
+        const int64_t cy = g.Clamp(x[i].y(), lo.y(), 1), cz = g.Clamp(x[i].z(), lo.z(), 2);
         const int64_t base = (cz * g.dims[1] + cy) * g.dims[0];
-        const int64_t last = base + std::min(g.dims[0] - 1, cx + 1);
-        scan(g, member_slot[i] + 1, g.cell_start[static_cast<size_t>(last) + 1]);
-        if (cy + 1 < g.dims[1]) x_run(cy + 1, cz);
-        if (cz + 1 < g.dims[2]) plane(cz + 1);
+        scan(g, member_slot[i] + 1, g.cell_start[static_cast<size_t>(base + last[0]) + 1]);
+        for (int64_t y = cy + 1; y <= last[1]; ++y) x_run(y, cz);
+        for (int64_t z = cz + 1; z <= last[2]; ++z) {
+          for (int64_t y = first[1]; y <= last[1]; ++y) x_run(y, z);
+        }
         continue;
       }
-      for (int64_t z = std::max<int64_t>(0, cz - 1); z <= std::min(g.dims[2] - 1, cz + 1); ++z)
-        plane(z);
+      for (int64_t z = first[2]; z <= last[2]; ++z) {
+        for (int64_t y = first[1]; y <= last[1]; ++y) x_run(y, z);
+      }
     }
   };
 
@@ -265,8 +290,9 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   // listed once, by the finer (or same-level first) particle; then each pair
   // moves to the row of its lower-index particle
   FillRows(n, threads, for_each_candidate, &list->row, &list->partner);
-  ListUnderTheLowerIndex(list);
+  ListUnderTheLowerIndex(threads, list);
   ResizeForRefill(&list->owner, list->partner.size());
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (size_t i = 0; i < n; ++i) {
     std::fill(list->owner.begin() + list->row[i], list->owner.begin() + list->row[i + 1],
               static_cast<int32_t>(i));
@@ -295,6 +321,7 @@ void BuildContactList(const std::vector<Vec3>& x, const std::vector<double>& rad
   const std::vector<int32_t>& row = list->row;
   const std::vector<int32_t>& wall_row = list->wall_row;
   ResizeForRefill(&list->degree, n);
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (size_t i = 0; i < n; ++i) {
     list->degree[i] = (row[i + 1] - row[i]) + (list->partner_row[i + 1] - list->partner_row[i]) +
                       (wall_row[i + 1] - wall_row[i]);
@@ -323,79 +350,99 @@ int64_t FindInRow(const std::vector<int32_t>& row, const std::vector<int32_t>& c
   return it != last && *it == key ? it - column.begin() : -1;
 }
 
+// Sets into to make(a, k) for each entry k of each row a (row[a] <= k <
+// row[a + 1]) that kept(k) selects, in row order. Called by every thread of
+// a parallel region (or outside one): each takes a contiguous share of the
+// rows and counts it before any writes, so into does not depend on the
+// thread count. start is the team's shared scratch, team + 1 counts.
+template <typename Entry, typename Kept, typename Make>
+void GatherKept(const std::vector<int32_t>& row, const Kept& kept, const Make& make,
+                std::vector<size_t>* start, std::vector<Entry>* into) {
+  const size_t rows = row.empty() ? 0 : row.size() - 1;
+  const Share share = ThisThreadsShare(rows);
+  size_t count = 0;
+  if (share.begin < share.end) {
+    for (int32_t k = row[share.begin]; k < row[share.end]; ++k)
+      count += kept(static_cast<size_t>(k)) ? 1 : 0;
+  }
+  (*start)[share.thread + 1] = count;
+#pragma omp barrier
+#pragma omp single
+  {
+    (*start)[0] = 0;
+    for (size_t t = 0; t < share.team; ++t) (*start)[t + 1] += (*start)[t];
+    ResizeForRefill(into, (*start)[share.team]);
+  }
+  size_t at = (*start)[share.thread];
+  for (size_t a = share.begin; a < share.end; ++a) {
+    for (int32_t kk = row[a]; kk < row[a + 1]; ++kk) {
+      const auto k = static_cast<size_t>(kk);
+      if (kept(k)) (*into)[at++] = make(a, k);
+    }
+  }
+#pragma omp barrier  // start is reused by the next call
+}
+
 }  // namespace
 
-void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new,
+void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new, int threads,
                  SavedHistory* saved) {
   auto renumber = [&](size_t index) {
     return old_to_new ? (*old_to_new)[index] : static_cast<int32_t>(index);
   };
-  saved->tangential.clear(), saved->rolling.clear();
-  saved->wall_tangential.clear(), saved->wall_rolling.clear();
-  saved->impact.clear(), saved->wall_impact.clear();
-  saved->explicit_impact.clear(), saved->wall_explicit_impact.clear();
-  const size_t rows = list.row.empty() ? 0 : list.row.size() - 1;
-  // sized first, with the refill slack: push_back's doubling would hold up
-  // to twice what is saved, for the whole run
-  auto reserve = [](const auto& values, auto* into, auto kept) {
-    const auto count = static_cast<size_t>(std::count_if(values.begin(), values.end(), kept));
-    if (count > into->capacity()) {
-      std::remove_reference_t<decltype(*into)>().swap(*into);
-      into->reserve(count + count / kRefillSlackDivisor);
-    }
-  };
+  const auto partner = [&](size_t k) { return renumber(static_cast<size_t>(list.partner[k])); };
+  const auto wall = [&](size_t k) { return list.wall[k]; };
   const auto kept = [](const auto& v) { return IsKept(v); };
   const auto kept_as_key = [](const ImpactCycle& cycle) { return IsKeptAsKey(cycle); };
-  reserve(list.tangential, &saved->tangential, kept);
-  reserve(list.rolling, &saved->rolling, kept);
-  reserve(list.wall_tangential, &saved->wall_tangential, kept);
-  reserve(list.wall_rolling, &saved->wall_rolling, kept);
-  reserve(list.impact, &saved->impact, kept);
-  reserve(list.wall_impact, &saved->wall_impact, kept);
-  reserve(list.impact, &saved->explicit_impact, kept_as_key);
-  reserve(list.wall_impact, &saved->wall_explicit_impact, kept_as_key);
-  auto save = [&](const auto& values, size_t k, int32_t i, int32_t other, auto* into) {
-    if (!values.empty() && IsKept(values[k])) into->push_back({i, other, values[k]});
-  };
-  // an impact cycle, with its state or by its key
-  auto save_cycle = [&](const std::vector<ImpactCycle>& cycles, size_t k, int32_t i, int32_t other,
-                        auto* under_way, auto* past) {
-    if (cycles.empty()) return;
-    save(cycles, k, i, other, under_way);
-    if (IsKeptAsKey(cycles[k])) past->push_back({i, other});
-  };
-  for (size_t a = 0; a < rows; ++a) {
-    for (int32_t kk = list.row[a]; kk < list.row[a + 1]; ++kk) {
-      const auto k = static_cast<size_t>(kk);
-      const int32_t i = renumber(a), j = renumber(static_cast<size_t>(list.partner[k]));
-      save(list.tangential, k, i, j, &saved->tangential);
-      save(list.rolling, k, i, j, &saved->rolling);
-      save_cycle(list.impact, k, i, j, &saved->impact, &saved->explicit_impact);
+  std::vector<size_t> start(static_cast<size_t>(std::max(1, threads)) + 1, 0);
+  // the contacts of row's rows whose values are kept, as entries of into:
+  // with their values, or by their keys (a Key entry)
+  auto save = [&](const std::vector<int32_t>& row, const auto& values, const auto& other,
+                  const auto& keep, auto* into) {
+    using Entry = typename std::remove_pointer_t<decltype(into)>::value_type;
+    if (values.empty()) {
+#pragma omp single
+      into->clear();
+      return;
     }
-  }
-  const size_t wall_rows = list.wall_row.empty() ? 0 : list.wall_row.size() - 1;
-  for (size_t a = 0; a < wall_rows; ++a) {
-    for (int32_t kk = list.wall_row[a]; kk < list.wall_row[a + 1]; ++kk) {
-      const auto k = static_cast<size_t>(kk);
-      save(list.wall_tangential, k, renumber(a), list.wall[k], &saved->wall_tangential);
-      save(list.wall_rolling, k, renumber(a), list.wall[k], &saved->wall_rolling);
-      save_cycle(list.wall_impact, k, renumber(a), list.wall[k], &saved->wall_impact,
-                 &saved->wall_explicit_impact);
-    }
+    GatherKept(
+        row, [&](size_t k) { return keep(values[k]); },
+        [&](size_t a, size_t k) {
+          if constexpr (std::is_same_v<Entry, SavedHistory::Key>) {
+            return Entry{renumber(a), other(k)};
+          } else {
+            return Entry{renumber(a), other(k), values[k]};
+          }
+        },
+        &start, into);
+  };
+#pragma omp parallel num_threads(threads)
+  {
+    save(list.row, list.tangential, partner, kept, &saved->tangential);
+    save(list.row, list.rolling, partner, kept, &saved->rolling);
+    save(list.row, list.impact, partner, kept, &saved->impact);
+    save(list.row, list.impact, partner, kept_as_key, &saved->explicit_impact);
+    save(list.wall_row, list.wall_tangential, wall, kept, &saved->wall_tangential);
+    save(list.wall_row, list.wall_rolling, wall, kept, &saved->wall_rolling);
+    save(list.wall_row, list.wall_impact, wall, kept, &saved->wall_impact);
+    save(list.wall_row, list.wall_impact, wall, kept_as_key, &saved->wall_explicit_impact);
   }
 }
 
-void RestoreHistory(const SavedHistory& saved, ContactList* list) {
+void RestoreHistory(const SavedHistory& saved, int threads, ContactList* list) {
   const size_t rows = list->row.empty() ? 0 : list->row.size() - 1;
   // a pair may be listed under either of its particles in the new list; a
   // history vector is seen from the row's particle (the tangential spring
   // follows v_i - v_j, the EPSD moment acts on i), so listed under the other
   // particle it changes sign (the impact cycle's state is not a vector:
-  // it keeps its sign)
-  // (value_of gives an entry's value: its own, or kExplicitCycle for a key)
+  // it keeps its sign). Each entry is a contact of its own, so the threads
+  // write disjoint slots. (value_of gives an entry's value: its own, or
+  // kExplicitCycle for a key.)
   auto restore_pairs = [&](const auto& entries, auto* values, auto value_of) {
     if (values->empty()) return;
-    for (const auto& e : entries) {
+#pragma omp for schedule(static)
+    for (size_t n = 0; n < entries.size(); ++n) {
+      const auto& e = entries[n];
       const auto i = static_cast<size_t>(e.particle), j = static_cast<size_t>(e.other);
       if (i >= rows || j >= rows) continue;
       const int64_t slot = FindInRow(list->row, list->partner, i, e.other);
@@ -407,32 +454,37 @@ void RestoreHistory(const SavedHistory& saved, ContactList* list) {
       if (flipped >= 0) (*values)[static_cast<size_t>(flipped)] = SeenFromTheOther(value_of(e));
     }
   };
-  const auto own_value = [](const auto& e) { return e.value; };
-  const auto explicit_cycle = [](const SavedHistory::Key&) { return kExplicitCycle; };
-  restore_pairs(saved.tangential, &list->tangential, own_value);
-  restore_pairs(saved.rolling, &list->rolling, own_value);
-  restore_pairs(saved.impact, &list->impact, own_value);
-  restore_pairs(saved.explicit_impact, &list->impact, explicit_cycle);
   auto restore_walls = [&](const auto& entries, auto* values, auto value_of) {
     if (values->empty()) return;
-    for (const auto& e : entries) {
+#pragma omp for schedule(static)
+    for (size_t n = 0; n < entries.size(); ++n) {
+      const auto& e = entries[n];
       const auto i = static_cast<size_t>(e.particle);
       if (i >= rows) continue;
       const int64_t slot = FindInRow(list->wall_row, list->wall, i, e.other);
       if (slot >= 0) (*values)[static_cast<size_t>(slot)] = value_of(e);
     }
   };
-  restore_walls(saved.wall_tangential, &list->wall_tangential, own_value);
-  restore_walls(saved.wall_rolling, &list->wall_rolling, own_value);
-  restore_walls(saved.wall_impact, &list->wall_impact, own_value);
-  restore_walls(saved.wall_explicit_impact, &list->wall_impact, explicit_cycle);
+  const auto own_value = [](const auto& e) { return e.value; };
+  const auto explicit_cycle = [](const SavedHistory::Key&) { return kExplicitCycle; };
+#pragma omp parallel num_threads(threads)
+  {
+    restore_pairs(saved.tangential, &list->tangential, own_value);
+    restore_pairs(saved.rolling, &list->rolling, own_value);
+    restore_pairs(saved.impact, &list->impact, own_value);
+    restore_pairs(saved.explicit_impact, &list->impact, explicit_cycle);
+    restore_walls(saved.wall_tangential, &list->wall_tangential, own_value);
+    restore_walls(saved.wall_rolling, &list->wall_rolling, own_value);
+    restore_walls(saved.wall_impact, &list->wall_impact, own_value);
+    restore_walls(saved.wall_explicit_impact, &list->wall_impact, explicit_cycle);
+  }
 }
 
 void CarryHistory(const ContactList& old_list, const std::vector<int32_t>* old_to_new,
                   ContactList* new_list) {
   SavedHistory saved;
-  SaveHistory(old_list, old_to_new, &saved);
-  RestoreHistory(saved, new_list);
+  SaveHistory(old_list, old_to_new, 1, &saved);
+  RestoreHistory(saved, 1, new_list);
 }
 
 double ParticleHalfSkin(double floor, double speed, double g, double dt, double cap) {

@@ -61,15 +61,16 @@ struct SavedHistory {
 // Saves list's non-zero history into saved (its capacity is kept, so a run
 // rebuilding every few steps allocates nothing here once it has grown);
 // old_to_new renumbers the particles (they were reordered), nullptr keeps
-// their indices.
-void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new,
+// their indices. threads share the rows out; saved does not depend on their
+// number.
+void SaveHistory(const ContactList& list, const std::vector<int32_t>* old_to_new, int threads,
                  SavedHistory* saved);
 
 // Puts saved history into the contacts of list that still exist. A history
 // vector is seen from its row's particle, so a pair the new list lists under
 // its other particle gets the negated vector (an impact cycle, not a vector,
-// stays as it is).
-void RestoreHistory(const SavedHistory& saved, ContactList* list);
+// stays as it is). threads share the entries out.
+void RestoreHistory(const SavedHistory& saved, int threads, ContactList* list);
 
 // Copies the tangential and rolling history of every pair and wall contact
 // present in both lists from old_list into new_list. old_to_new renumbers the

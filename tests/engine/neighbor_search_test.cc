@@ -7,6 +7,7 @@
 #include <numeric>
 #include <random>
 #include <set>
+#include <type_traits>
 
 #include "size_distribution.h"
 
@@ -192,7 +193,7 @@ TEST(NeighborSearchEdge, ImpactCyclesCarryOverUnderWayPastOrFresh) {
   EXPECT_EQ(a.wall_impact, b.wall_impact);
   // past its impact a cycle is saved as a key, 8 bytes (not its 24)
   SavedHistory saved;
-  SaveHistory(a, nullptr, &saved);
+  SaveHistory(a, nullptr, 1, &saved);
   EXPECT_EQ(saved.impact.size(), (a.impact.size() + 2) / 3);
   EXPECT_EQ(saved.explicit_impact.size(), (a.impact.size() + 1) / 3);
   EXPECT_EQ(saved.wall_explicit_impact.size(), (a.wall_impact.size() + 1) / 3);
@@ -274,6 +275,82 @@ TEST(NeighborSearchEdge, HistoryFollowsTheParticlesWhenTheyAreRenumbered) {
   }
   EXPECT_FALSE(wall_a.empty());
   EXPECT_EQ(wall_a, wall_b);
+}
+
+// Whether two saved lists hold the same entries in the same order.
+template <typename Entry>
+bool SameEntries(const std::vector<Entry>& a, const std::vector<Entry>& b) {
+  return std::equal(a.begin(), a.end(), b.begin(), b.end(), [](const Entry& x, const Entry& y) {
+    if constexpr (std::is_same_v<Entry, SavedHistory::Key>) {
+      return x.particle == y.particle && x.other == y.other;
+    } else {
+      return x.particle == y.particle && x.other == y.other && x.value == y.value;
+    }
+  });
+}
+
+// The threads share the saving (by rows) and the restoring (by entries) out:
+// what is saved, and what the new list gets, is the same on 1 and 3 threads,
+// for every kind of history, with the particles renumbered.
+TEST(NeighborSearchEdge, SavedAndRestoredHistoryDoNotDependOnTheThreads) {
+  const OnAFloor scene;
+  ContactList a = scene.List(1);
+  ASSERT_GT(a.partner.size(), 100u);
+  const auto cycle_of = [](size_t k) {
+    if (k % 3 == 0) return ImpactCycle{1e-6 * static_cast<double>(k + 1), 5, 8};
+    return k % 3 == 1 ? kExplicitCycle : ImpactCycle{};
+  };
+  // every fifth contact fresh (not saved)
+  const auto vector_of = [](size_t k, double scale) {
+    return k % 5 == 0 ? Vec3::Zero() : Vec3(scale * static_cast<double>(k), -1.0, 0.5);
+  };
+  for (size_t k = 0; k < a.partner.size(); ++k) {
+    a.tangential[k] = vector_of(k, 1.0), a.rolling[k] = vector_of(k, 2.0);
+    a.impact[k] = cycle_of(k);
+  }
+  for (size_t k = 0; k < a.wall.size(); ++k) {
+    a.wall_tangential[k] = vector_of(k, 3.0), a.wall_rolling[k] = vector_of(k, 4.0);
+    a.wall_impact[k] = cycle_of(k);
+  }
+  // renumbered: the reverse order
+  const size_t n = scene.c.x.size();
+  std::vector<int32_t> old_to_new(n);
+  Cloud reversed;
+  for (size_t i = 0; i < n; ++i) {
+    old_to_new[i] = static_cast<int32_t>(n - 1 - i);
+    reversed.x.push_back(scene.c.x[n - 1 - i]);
+    reversed.r.push_back(scene.c.r[n - 1 - i]);
+  }
+  SavedHistory one, three;
+  SaveHistory(a, &old_to_new, 1, &one);
+  SaveHistory(a, &old_to_new, 3, &three);
+  EXPECT_GT(one.tangential.size(), a.partner.size() / 2);
+  EXPECT_FALSE(one.wall_explicit_impact.empty());
+  EXPECT_TRUE(SameEntries(one.tangential, three.tangential));
+  EXPECT_TRUE(SameEntries(one.rolling, three.rolling));
+  EXPECT_TRUE(SameEntries(one.impact, three.impact));
+  EXPECT_TRUE(SameEntries(one.explicit_impact, three.explicit_impact));
+  EXPECT_TRUE(SameEntries(one.wall_tangential, three.wall_tangential));
+  EXPECT_TRUE(SameEntries(one.wall_rolling, three.wall_rolling));
+  EXPECT_TRUE(SameEntries(one.wall_impact, three.wall_impact));
+  EXPECT_TRUE(SameEntries(one.wall_explicit_impact, three.wall_explicit_impact));
+
+  ContactList b1, b3;
+  BuildContactList(reversed.x, reversed.r, {scene.floor}, scene.skin, 1, {}, &b1);
+  BuildContactList(reversed.x, reversed.r, {scene.floor}, scene.skin, 3, {}, &b3);
+  RestoreHistory(one, 1, &b1);
+  RestoreHistory(one, 3, &b3);
+  EXPECT_EQ(b1.partner, b3.partner);
+  EXPECT_EQ(b1.tangential, b3.tangential);
+  EXPECT_EQ(b1.rolling, b3.rolling);
+  EXPECT_EQ(b1.impact, b3.impact);
+  EXPECT_EQ(b1.wall_tangential, b3.wall_tangential);
+  EXPECT_EQ(b1.wall_rolling, b3.wall_rolling);
+  EXPECT_EQ(b1.wall_impact, b3.wall_impact);
+  // the restored list holds what was saved: no entry was lost to a thread
+  const auto kept = [](const Vec3& v) { return v != Vec3::Zero(); };
+  EXPECT_EQ(static_cast<size_t>(std::count_if(b3.tangential.begin(), b3.tangential.end(), kept)),
+            one.tangential.size());
 }
 
 }  // namespace

@@ -182,25 +182,30 @@ void ExpectSameEnd(const State& one, const State& two) {
   EXPECT_EQ(one.energy.dissipated_rolling, two.energy.dissipated_rolling);
 }
 
-// A pile run on 1 and on 2 threads ends bitwise equal.
-void ExpectSameOnOneAndTwoThreads(v1::RollingModel rolling, size_t spatial_sort_min_particles) {
+// A pile run on 1 and on threads threads ends bitwise equal.
+void ExpectSameAsOnOneThread(v1::RollingModel rolling, size_t spatial_sort_min_particles,
+                             int threads) {
   const v1::Scene scene = Pile(400, 0.4, 4e-5, rolling);
   Simulation one(CompileOrDie(scene), 1, false, spatial_sort_min_particles);
-  Simulation two(CompileOrDie(scene), 2, false, spatial_sort_min_particles);
+  Simulation many(CompileOrDie(scene), threads, false, spatial_sort_min_particles);
   one.Run(2000);
-  two.Run(2000);
+  many.Run(2000);
   EXPECT_GT(one.state.neighbor_rebuilds, 0);
-  ExpectSameEnd(one.state, two.state);
+  ExpectSameEnd(one.state, many.state);
 }
 
 TEST_P(Determinism, SameResultForAnyThreadCount) {
-  ExpectSameOnOneAndTwoThreads(GetParam(), kSpatialSortMinParticles);
+  ExpectSameAsOnOneThread(GetParam(), kSpatialSortMinParticles, 2);
 }
 
+// As a large bed runs: the particles are renumbered by cell at every
+// neighbour-list rebuild (the threads sort shares of the keys and merge
+// them, and permute the arrays), and the contact history follows them (the
+// threads save and restore shares of it). Three threads split the sort
+// unevenly and merge twice.
 TEST_P(Determinism, SameResultForAnyThreadCountWithTheParticlesReordered) {
-  // as a large bed runs: the particles are renumbered by cell at
-  // every neighbour-list rebuild, and the contact history follows them
-  ExpectSameOnOneAndTwoThreads(GetParam(), 0);
+  ExpectSameAsOnOneThread(GetParam(), 0, 2);
+  ExpectSameAsOnOneThread(GetParam(), 0, 3);
 }
 
 // A thread whose own blocks of the force stage are done takes another's
