@@ -27,8 +27,10 @@ namespace {
 // stage sweeps the rows. A Morton curve keeps most pairs closer but sends
 // some across the bed at its coarse boundaries: in paired runs the 20k bed
 // runs 1.04-1.14x and the 200k bed 0.95-1.16x as fast in cell order
-// (bench/RESULTS.md, "Engine yardstick: settled bed"). Leaves old index ->
-// new index in ws->old_to_new (empty when the order did not change).
+// (bench/RESULTS.md, "Engine yardstick: settled bed"). The threads sort a
+// share of the keys each and merge them, then permute an array each. Leaves
+// old index -> new index in ws->old_to_new (empty when the order did not
+// change).
 void ReorderSpatially(State* s, Workspace* ws) {
   ws->old_to_new.clear();
   const size_t n = s->size();
@@ -77,11 +79,11 @@ void ReorderSpatially(State* s, Workspace* ws) {
   ResizeForRefill(&ws->old_to_new, n);
   for (size_t k = 0; k < n; ++k)
     ws->old_to_new[static_cast<size_t>(keyed[k].second)] = static_cast<int32_t>(k);
-    // array[k] = old array[keyed[k].second], in place: each cycle of the
-    // permutation is walked once, one element held aside (no second array);
-    // the arrays are dealt out to the threads in turn
 #pragma omp parallel num_threads(threads)
   {
+    // array[k] = old array[keyed[k].second], in place: each cycle of the
+    // permutation is walked once, one element held aside (no second
+    // array); the arrays are dealt out to the threads in turn
     const int thread = omp_get_thread_num(), team = omp_get_num_threads();
     std::vector<bool> placed;
     int array_index = 0;
