@@ -378,24 +378,18 @@ struct WebServer::Impl {
         comma = true;
       }
       out += "}}";
-      // the group's means ± sd in the figures: its first analysis, indices replaced
+      // the group's means ± sd in the figures: its runs merged
+      std::vector<cli::Material> runs;
+      for (int64_t id : group.job_ids) {
+        cli::Material& run = runs.emplace_back();
+        // (the legend adds a merged group's runs)
+        run.label = group.job_ids.size() > 1 ? "job " + std::to_string(first.id()) : label;
+        run.source = "job " + std::to_string(id);
+        run.seg = results[index_of[id]].segregation();
+      }
       cli::Material m;
-      m.label = label;
-      m.seg = results[index_of[group.job_ids.front()]].segregation();
-      for (int c = 0; c < m.seg.classes_size(); ++c) {
-        const auto it = group.stats.find(analysis::SegregationKey(c + 1));
-        if (it != group.stats.end() && it->second.n > 0) {
-          m.seg.mutable_classes(c)->set_segregation_index(it->second.mean);
-          m.sd[it->first] = it->second.sd;
-        }
-      }
-      for (auto& p : *m.seg.mutable_percolation()) {
-        const auto it = group.stats.find(analysis::PercolationKey(p));
-        if (it != group.stats.end() && it->second.n > 0) {
-          p.set_a(it->second.mean);
-          m.sd[it->first] = it->second.sd;
-        }
-      }
+      std::string error;
+      if (!cli::MergeRuns(runs, &m, &error)) m = runs.front();  // (a setting's runs share the grid)
       materials.push_back(std::move(m));
     }
     out += "],\"figures\":[";

@@ -7,7 +7,7 @@ target_link_libraries(segfill_cli_args PRIVATE CLI11::CLI11 segfill_warnings)
 
 # The paper's figures as SVG (report_figures.h, svg.h): one copy that
 # segfill report and segfilld's web page (server/web.cc) both link.
-add_library(segfill_figures STATIC report_figures.cc svg.cc)
+add_library(segfill_figures STATIC report_figures.cc run_statistics.cc svg.cc)
 target_include_directories(segfill_figures PUBLIC ${PROJECT_SOURCE_DIR}/client)
 target_link_libraries(segfill_figures PUBLIC segfill_analysis PRIVATE segfill_warnings)
 

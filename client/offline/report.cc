@@ -9,6 +9,7 @@
 #include "offline/analysis_options.h"
 #include "offline/commands.h"
 #include "offline/report_figures.h"
+#include "offline/run_statistics.h"
 
 namespace segfill::cli {
 namespace {
@@ -23,12 +24,22 @@ CommandSpec ReportSpec() {
       "profiles, I_seg bars, log10 concentration ratios with their fits, a bars) and\n"
       "index.html embedding them with the numbers. Each INPUT is a result directory\n"
       "(summary.json with a segregation field, scene.json) or a particle file (CSV or\n"
-      "LAMMPS dump, analysed with the options below; --x-range is then required).",
+      "LAMMPS dump, analysed with the options below; --x-range is then required).\n"
+      "Inputs given the same label are repeated runs of one material (seeds): the\n"
+      "figures show the mean of I_seg and a_ij with ± sample standard deviation\n"
+      "whiskers, the mean concentration profiles and the pooled counts.",
       AnalysisOptions(),
       1,
       -1};
   spec.options.insert(spec.options.begin(),
-                      {{"label", "NAME", "name of the next input in legends, in input order", true},
+                      {{"label", "NAME",
+                        "name of the next input in legends, in input order (a name given "
+                        "again merges)",
+                        true},
+                       {"group-by", "FIELD",
+                        "with a daemon's jobs: those with the same values of FIELDs (a label key, "
+                        "name, owner or a scene field) are one material",
+                        true},
                        {"out", "DIR", "output directory (default: report)"},
                        {"classes", "I,J,...",
                         "classes (1-based) of the concentration profiles (default: first,last)"},
@@ -136,6 +147,15 @@ int RunReport(std::span<const std::string> args, std::ostream& out, std::ostream
     }
     if (k < labels.size()) m.label = labels[k];
     materials.push_back(std::move(m));
+  }
+  {
+    std::vector<Material> merged;
+    std::string error;
+    if (!MergeSameLabels(materials, &merged, &error)) {
+      err << "segfill report: " << error << "\n";
+      return kExitUsage;
+    }
+    materials = std::move(merged);
   }
   int nc = materials[0].seg.classes_size();
   for (const Material& m : materials) nc = std::min(nc, m.seg.classes_size());

@@ -92,7 +92,9 @@ svg::Ticks PositionTicks(int nx) {
 std::vector<svg::LegendItem> MaterialLegend(std::span<const Material> ms, bool bars) {
   std::vector<svg::LegendItem> items;
   for (size_t k = 0; k < ms.size(); ++k) {
-    items.push_back({ms[k].label, svg::SeriesColor(static_cast<int>(k)),
+    const std::string runs =
+        ms[k].runs > 1 ? " (" + std::to_string(ms[k].runs) + " runs, mean ± sd)" : "";
+    items.push_back({ms[k].label + runs, svg::SeriesColor(static_cast<int>(k)),
                      bars ? -1 : static_cast<int>(k), bars ? "" : "-"});
   }
   return items;
@@ -237,6 +239,11 @@ using svg::Whisker;
 double SdOf(const Material& m, const std::string& key) {
   const auto it = m.sd.find(key);
   return it == m.sd.end() ? 0.0 : it->second;
+}
+
+// An index of m as text, "mean ± sd" where m merges runs.
+std::string WithSd(const Material& m, const std::string& key, double value, int digits) {
+  return Fixed(value, digits) + (m.runs > 1 ? " ± " + Fixed(SdOf(m, key), digits) : "");
 }
 
 }  // namespace
@@ -531,7 +538,8 @@ std::vector<Figure> ReportFigures(std::span<const Material> ms,
         const v1::SizeClass& sc = m.seg.classes(k);
         t += Td(std::to_string(sc.count()) + (sc.low_count() ? " (low)" : "")) +
              Td(sc.has_segregation_index()
-                    ? Fixed(sc.segregation_index(), 2) + (sc.low_count() ? "*" : "")
+                    ? WithSd(m, analysis::SegregationKey(k + 1), sc.segregation_index(), 2) +
+                          (sc.low_count() ? "*" : "")
                     : "–");
       }
       t += "</tr>";
@@ -575,7 +583,8 @@ std::vector<Figure> ReportFigures(std::span<const Material> ms,
           for (const Material& m : ms) {
             const auto* p = FindIndex(m.seg, i, j, first, last);
             t += p && p->has_a()
-                     ? Td(Fixed(p->a(), 3) + " (" + std::to_string(p->points()) + " pts)")
+                     ? Td(WithSd(m, analysis::PercolationKey(*p), p->a(), 3) + " (" +
+                          std::to_string(p->points()) + " pts)")
                      : "<td title=\"" + svg::Escape(p ? p->reason() : "not computed") + "\">–</td>";
           }
         }
@@ -598,13 +607,15 @@ std::string ReportHtml(std::span<const Material> ms, std::span<const Figure> fig
       "th{background:#f0f0f0}figure{margin:0}"
       "</style></head><body>\n<h1>Segregation report</h1>\n"
       "<p>Definitions: docs/analysis.md (the paper's Eqs. 3 and 4). Concentrations and I_seg "
-      "in %, lengths in m.</p>\n<table><tr>" +
-      Th("material") + Th("source") + Th("particles analysed") + Th("x range (m)") +
+      "in %, lengths in m. A material of several runs shows the mean ± sample standard "
+      "deviation of I_seg and a_ij over them, their mean profiles and their pooled counts."
+      "</p>\n<table><tr>" +
+      Th("material") + Th("runs") + Th("source") + Th("particles analysed") + Th("x range (m)") +
       Th("floor (m)") + Th("top centre (m)") + Th("sections x × z") + Th("normalisation") + "</tr>";
   for (const Material& m : ms) {
     int64_t n = 0;
     for (const auto& sc : m.seg.classes()) n += sc.count();
-    h += "<tr>" + Td(m.label) + Td(m.source) + Td(std::to_string(n)) +
+    h += "<tr>" + Td(m.label) + Td(std::to_string(m.runs)) + Td(m.source) + Td(std::to_string(n)) +
          Td(Num(m.seg.x_min(), 4) + " – " + Num(m.seg.x_max(), 4)) + Td(Num(m.seg.z_bottom(), 4)) +
          Td(Num(m.seg.z_top(), 4)) +
          Td(std::to_string(m.seg.x_sections()) + " × " + std::to_string(m.seg.z_sections())) +

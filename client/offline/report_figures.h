@@ -21,6 +21,7 @@ struct Material {
   // PercolationKey) when seg holds means over seeds: Figs. 5 and 8 draw
   // them as ± whiskers.
   std::map<std::string, double> sd;
+  int runs = 1;  // the analyses behind it (run_statistics.h merges repeated runs)
 };
 
 // Fig. 3: n_i(x,z) of every class of one bed, a heat map per class over the

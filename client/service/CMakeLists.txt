@@ -2,7 +2,7 @@
 # (group_stats.h): shared by the CLI and segfilld's web page.
 add_library(segfill_results STATIC group_stats.cc proto_json.cc)
 target_include_directories(segfill_results PUBLIC ${PROJECT_SOURCE_DIR}/client ${PROJECT_SOURCE_DIR})
-target_link_libraries(segfill_results PUBLIC segfill_grpc segfill_analysis PRIVATE segfill_warnings)
+target_link_libraries(segfill_results PUBLIC segfill_grpc segfill_analysis segfill_figures PRIVATE segfill_warnings)
 
 # The calibration test's scene, built into segfill calibrate as its default.
 set(SEGFILL_CALIBRATION_SCENE ${PROJECT_SOURCE_DIR}/scenes/calibration-heap.json)

@@ -22,57 +22,23 @@ std::vector<std::string> IndexKeys(const v1::Segregation& seg) {
 
 std::vector<ResultGroup> GroupResults(const std::vector<std::vector<std::string>>& values,
                                       const std::vector<const v1::Result*>& results) {
-  struct Sums {
-    std::vector<double> x;
-    int low = 0;
-  };
   std::vector<ResultGroup> groups;
-  std::vector<std::map<std::string, Sums>> sums;
-  std::vector<std::map<int, std::pair<double, int>>> counts;
+  std::vector<std::vector<const v1::Segregation*>> runs;
   for (size_t k = 0; k < results.size(); ++k) {
     auto it = std::find_if(groups.begin(), groups.end(),
                            [&](const ResultGroup& g) { return g.values == values[k]; });
     if (it == groups.end()) {
       groups.push_back({values[k], {}, {}, {}});
-      sums.emplace_back();
-      counts.emplace_back();
+      runs.emplace_back();
       it = groups.end() - 1;
     }
-    const size_t g = static_cast<size_t>(it - groups.begin());
     it->job_ids.push_back(results[k]->job_id());
-    const v1::Segregation& seg = results[k]->segregation();
-    for (int c = 0; c < seg.classes_size(); ++c) {
-      const v1::SizeClass& cls = seg.classes(c);
-      auto& [total, n] = counts[g][c + 1];
-      total += static_cast<double>(cls.count());
-      ++n;
-      if (!cls.has_segregation_index()) continue;
-      Sums& s = sums[g][SegregationKey(c + 1)];
-      s.x.push_back(cls.segregation_index());
-      s.low += cls.low_count() ? 1 : 0;
-    }
-    for (const auto& p : seg.percolation()) {
-      if (!p.has_a()) continue;
-      Sums& s = sums[g][PercolationKey(p)];
-      s.x.push_back(p.a());
-      s.low += p.low_count() ? 1 : 0;
-    }
+    runs[static_cast<size_t>(it - groups.begin())].push_back(&results[k]->segregation());
   }
   for (size_t g = 0; g < groups.size(); ++g) {
-    for (const auto& [key, s] : sums[g]) {
-      IndexStats st;
-      st.n = static_cast<int>(s.x.size());
-      st.low_count = s.low;
-      for (double x : s.x) st.mean += x;
-      st.mean /= st.n;
-      if (st.n > 1) {
-        double ss = 0.0;
-        for (double x : s.x) ss += (x - st.mean) * (x - st.mean);
-        st.sd = std::sqrt(ss / (st.n - 1));
-      }
-      groups[g].stats[key] = st;
-    }
-    for (const auto& [c, tn] : counts[g]) groups[g].mean_counts[c] = tn.first / tn.second;
+    RunStatistics st = IndexStatistics(runs[g]);
+    groups[g].stats = std::move(st.stats);
+    groups[g].mean_counts = std::move(st.mean_counts);
   }
   return groups;
 }

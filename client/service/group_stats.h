@@ -8,16 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "offline/run_statistics.h"
 #include "segfill/v1/service.pb.h"
 
 namespace segfill::cli {
-
-struct IndexStats {
-  int n = 0;  // results with a value
-  double mean = 0.0;
-  double sd = 0.0;    // sample standard deviation (n - 1); 0 for n = 1
-  int low_count = 0;  // of the n, values from a class flagged low_count
-};
 
 struct ResultGroup {
   std::vector<std::string> values;  // the group's value of each grouping field

@@ -2,8 +2,10 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
 
 #include "server/sha256.h"
+#include "service/scene_paths.h"
 
 namespace segfill::cli {
 namespace {
@@ -149,6 +151,26 @@ grpc::Status FetchResultFiles(const Connection& conn, int64_t job_id, fs::path* 
 bool NamesJob(const std::string& arg, int64_t* job_id) {
   std::error_code ec;
   return !fs::exists(arg, ec) && ParseJobId(arg, job_id);
+}
+
+std::string JobFieldValue(const Connection& conn, const v1::Job& job, const std::string& field,
+                          std::map<int64_t, google::protobuf::Value>* scenes) {
+  if (const auto it = job.labels().find(field); it != job.labels().end()) return it->second;
+  if (field == "name") return job.name();
+  if (field == "owner") return job.owner();
+  if (!scenes->contains(job.id())) {
+    google::protobuf::Value& scene = (*scenes)[job.id()];
+    fs::path dir;
+    std::string error;
+    if (FetchResultFiles(conn, job.id(), &dir, &error).ok() && error.empty()) {
+      std::ifstream in(dir / "scene.json");
+      std::stringstream text;
+      text << in.rdbuf();
+      (void)ParseJson(text.str(), &scene, &error);
+    }
+  }
+  const google::protobuf::Value* v = GetPath(scenes->at(job.id()), field);
+  return v ? ValueText(*v) : "-";
 }
 
 }  // namespace segfill::cli

@@ -5,8 +5,11 @@
 // per server and run: ~/.cache/segfill/HOST_PORT/job-N/.
 #pragma once
 
+#include <google/protobuf/struct.pb.h>
+
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -46,6 +49,13 @@ grpc::Status FetchCompletedJobFiles(const Connection& conn, int64_t job_id,
 // cache folder (FetchCompletedJobFiles).
 grpc::Status FetchResultFiles(const Connection& conn, int64_t job_id, std::filesystem::path* dir,
                               std::string* error);
+
+// A job's value of a grouping field (segfill table --group-by, segfill
+// report --group-by): a label of that key, else its name or owner, else the
+// field of its resolved scene, fetched once into *scenes (by job) from the
+// cache; "-" where the scene has no such field.
+std::string JobFieldValue(const Connection& conn, const v1::Job& job, const std::string& field,
+                          std::map<int64_t, google::protobuf::Value>* scenes);
 
 // "42" names a job unless a file or folder of that name exists here.
 bool NamesJob(const std::string& arg, int64_t* job_id);

@@ -1,10 +1,12 @@
-// segfill analyze JOB, segfill report JOB... | --label K=V and segfill trace
+// segfill analyze JOB, segfill report JOB... | --label K=V [--group-by F] and segfill trace
 // summarize JOB: the offline commands on a daemon's jobs. The job's files
 // are fetched into the cache (job_files.h) and the offline command runs on
 // them, with the job's own analysis settings unless the command line gives
 // others.
+#include <algorithm>
 #include <charconv>
 #include <iostream>
+#include <map>
 
 #include "engine/scene_io.h"
 #include "offline/commands.h"
@@ -183,12 +185,16 @@ int RunTraceAnywhere(std::span<const std::string> args, std::ostream& out, std::
 }
 
 int RunReportAnywhere(std::span<const std::string> args, std::ostream& out, std::ostream& err) {
-  // job numbers and --label K=V (jobs of the daemon) become fetched result folders
-  std::vector<std::string> local;
+  // job numbers and --label K=V (jobs of the daemon) become fetched result
+  // folders; with --group-by the jobs with the same values of the fields are
+  // one material, named by the plain --label NAMEs in the groups' order
   std::map<std::string, std::string> select;
   std::vector<int64_t> jobs;
   std::vector<std::string> rest;
+  std::vector<std::string> group_by;
+  std::vector<std::string> names;  // plain --label NAME, in order
   bool remote = false;
+  bool local_input = false;
   for (size_t k = 0; k < args.size(); ++k) {
     const std::string& a = args[k];
     const bool label = a == "--label" && k + 1 < args.size();
@@ -198,6 +204,11 @@ int RunReportAnywhere(std::span<const std::string> args, std::ostream& out, std:
       remote = true;
       continue;
     }
+    if (a == "--group-by" && k + 1 < args.size()) {
+      group_by.push_back(args[++k]);
+      continue;
+    }
+    if (label) names.push_back(args[k + 1]);
     if (a.rfind("--", 0) == 0) {
       rest.push_back(a);
       const bool takes_value = a.find('=') == std::string::npos && a != "--help" && a != "-h";
@@ -211,11 +222,18 @@ int RunReportAnywhere(std::span<const std::string> args, std::ostream& out, std:
       rest.push_back(InputMark(jobs.size() - 1));  // its place among the inputs
       continue;
     }
+    local_input = true;
     rest.push_back(a);
+  }
+  if (!group_by.empty() && (!remote || local_input)) {
+    err << "segfill report: --group-by groups a daemon's jobs (job numbers or --label K=V), "
+           "not files\n";
+    return kExitUsage;
   }
   if (!remote) return RunReport(WithoutConnection(args), out, err);
   Connection conn;
   if (!ConnectFrom(args, "report", err, &conn)) return kExitRuntime;
+  std::vector<v1::Job> listed;  // the jobs the labels select
   if (!select.empty()) {
     v1::ListJobsRequest req;
     req.mutable_labels()->insert(select.begin(), select.end());
@@ -232,6 +250,7 @@ int RunReportAnywhere(std::span<const std::string> args, std::ostream& out, std:
     }
     for (auto it = page.jobs().rbegin(); it != page.jobs().rend(); ++it) {
       jobs.push_back(it->id());
+      listed.push_back(*it);
       rest.push_back(InputMark(jobs.size() - 1));
     }
   }
@@ -244,6 +263,56 @@ int RunReportAnywhere(std::span<const std::string> args, std::ostream& out, std:
       err << "segfill report: " << error << "\n";
       return kExitRuntime;
     }
+  }
+  if (!group_by.empty()) {
+    // the inputs in the groups' order, each labelled with its group's name
+    const size_t given = jobs.size() - listed.size();
+    std::vector<v1::Job> all(given);
+    for (size_t k = 0; k < given; ++k) {
+      grpc::ClientContext ctx;
+      conn.Prepare(&ctx);
+      v1::GetJobRequest req;
+      req.set_job_id(jobs[k]);
+      if (grpc::Status s = conn.stub()->GetJob(&ctx, req, &all[k]); !s.ok())
+        return ReportRpcError(conn, s, err);
+    }
+    all.insert(all.end(), listed.begin(), listed.end());
+    std::map<int64_t, google::protobuf::Value> scenes;
+    std::vector<std::string> group_names;
+    std::vector<std::vector<size_t>> members;
+    for (size_t k = 0; k < all.size(); ++k) {
+      std::string name;
+      for (const std::string& f : group_by) {
+        name += (name.empty() ? "" : ", ") + f + "=" + JobFieldValue(conn, all[k], f, &scenes);
+      }
+      const auto it = std::find(group_names.begin(), group_names.end(), name);
+      if (it == group_names.end()) {
+        group_names.push_back(name);
+        members.push_back({k});
+      } else {
+        members[static_cast<size_t>(it - group_names.begin())].push_back(k);
+      }
+    }
+    if (names.size() > group_names.size()) {
+      err << "segfill report: " << names.size() << " labels for " << group_names.size()
+          << " groups\n";
+      return kExitUsage;
+    }
+    std::vector<std::string> grouped;
+    for (size_t k = 0; k < rest.size(); ++k) {
+      if (rest[k] == "--label") {
+        ++k;  // the group names, given below
+      } else if (rest[k].empty() || rest[k][0] != '\x01') {
+        grouped.push_back(rest[k]);
+      }
+    }
+    for (size_t g = 0; g < members.size(); ++g) {
+      for (size_t k : members[g]) {
+        grouped.push_back(dirs[k].string());
+        grouped.insert(grouped.end(), {"--label", g < names.size() ? names[g] : group_names[g]});
+      }
+    }
+    return RunReport(WithoutConnection(grouped), out, err);
   }
   for (std::string& a : rest) {
     if (!a.empty() && a[0] == '\x01') a = dirs[std::stoul(a.substr(1))].string();

@@ -12,34 +12,6 @@
 #include "service/scene_paths.h"
 
 namespace segfill::cli {
-namespace {
-
-namespace fs = std::filesystem;
-
-// A job's value of a grouping field: a label of that key, else name or
-// owner, else the field of its resolved scene (fetched once into the cache).
-std::string FieldValue(const Connection& conn, const v1::Job& job, const std::string& field,
-                       std::map<int64_t, google::protobuf::Value>* scenes) {
-  if (const auto it = job.labels().find(field); it != job.labels().end()) return it->second;
-  if (field == "name") return job.name();
-  if (field == "owner") return job.owner();
-  if (!scenes->contains(job.id())) {
-    google::protobuf::Value& scene = (*scenes)[job.id()];
-    fs::path dir;
-    std::string error;
-    if (FetchResultFiles(conn, job.id(), &dir, &error).ok() && error.empty()) {
-      std::ifstream in(dir / "scene.json");
-      std::stringstream text;
-      text << in.rdbuf();
-      (void)ParseJson(text.str(), &scene, &error);
-    }
-  }
-  const google::protobuf::Value* v = GetPath(scenes->at(job.id()), field);
-  return v ? ValueText(*v) : "-";
-}
-
-}  // namespace
-
 int RunTable(std::span<const std::string> args, std::ostream& out, std::ostream& err) {
   const CommandSpec spec = WithConnection(
       {"table",
@@ -106,7 +78,7 @@ int RunTable(std::span<const std::string> args, std::ostream& out, std::ostream&
       return ReportRpcError(conn, s, err);
     pointers.push_back(&results[k]);
     auto& v = values.emplace_back();
-    for (const std::string& f : fields) v.push_back(FieldValue(conn, jobs[k], f, &scenes));
+    for (const std::string& f : fields) v.push_back(JobFieldValue(conn, jobs[k], f, &scenes));
     for (const std::string& key : IndexKeys(results[k].segregation())) {
       if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
     }

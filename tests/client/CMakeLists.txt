@@ -29,6 +29,12 @@ target_link_libraries(segfill_calibrate_tests PRIVATE segfill_test_daemon segfil
 target_compile_definitions(segfill_calibrate_tests PRIVATE SEGFILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(segfill_calibrate_tests PROPERTIES TIMEOUT 300)
 
+# Repeated runs merged into one material (client/offline/run_statistics.h).
+add_executable(segfill_run_statistics_tests run_statistics_test.cc)
+target_link_libraries(segfill_run_statistics_tests PRIVATE segfill_figures GTest::gtest_main
+                      segfill_warnings)
+gtest_discover_tests(segfill_run_statistics_tests)
+
 # The option parser every command shares (client/offline/cli.h).
 add_executable(segfill_cli_args_tests args_test.cc)
 target_link_libraries(segfill_cli_args_tests PRIVATE segfill_cli_args GTest::gtest_main

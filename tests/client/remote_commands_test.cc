@@ -472,6 +472,30 @@ TEST_F(RemoteTest, GroupedTableHasMeanAndSd) {
   EXPECT_NE(text.out.find("±"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("* includes a class with too few particles"), std::string::npos)
       << text.out;
+  // report --group-by: a material per group, named in the groups' order, its
+  // I_seg the group's mean ± sd
+  const fs::path out = *home_ / "grouped-report";
+  const CommandResult rep = Remote({"report", "--label", "study=table", "--group-by", "group",
+                                    "--label", "first", "--out", out.string()});
+  ASSERT_EQ(rep.exit_code, 0) << rep.err;
+  std::ifstream in(out / "index.html");
+  std::stringstream html;
+  html << in.rdbuf();
+  EXPECT_NE(html.str().find("<td>first</td><td>3</td>"), std::string::npos) << html.str();
+  EXPECT_NE(html.str().find("<td>group=B</td><td>3</td>"), std::string::npos) << html.str();
+  for (const auto& [group, x] : iseg4) {
+    const double mean = (x[0] + x[1] + x[2]) / 3.0;
+    double ss = 0.0;
+    for (double v : x) ss += (v - mean) * (v - mean);
+    char cell[64];
+    std::snprintf(cell, sizeof cell, "%.2f ± %.2f", mean, std::sqrt(ss / 2.0));
+    EXPECT_NE(html.str().find(cell), std::string::npos) << group << ": " << cell;
+  }
+  // more names than groups is a usage error
+  EXPECT_EQ(Remote({"report", "--label", "study=table", "--group-by", "group", "--label", "a",
+                    "--label", "b", "--label", "c", "--out", out.string()})
+                .exit_code,
+            2);
 }
 
 // The in-thread executor keeps the same files as the child processes.

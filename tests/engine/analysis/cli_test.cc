@@ -153,6 +153,23 @@ TEST_F(SegfillCli, ReportFromResultDirAndCsv) {
   // the scene's name labels a result directory when no --label is given
   EXPECT_EQ(Run("report " + run.string() + " --out " + out.string()).code, 0);
   EXPECT_NE(ReadWholeFile(out / "index.html").find(">glass beads<"), std::string::npos);
+  // two inputs under one label are one material of two runs, its I_seg "mean ± sd"
+  const fs::path run2 = dir_ / "run2";
+  fs::copy(run, run2);
+  const fs::path merged_out = dir_ / "merged";
+  EXPECT_EQ(Run("report " + run.string() + " " + run2.string() +
+                " --label glass --label glass --out " + merged_out.string())
+                .code,
+            0);
+  const std::string merged = ReadWholeFile(merged_out / "index.html");
+  EXPECT_NE(merged.find("<td>glass</td><td>2</td>"), std::string::npos);
+  EXPECT_NE(merged.find("±"), std::string::npos);
+  EXPECT_NE(
+      ReadWholeFile(merged_out / "fig5_segregation_index.svg").find("glass (2 runs, mean ± sd)"),
+      std::string::npos);
+  EXPECT_FALSE(fs::exists(merged_out / "fig3_counts_2.svg"));  // one material, one count map
+  // --group-by groups a daemon's jobs, not files
+  EXPECT_EQ(Run("report " + run.string() + " --group-by numerics.seed").code, 2);
   // too many labels, and a CSV without --x-range, are usage errors
   EXPECT_EQ(Run("report " + run.string() + " --label a --label b").code, 2);
   EXPECT_EQ(Run("report " + (dir_ / "bed.csv").string()).code, 2);
