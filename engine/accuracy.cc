@@ -107,6 +107,22 @@ ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy, bool explicit_impacts
                              explicit_impacts);
 }
 
+std::string PaperScaleNote(int64_t particles, double stiffness_scale) {
+  if (particles < kPaperScaleParticles) return {};
+  if (stiffness_scale == 1e-3) {
+    return "at paper scale (28,600 particles) this stiffness gave a largest overlap of 19-25 % "
+           "of the smaller diameter for glass beads and 28 % for Ise sand, past the Hertz "
+           "range's 25 %; I_seg and a_ij stayed within the seeds' spread of stiffness 1/100's "
+           "(docs/accuracy-cost.md): good enough for the indices, not where overlaps matter";
+  }
+  if (stiffness_scale == 1e-2) {
+    return "at paper scale (28,600 glass beads) this stiffness gave a largest overlap of "
+           "11.6 % of the smaller diameter, and I_seg and a_ij within the seeds' spread of "
+           "stiffness 1/1000's (docs/accuracy-cost.md)";
+  }
+  return {};
+}
+
 std::string AccuracyName(v1::Accuracy accuracy) {
   switch (accuracy) {
     case v1::ACCURACY_DRAFT:

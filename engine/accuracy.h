@@ -2,6 +2,7 @@
 // docs/accuracy-cost.md measured it to cost in accuracy.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "segfill/v1/scene.pb.h"
@@ -43,6 +44,18 @@ ExpectedAccuracy ExpectedAccuracyFor(double rayleigh_fraction, double stiffness_
 
 // The same for a preset's values.
 ExpectedAccuracy ExpectedAccuracyOf(v1::Accuracy accuracy, bool explicit_impacts);
+
+// A bed of at least kPaperScaleParticles particles piles a heap of the
+// paper's height (about 0.4 m), whose weight presses the fines harder than
+// the study scene's heap of about 1,800 particles does.
+inline constexpr int64_t kPaperScaleParticles = 10000;
+
+// What the paper-scale glass and Ise sand fillings (28,600 particles)
+// measured at a stiffness scale (docs/accuracy-cost.md, "Draft against
+// standard at paper scale"), as a line for the estimate of a bed of at least
+// kPaperScaleParticles; empty for a smaller bed or a stiffness those runs
+// did not use.
+std::string PaperScaleNote(int64_t particles, double stiffness_scale);
 
 // "draft", "standard", "fine", "unspecified".
 std::string AccuracyName(v1::Accuracy accuracy);

@@ -49,6 +49,10 @@ RunEstimate EstimateModelRun(const v1::Scene& scene, const Model& model) {
   e.expected = ExpectedAccuracyFor(given.has_time_step() ? -1.0 : num.rayleigh_fraction(),
                                    num.stiffness_scale(), num.restitution_tolerance(),
                                    num.explicit_impacts());
+  if (const std::string at_scale = PaperScaleNote(e.particles, num.stiffness_scale());
+      !at_scale.empty()) {
+    e.expected.note += "; " + at_scale;
+  }
 
   const double max_time = model.numerics.max_time;
   const std::vector<double>& release = model.feeder.release_time;

@@ -21,6 +21,10 @@ import statistics
 import sys
 
 MATERIALS = ["glass-beads", "ise-sand", "alumina"]
+# the pairs tabulated: the neighbours and the extreme pair (1,5) of F3
+PAIRS = [(1, 2), (2, 3), (3, 4), (4, 5), (1, 5)]
+# what "almost 0" is taken to mean for a2 (F4); the paper gives no number
+ALMOST_ZERO = 0.05
 
 
 def angle_of_repose(bed_csv, x_max):
@@ -91,7 +95,7 @@ def main():
             row[f"iseg{k}"] = stats([x["iseg"].get(k) for x in r])
             row[f"cfirst{k}"] = stats([x["c_first"].get(k) for x in r])
             row[f"clast{k}"] = stats([x["c_last"].get(k) for x in r])
-        for pair in [(1, 2), (2, 3), (3, 4), (4, 5)]:
+        for pair in PAIRS:
             row[f"a1{pair}"] = stats([x["a1"].get(pair) for x in r])
             row[f"a2{pair}"] = stats([x["a2"].get(pair) for x in r])
         row["angle"] = stats([x["angle"] for x in r])
@@ -106,8 +110,8 @@ def main():
         return
     print("mean ± std over seeds (runs: " + ", ".join(f"{m} {table[m]['runs']}" for m in MATERIALS) + ")")
     keys = [f"iseg{k}" for k in range(1, 6)] + [f"cfirst{k}" for k in (1, 5)] + [f"clast{k}" for k in (1, 5)]
-    keys += [f"a1{p}" for p in [(1, 2), (2, 3), (3, 4), (4, 5)]]
-    keys += [f"a2{p}" for p in [(1, 2), (2, 3), (3, 4), (4, 5)]] + ["angle", "energy_error", "particles", "at_rest", "simulated_time"]
+    keys += [f"a1{p}" for p in PAIRS]
+    keys += [f"a2{p}" for p in PAIRS] + ["angle", "energy_error", "particles", "at_rest", "simulated_time"]
     print(f"{'':16}" + "".join(f"{m:>16}" for m in MATERIALS))
     for key in keys:
         print(f"{key:16}" + "".join(f"{fmt(*table[m][key][:2]):>16}" for m in MATERIALS))
@@ -119,21 +123,44 @@ def main():
         v = [mean(m, key) for m in MATERIALS]
         return None not in v and v[0] < v[1] < v[2]
 
-    print("\nfindings:")
+    def known(m, *keys):
+        return all(mean(m, k) is not None for k in keys)
+
+    def spread(key):
+        """the range of the materials' means of key (None: a material lacks it)"""
+        v = [mean(m, key) for m in MATERIALS]
+        return None if None in v else max(v) - min(v)
+
+    print("\nthe paper's findings (docs/validation.md, 'The paper's findings'):")
+    irregular = MATERIALS[1:]
     checks = [
-        ("Dp1 richer below the chute than at the far end (all materials)",
-         all(mean(m, "cfirst1") is not None and mean(m, "clast1") is not None and
-             mean(m, "cfirst1") > mean(m, "clast1") for m in MATERIALS)),
-        ("Dp5 richer at the far end than below the chute (all materials)",
-         all(mean(m, "cfirst5") is not None and mean(m, "clast5") is not None and
-             mean(m, "clast5") > mean(m, "cfirst5") for m in MATERIALS)),
-        ("I_seg(Dp1) grows glass < sand < alumina", order("iseg1")),
-        ("I_seg(Dp5) grows glass < sand < alumina", order("iseg5")),
-        ("a1(1,2) > a1(2,3) (all materials)",
-         all(mean(m, "a1(1, 2)") is not None and mean(m, "a1(2, 3)") is not None and
-             mean(m, "a1(1, 2)") > mean(m, "a1(2, 3)") for m in MATERIALS)),
-        ("a2(4,5) grows glass < sand < alumina", order("a2(4, 5)")),
-        ("angle of repose grows with alpha", order("angle")),
+        ("F1  Dp1 richer below the chute than at the far end (all materials)",
+         all(known(m, "cfirst1", "clast1") and mean(m, "cfirst1") > mean(m, "clast1")
+             for m in MATERIALS)),
+        ("F1  Dp5 richer at the far end than below the chute (irregular particles)",
+         all(known(m, "cfirst5", "clast5") and mean(m, "clast5") > mean(m, "cfirst5")
+             for m in irregular)),
+        ("F2  I_seg(Dp1) grows glass < sand < alumina", order("iseg1")),
+        ("F2  I_seg(Dp5) grows glass < sand < alumina", order("iseg5")),
+        ("F2  I_seg(Dp3), I_seg(Dp4) differ less between materials than Dp1 and Dp5",
+         spread("iseg3") is not None and spread("iseg4") is not None and
+         max(spread("iseg3"), spread("iseg4")) < min(spread("iseg1") or 0, spread("iseg5") or 0)),
+        ("F3  a1(1,2) > a1(2,3) (all materials)",
+         all(known(m, "a1(1, 2)", "a1(2, 3)") and mean(m, "a1(1, 2)") > mean(m, "a1(2, 3)")
+             for m in MATERIALS)),
+        ("F3  a1(1,5) larger for the irregular particles than for glass beads",
+         all(known(m, "a1(1, 5)") for m in MATERIALS) and
+         all(mean(m, "a1(1, 5)") > mean("glass-beads", "a1(1, 5)") for m in irregular)),
+        ("F4  a2(4,5) of glass beads below those of the irregular particles",
+         all(known(m, "a2(4, 5)") for m in MATERIALS) and
+         all(mean(m, "a2(4, 5)") > mean("glass-beads", "a2(4, 5)") for m in irregular)),
+        (f"F4  a2 of glass beads 'almost 0': |a2(i,j)| < {ALMOST_ZERO} for every pair",
+         all(mean("glass-beads", f"a2{p}") is not None and
+             abs(mean("glass-beads", f"a2{p}")) < ALMOST_ZERO for p in PAIRS)),
+        ("F5  a2 > a1 for the coarse pairs (3,4) and (4,5) of the irregular particles",
+         all(known(m, f"a1{p}", f"a2{p}") and mean(m, f"a2{p}") > mean(m, f"a1{p}")
+             for m in irregular for p in [(3, 4), (4, 5)])),
+        ("    angle of repose grows with alpha", order("angle")),
     ]
     for text, ok in checks:
         print(f"  {'holds ' if ok else 'FAILS '} {text}")

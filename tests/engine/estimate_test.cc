@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "accuracy.h"
 #include "model.h"
 #include "runner.h"
 #include "scene_io.h"
@@ -105,6 +106,33 @@ TEST(Estimate, AccuracyOfThePresetAndOffIt) {
   EXPECT_FALSE(e.preset_as_is);
   EXPECT_FALSE(e.expected.measured);
   EXPECT_NE(e.expected.note.find("no row"), std::string::npos) << e.expected.note;
+}
+
+// A bed of paper scale has the paper-scale runs' overlaps in its note; the
+// demo's bed, of the study's scale, has not.
+TEST(Estimate, APaperScaleBedSaysWhatItsStiffnessGaveAtThatScale) {
+  v1::Scene paper;
+  std::string error;
+  ASSERT_TRUE(LoadSceneFile(
+      std::string(SEGFILL_SOURCE_DIR) + "/scenes/paper-glass-beads-draft.json", &paper, &error))
+      << error;
+  RunEstimate e;
+  std::vector<SceneIssue> issues;
+  ASSERT_TRUE(EstimateRun(paper, ".", &e, &issues)) << FormatIssues(issues);
+  ASSERT_GE(e.particles, kPaperScaleParticles);
+  EXPECT_NE(e.expected.note.find("at paper scale"), std::string::npos) << e.expected.note;
+  EXPECT_NE(e.expected.note.find("not where overlaps matter"), std::string::npos)
+      << e.expected.note;
+  paper.mutable_numerics()->set_accuracy(v1::ACCURACY_STANDARD);
+  ASSERT_TRUE(EstimateRun(paper, ".", &e, &issues)) << FormatIssues(issues);
+  EXPECT_NE(e.expected.note.find("at paper scale"), std::string::npos) << e.expected.note;
+  // a stiffness the paper-scale runs did not use, and a bed of the study's scale
+  EXPECT_EQ(PaperScaleNote(kPaperScaleParticles, 0.5), "");
+  EXPECT_EQ(PaperScaleNote(kPaperScaleParticles - 1, 1e-3), "");
+  const v1::Scene demo = ShortFilling(0.2);
+  ASSERT_TRUE(EstimateRun(demo, ".", &e, &issues)) << FormatIssues(issues);
+  EXPECT_LT(e.particles, kPaperScaleParticles);
+  EXPECT_EQ(e.expected.note.find("at paper scale"), std::string::npos) << e.expected.note;
 }
 
 TEST(Estimate, WallTimeFromThroughput) {
