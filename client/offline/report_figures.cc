@@ -92,8 +92,7 @@ svg::Ticks PositionTicks(int nx) {
 std::vector<svg::LegendItem> MaterialLegend(std::span<const Material> ms, bool bars) {
   std::vector<svg::LegendItem> items;
   for (size_t k = 0; k < ms.size(); ++k) {
-    const std::string runs =
-        ms[k].runs > 1 ? " (" + std::to_string(ms[k].runs) + " runs, mean ± sd)" : "";
+    const std::string runs = ms[k].runs > 1 ? " (" + std::to_string(ms[k].runs) + " runs)" : "";
     items.push_back({ms[k].label + runs, svg::SeriesColor(static_cast<int>(k)),
                      bars ? -1 : static_cast<int>(k), bars ? "" : "-"});
   }

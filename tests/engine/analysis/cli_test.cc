@@ -164,9 +164,8 @@ TEST_F(SegfillCli, ReportFromResultDirAndCsv) {
   const std::string merged = ReadWholeFile(merged_out / "index.html");
   EXPECT_NE(merged.find("<td>glass</td><td>2</td>"), std::string::npos);
   EXPECT_NE(merged.find("±"), std::string::npos);
-  EXPECT_NE(
-      ReadWholeFile(merged_out / "fig5_segregation_index.svg").find("glass (2 runs, mean ± sd)"),
-      std::string::npos);
+  EXPECT_NE(ReadWholeFile(merged_out / "fig5_segregation_index.svg").find("glass (2 runs)"),
+            std::string::npos);
   EXPECT_FALSE(fs::exists(merged_out / "fig3_counts_2.svg"));  // one material, one count map
   // --group-by groups a daemon's jobs, not files
   EXPECT_EQ(Run("report " + run.string() + " --group-by numerics.seed").code, 2);
