@@ -22,6 +22,9 @@ constexpr double kDefaultHoldTime = 0.05;        // s
 constexpr double kRestSpeed = 0.005;             // m/s, of the default rest threshold
 constexpr double kDefaultSettleTime = 10.0;      // s after the feed ends
 constexpr double kDefaultInitialOverlap = 0.01;  // of the smaller diameter
+// A heap that reaches the outlet holds the feed back (Feed): the default
+// bound lets the feed wait as long again as it takes, then settle.
+constexpr double kDefaultFeedAllowance = 2.0;  // of the feed time
 
 Vec3 ToVec(const v1::Vec3& v) { return Vec3(v.x(), v.y(), v.z()); }
 
@@ -486,7 +489,8 @@ v1::Scene NormalizeScene(const v1::Scene& in) {
     if (ch->depth() == 0.0) ch->set_depth(scene.container().depth());
     if (!ch->has_exit_height()) ch->set_exit_height(scene.container().height());
     if (end->max_time() == 0.0 && ch->feed_velocity() > 0.0) {
-      end->set_max_time(ch->height() / ch->feed_velocity() + kDefaultSettleTime);
+      end->set_max_time(kDefaultFeedAllowance * ch->height() / ch->feed_velocity() +
+                        kDefaultSettleTime);
     }
   }
   if (!scene.output().has_energy_balance()) scene.mutable_output()->set_energy_balance(true);

@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <limits>
+#include <sstream>
 
 #include "analysis/segregation.h"
 #include "checkpoint.h"
@@ -183,6 +185,37 @@ void SummarizeEnergy(const Model& model, const State& state, const Workspace& ws
   balance->set_relative_error(scale > rounding    ? error / scale
                               : error <= rounding ? 0.0
                                                   : error / rounding);
+}
+
+std::string Rounded(double v) {
+  std::ostringstream out;
+  out << std::setprecision(3) << v;
+  return out.str();
+}
+
+// What a run that ended on max_time did not do: empty the chute, or come to
+// rest. Its bed is then not the settled filling the scene describes.
+std::vector<std::string> EndWarnings(const Model& model, const State& state,
+                                     const std::string& end_reason) {
+  std::vector<std::string> warnings;
+  if (end_reason != "max_time") return warnings;
+  const int64_t fed = static_cast<int64_t>(model.feeder.column.size());
+  const std::string bound =
+      "the run ended on numerics.end.max_time (" + Rounded(model.numerics.max_time) + " s)";
+  if (state.next_feed < fed) {
+    warnings.push_back(bound + " with " + std::to_string(fed - state.next_feed) + " of " +
+                       std::to_string(fed) + " particles still in the chute (the heap blocked " +
+                       "the outlet for " + Rounded(state.feed_blocked_time) +
+                       " s): the bed holds part of the feed; raise numerics.end.max_time");
+    return warnings;
+  }
+  const double kinetic = MeanKineticEnergy(state);
+  if (!(kinetic < model.numerics.rest_kinetic_energy)) {
+    warnings.push_back(bound + " before the bed came to rest: mean kinetic energy " +
+                       Rounded(kinetic) + " J a particle, numerics.end.rest_kinetic_energy " +
+                       Rounded(model.numerics.rest_kinetic_energy) + " J");
+  }
+  return warnings;
 }
 
 }  // namespace
@@ -375,6 +408,8 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   sum.set_rayleigh_time(model.numerics.rayleigh_time);
   *sum.mutable_time_step_report() = model.numerics.time_step_report;
   for (const std::string& warning : model.numerics.time_step_warnings) sum.add_warnings(warning);
+  for (const std::string& warning : EndWarnings(model, state, end_reason))
+    sum.add_warnings(warning);
   sum.set_feed_blocked_time(state.feed_blocked_time);
   sum.set_particles_unreleased(static_cast<int64_t>(model.feeder.column.size()) - state.next_feed);
   if (state.step > first_step)

@@ -158,7 +158,10 @@ TEST_F(CliTest, SubmitWaitStatusListResult) {
                 100.0 * result.summary().max_overlap_ratio());
   EXPECT_NE(r.out.find(overlap), std::string::npos) << r.out;
   EXPECT_LT(result.summary().max_overlap_ratio(), 0.25);
-  EXPECT_EQ(r.out.find("warning"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("an overlap reached"), std::string::npos) << r.out;
+  // the summary's own warnings, each on a line (this bed ends on max_time unsettled)
+  for (const std::string& warning : result.summary().warnings())
+    EXPECT_NE(r.out.find("warning: " + warning + "\n"), std::string::npos) << r.out;
 }
 
 TEST_F(CliTest, WatchPrintsPlainLinesOffATerminal) {

@@ -8,6 +8,7 @@
 #include <regex>
 
 #include "checkpoint.h"
+#include "model.h"
 #include "scene_io.h"
 #include "test_scenes.h"
 #include "vtk_xml.h"
@@ -229,6 +230,55 @@ TEST(Runner, HeapAtTheChuteExitBlocksTheFeedInsteadOfOverlapping) {
   ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
   EXPECT_GT(out.summary.feed_blocked_time(), 0.0);
   EXPECT_LT(out.summary.max_overlap_ratio(), 0.25);
+}
+
+// The tiny filling's feed takes 0.10 m / 0.5 m/s = 0.2 s; a run bounded at
+// 0.1 s leaves part of the column in the chute and says how much.
+TEST(Runner, EndingOnMaxTimeWithParticlesInTheChuteWarnsWithTheCount) {
+  v1::Scene scene = TinyFilling();
+  scene.mutable_numerics()->mutable_end()->set_max_time(0.1);
+  const RunOutcome out = RunScene(scene, testing::OneThread());
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  EXPECT_EQ(out.summary.end_reason(), "max_time");
+  const int64_t left = out.summary.particles_unreleased();
+  ASSERT_GT(left, 0);
+  const std::string expected =
+      "the run ended on numerics.end.max_time (0.1 s) with " + std::to_string(left) + " of " +
+      std::to_string(left + out.summary.particles()) + " particles still in the chute";
+  ASSERT_EQ(out.summary.warnings_size(), 1);
+  EXPECT_EQ(out.summary.warnings(0).rfind(expected, 0), 0u) << out.summary.warnings(0);
+}
+
+// A single sphere thrown along a floor, bounded before it can stop, is not at
+// rest: its kinetic energy is named against the rest threshold.
+TEST(Runner, EndingOnMaxTimeBeforeRestWarnsWithTheKineticEnergy) {
+  v1::Scene scene = testing::TwoMaterialScene(1e7, 0.5, 0.3, 0.0);
+  testing::AddParticle(&scene, 0.0, 0.0, 0.0, 0.01)->mutable_velocity()->set_x(1.0);
+  scene.mutable_numerics()->mutable_end()->set_max_time(0.01);
+  const RunOutcome out = RunScene(scene, testing::OneThread());
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  EXPECT_EQ(out.summary.end_reason(), "max_time");
+  ASSERT_EQ(out.summary.warnings_size(), 1);
+  EXPECT_NE(out.summary.warnings(0).find("before the bed came to rest: mean kinetic energy"),
+            std::string::npos)
+      << out.summary.warnings(0);
+}
+
+TEST(Runner, ARunThatComesToRestHasNoEndWarning) {
+  v1::Scene scene = TinyFilling();
+  scene.mutable_numerics()->mutable_end()->clear_max_time();
+  const RunOutcome out = RunScene(scene, testing::OneThread());
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  ASSERT_EQ(out.summary.end_reason(), "at_rest");
+  EXPECT_EQ(out.summary.warnings_size(), 0);
+}
+
+// Unset, the bound is 2 x the feed time + 10 s: a heap that blocks the
+// outlet may hold the feed back as long again (docs/model.md, End condition).
+TEST(Runner, TheDefaultBoundAllowsTheFeedToWaitAsLongAgain) {
+  v1::Scene scene = TinyFilling();
+  scene.mutable_numerics()->mutable_end()->clear_max_time();
+  EXPECT_DOUBLE_EQ(NormalizeScene(scene).numerics().end().max_time(), 2.0 * 0.10 / 0.5 + 10.0);
 }
 
 TEST(Runner, CancelStopsTheRun) {

@@ -173,11 +173,17 @@ TEST(TimeStep, AnExplicitStepPastTheDashpotLimitWarnsWithTheRestitutionItCosts) 
   const RunOutcome warned = RunScene(scene, OneThread());
   ASSERT_EQ(warned.status, RunStatus::kCompleted) << warned.error.message();
   EXPECT_EQ(warned.summary.time_step_report().binding(), "scene");
-  ASSERT_EQ(warned.summary.warnings_size(), 1);
-  EXPECT_EQ(warned.summary.warnings(0), warning);
+  // (the spheres part within max_time, so the run also warns it ended before rest)
+  const auto time_step_warnings = [](const v1::RunSummary& s) {
+    std::vector<std::string> found;
+    for (const std::string& w : s.warnings())
+      if (w.find("numerics.time_step") != std::string::npos) found.push_back(w);
+    return found;
+  };
+  EXPECT_EQ(time_step_warnings(warned.summary), std::vector<std::string>{warning});
   scene.mutable_numerics()->set_accept_coarse_time_step(true);
   const RunOutcome accepted = RunScene(scene, OneThread());
-  EXPECT_EQ(accepted.summary.warnings_size(), 0);
+  EXPECT_TRUE(time_step_warnings(accepted.summary).empty());
   EXPECT_EQ(accepted.summary.time_step_report().dashpot_limit(), r.dashpot_limit());
 }
 
