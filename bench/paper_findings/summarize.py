@@ -10,7 +10,13 @@ Angle of repose: the bed's top surface (highest particle top per x bin, 12
 bins), least-squares line over the bins between 15 % and 85 % of the
 container width (the chute feeds at x = 0..0.03 m, the pile falls towards
 x_max); the angle is atan of minus the slope.
-Usage: summarize.py OUT_DIR [--json]
+With --segregation FILE the indices come from FILE in each run directory, a
+`segfill analyze BED --json` output (e.g. with --normalization total), in
+place of summary.json's analysis.
+Column composition: the number share of each size class among the particles
+of each x column (bed.csv, the analysis's columns and class edges), which no
+column's height enters, unlike the C-bar of either normalisation.
+Usage: summarize.py OUT_DIR [--segregation FILE] [--json]
 """
 import csv
 import glob
@@ -45,10 +51,26 @@ def angle_of_repose(bed_csv, x_max):
     return math.degrees(math.atan(-slope))
 
 
-def read_run(d):
+def column_composition(bed_csv, seg):
+    """% of each column's particles in each class: [column][class]"""
+    edges = [c["d_high"] for c in seg["classes"]][:-1]
+    columns, x_min, x_max = seg["x_sections"], seg["x_min"], seg["x_max"]
+    n = [[0] * (len(edges) + 1) for _ in range(columns)]
+    with open(bed_csv) as f:
+        for row in csv.DictReader(f):
+            x, d = float(row["x"]), float(row["d"])
+            k = min(columns - 1, max(0, int((x - x_min) / (x_max - x_min) * columns)))
+            n[k][sum(1 for e in edges if d >= e)] += 1
+    return [[100.0 * c / max(1, sum(col)) for c in col] for col in n]
+
+
+def read_run(d, segregation_file=None):
     with open(os.path.join(d, "summary.json")) as f:
         rep = json.load(f)
     seg = rep["segregation"]
+    if segregation_file:
+        with open(os.path.join(d, segregation_file)) as f:
+            seg = json.load(f)
     out = {"iseg": {}, "a1": {}, "a2": {}, "c_first": {}, "c_last": {}}
     for k, c in enumerate(seg["classes"], start=1):
         if "segregation_index" in c:
@@ -63,6 +85,9 @@ def read_run(d):
         key = (p["i"], p["j"])
         (out["a1"] if p["first"] == 1 else out["a2"])[key] = p["a"]
     out["angle"] = angle_of_repose(os.path.join(d, "bed.csv"), seg["x_max"])
+    share = column_composition(os.path.join(d, "bed.csv"), seg)
+    out["share_first"] = {k: share[0][k - 1] for k in range(1, len(share[0]) + 1)}
+    out["share_last"] = {k: share[-1][k - 1] for k in range(1, len(share[0]) + 1)}
     out["particles"] = float(rep["summary"]["particles"])
     out["energy_error"] = rep["summary"]["energy"]["relative_error"]
     out["at_rest"] = 1.0 if rep["summary"]["end_reason"] == "at_rest" else 0.0
@@ -85,7 +110,10 @@ def fmt(m, s):
 
 def main():
     out_dir = sys.argv[1]
-    runs = {m: [read_run(d) for d in sorted(glob.glob(os.path.join(out_dir, m + "-seed*")))
+    segregation_file = None
+    if "--segregation" in sys.argv:
+        segregation_file = sys.argv[sys.argv.index("--segregation") + 1]
+    runs = {m: [read_run(d, segregation_file) for d in sorted(glob.glob(os.path.join(out_dir, m + "-seed*")))
                 if os.path.isfile(os.path.join(d, "summary.json"))] for m in MATERIALS}
     table = {}
     for m in MATERIALS:
@@ -95,6 +123,8 @@ def main():
             row[f"iseg{k}"] = stats([x["iseg"].get(k) for x in r])
             row[f"cfirst{k}"] = stats([x["c_first"].get(k) for x in r])
             row[f"clast{k}"] = stats([x["c_last"].get(k) for x in r])
+            row[f"sharefirst{k}"] = stats([x["share_first"].get(k) for x in r])
+            row[f"sharelast{k}"] = stats([x["share_last"].get(k) for x in r])
         for pair in PAIRS:
             row[f"a1{pair}"] = stats([x["a1"].get(pair) for x in r])
             row[f"a2{pair}"] = stats([x["a2"].get(pair) for x in r])
@@ -110,6 +140,7 @@ def main():
         return
     print("mean ± std over seeds (runs: " + ", ".join(f"{m} {table[m]['runs']}" for m in MATERIALS) + ")")
     keys = [f"iseg{k}" for k in range(1, 6)] + [f"cfirst{k}" for k in (1, 5)] + [f"clast{k}" for k in (1, 5)]
+    keys += [f"sharefirst{k}" for k in (1, 5)] + [f"sharelast{k}" for k in (1, 5)]
     keys += [f"a1{p}" for p in PAIRS]
     keys += [f"a2{p}" for p in PAIRS] + ["angle", "energy_error", "particles", "at_rest", "simulated_time"]
     print(f"{'':16}" + "".join(f"{m:>16}" for m in MATERIALS))
@@ -140,6 +171,12 @@ def main():
         ("F1  Dp5 richer at the far end than below the chute (irregular particles)",
          all(known(m, "cfirst5", "clast5") and mean(m, "clast5") > mean(m, "cfirst5")
              for m in irregular)),
+        ("F1  Dp5's share of the far-end column above its share below the chute (all materials)",
+         all(known(m, "sharefirst5", "sharelast5") and mean(m, "sharelast5") > mean(m, "sharefirst5")
+             for m in MATERIALS)),
+        ("F1  that share at the far end larger for the irregular particles than for glass beads",
+         all(known(m, "sharelast5") for m in MATERIALS) and
+         all(mean(m, "sharelast5") > mean("glass-beads", "sharelast5") for m in irregular)),
         ("F2  I_seg(Dp1) grows glass < sand < alumina", order("iseg1")),
         ("F2  I_seg(Dp5) grows glass < sand < alumina", order("iseg5")),
         ("F2  I_seg(Dp3), I_seg(Dp4) differ less between materials than Dp1 and Dp5",
