@@ -56,6 +56,7 @@ h3 { font-size: 14px; margin: 14px 0 6px; }
 a { color: #1c5fa8; }
 .muted { color: #6b7480; }
 .error { color: #b3261e; }
+.warning { color: #8a5300; }
 form.filters, .toolbar { display: flex; flex-wrap: wrap; align-items: end; gap: 10px;
   margin: 4px 0 10px; }
 form.filters label, .toolbar label { display: flex; flex-direction: column; font-size: 12px;
@@ -312,6 +313,10 @@ async function jobPage() {
         ["max overlap / d", num(r.summary.max_overlap_ratio)], ["bed SHA-256", el("code", {}, r.bed_sha256.slice(0, 16) + "…")]], "summary")) : null,
       r && r.summary.energy ? el("div", {}, el("h2", {}, "Energy balance (J)"), kvTable(
         Object.entries(r.summary.energy).map(([k, v]) => [k.replace(/_/g, " "), typeof v === "number" ? num(v, 4) : String(v)]), "energy")) : null));
+    // what the run did that costs accuracy, or did not do (ended on max_time)
+    if (r && r.summary.warnings && r.summary.warnings.length)
+      parts.push(el("div", {id: "warnings"}, el("h2", {}, "Warnings"),
+        el("ul", {}, r.summary.warnings.map(w => el("li", {class: "warning"}, w)))));
     if (r) {
       const seg = r.segregation;
       parts.push(el("h2", {}, "Segregation index per size class"),

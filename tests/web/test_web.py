@@ -215,6 +215,24 @@ class WebPageTest(unittest.TestCase):
         self.driver.execute_script("document.getElementById('figures').scrollIntoView();")
         self.shot("web-job-figures.png")
 
+    def test_job_page_shows_the_runs_warnings(self):
+        # a bed that never counts as at rest ends on its max_time: the run says so
+        job = self.client.submit(bed_scene(6, max_time=0.05, never_rest=True, name="unsettled bed"),
+                                 labels={"study": "warnings"})
+        self.client.wait_all([job], timeout=120)
+        result = self.client.result(job)
+        warnings = list((result.summary or {}).get("warnings", []))
+        self.assertTrue(any("before the bed came to rest" in w for w in warnings), warnings)
+        self.open("/job/%d" % job.id, "#warnings li")
+        shown = [li.text for li in self.driver.find_elements(By.CSS_SELECTOR, "#warnings li")]
+        self.assertEqual(shown, warnings)
+        # a run without warnings has no such section
+        for seed in self.seeds:
+            if not (self.client.result(seed).summary or {}).get("warnings"):
+                self.open("/job/%d" % seed.id, "#iseg tbody tr")
+                self.assertFalse(self.driver.find_elements(By.CSS_SELECTOR, "#warnings"))
+                break
+
     def test_download_returns_the_bed_the_database_holds(self):
         job = self.seeds[1]
         self.open("/job/%d" % job.id, "#downloads tr[data-kind='bed'] a")
