@@ -193,13 +193,19 @@ std::string Rounded(double v) {
   return out.str();
 }
 
-// What a run that ended on max_time did not do: empty the chute, or come to
-// rest. Its bed is then not the settled filling the scene describes.
+// What a run did not do: empty the chute (a heap at rest against the outlet,
+// or max_time first), or come to rest. Its bed is then not the settled
+// filling of the whole feed that the scene describes.
 std::vector<std::string> EndWarnings(const Model& model, const State& state,
                                      const std::string& end_reason) {
   std::vector<std::string> warnings;
-  if (end_reason != "max_time") return warnings;
   const int64_t fed = static_cast<int64_t>(model.feeder.column.size());
+  if (end_reason == "at_rest" && state.next_feed < fed) {
+    warnings.push_back("the heap came to rest against the chute's outlet: " +
+                       std::to_string(fed - state.next_feed) + " of " + std::to_string(fed) +
+                       " particles stay in the chute (the container is full below the outlet)");
+  }
+  if (end_reason != "max_time") return warnings;
   const std::string bound =
       "the run ended on numerics.end.max_time (" + Rounded(model.numerics.max_time) + " s)";
   if (state.next_feed < fed) {
@@ -301,7 +307,9 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
 
   while (true) {
     trace_step(state.step + 1);
+    const double blocked_before = state.feed_blocked_time;
     const auto error = Step(model, &state, &ws);
+    const bool outlet_blocked = state.feed_blocked_time > blocked_before;
     record_traces();
     if (error) {
       return Failure(error->code, error->message, error->step, error->particle, error->quantity);
@@ -326,9 +334,12 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     // end condition on the simulated-time grid, so resumed runs match
     if (state.step % check_every == 0) {
       const bool all_released = state.next_feed == static_cast<int64_t>(model.feeder.column.size());
-      const double kinetic = all_released ? MeanKineticEnergy(state) : 0.0;
+      // a heap at rest up to the chute's outlet keeps it blocked for good:
+      // the container is full below the outlet, and the run ends there
+      const bool feed_over = all_released || outlet_blocked;
+      const double kinetic = feed_over ? MeanKineticEnergy(state) : 0.0;
       if (all_released) bar.Settling(kinetic);
-      if (all_released && kinetic < model.numerics.rest_kinetic_energy) {
+      if (feed_over && kinetic < model.numerics.rest_kinetic_energy) {
         if (state.rest_since < 0.0) state.rest_since = state.time;
         if (state.time - state.rest_since >= model.numerics.hold_time) {
           end_reason = "at_rest";

@@ -281,6 +281,27 @@ TEST(Runner, TheDefaultBoundAllowsTheFeedToWaitAsLongAgain) {
   EXPECT_DOUBLE_EQ(NormalizeScene(scene).numerics().end().max_time(), 2.0 * 0.10 / 0.5 + 10.0);
 }
 
+// The same heap at rest against the outlet keeps it blocked for good: the
+// run ends at rest with the rest of the column in the chute, long before the
+// default bound, and says so.
+TEST(Runner, AHeapAtRestAgainstTheOutletEndsTheRunWithTheRestInTheChute) {
+  v1::Scene scene = TinyFilling();
+  scene.mutable_container()->set_width(0.05);
+  scene.mutable_chute()->set_exit_height(0.03);
+  scene.mutable_numerics()->mutable_end()->clear_max_time();
+  const RunOutcome out = RunScene(scene, testing::OneThread());
+  ASSERT_EQ(out.status, RunStatus::kCompleted) << out.error.message();
+  EXPECT_EQ(out.summary.end_reason(), "at_rest");
+  EXPECT_LT(out.summary.simulated_time(), 2.0 * 0.10 / 0.5 + 10.0);
+  const int64_t left = out.summary.particles_unreleased();
+  ASSERT_GT(left, 0);
+  ASSERT_EQ(out.summary.warnings_size(), 1);
+  EXPECT_EQ(out.summary.warnings(0),
+            "the heap came to rest against the chute's outlet: " + std::to_string(left) + " of " +
+                std::to_string(left + out.summary.particles()) +
+                " particles stay in the chute (the container is full below the outlet)");
+}
+
 TEST(Runner, CancelStopsTheRun) {
   std::atomic<bool> cancel{true};
   RunControl control;
