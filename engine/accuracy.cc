@@ -111,15 +111,15 @@ std::string PaperScaleNote(int64_t particles, double stiffness_scale) {
   if (particles < kPaperScaleParticles) return {};
   if (stiffness_scale == 1e-3) {
     return "at paper scale (28,600 particles) this stiffness gave a largest overlap of 19-25 % "
-           "of the smaller diameter for glass beads and 26-28 % for Ise sand, past the Hertz "
-           "range's 25 %; I_seg and a_ij stayed within the seeds' spread of stiffness 1/100's "
-           "but for a2(3,4), 0.03 below it (docs/accuracy-cost.md): good enough for the "
-           "indices, not where overlaps matter";
+           "of the smaller diameter for glass beads and 23-29 % for Ise sand and alumina, past "
+           "the Hertz range's 25 %; over three seeds its I_seg and a_ij stayed within the "
+           "seeds' spread of stiffness 1/100's (a2(3,4) 0.02 lower, a1(1,5) 0.03 lower; "
+           "docs/accuracy-cost.md): good enough for the indices, not where overlaps matter";
   }
   if (stiffness_scale == 1e-2) {
-    return "at paper scale (28,600 glass beads, two seeds) this stiffness gave a largest "
-           "overlap of 9.4-11.6 % of the smaller diameter, and I_seg and a_ij within the seeds' "
-           "spread of stiffness 1/1000's but a2(3,4), 0.03 above it (docs/accuracy-cost.md)";
+    return "at paper scale (28,600 glass beads, three seeds) this stiffness gave a largest "
+           "overlap of 8.5-11.6 % of the smaller diameter, and I_seg and a_ij within the seeds' "
+           "spread of stiffness 1/1000's (a2(3,4) 0.02 higher; docs/accuracy-cost.md)";
   }
   return {};
 }
