@@ -91,6 +91,14 @@ bool LoadResultDir(const fs::path& dir, Material* m, std::string* error) {
   if (m->label.empty()) m->label = fs::absolute(dir).lexically_normal().filename().string();
   if (m->label.empty()) m->label = dir.string();
   m->source = dir.string();
+  if (const auto run = summary.fields().find("summary");
+      run != summary.fields().end() && run->second.has_struct_value()) {
+    const auto& fields = run->second.struct_value().fields();
+    if (const auto w = fields.find("warnings"); w != fields.end() && w->second.has_list_value()) {
+      for (const auto& v : w->second.list_value().values())
+        m->warnings.push_back(m->source + ": " + v.string_value());
+    }
+  }
   return true;
 }
 
@@ -203,6 +211,9 @@ int RunReport(std::span<const std::string> args, std::ostream& out, std::ostream
     return kExitRuntime;
   }
   out << "wrote " << figures.size() << " figures and " << (dir / "index.html").string() << "\n";
+  for (const Material& m : materials) {
+    for (const std::string& w : m.warnings) err << "warning: " << m.label << ": " << w << "\n";
+  }
   return kExitOk;
 }
 

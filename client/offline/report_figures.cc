@@ -621,6 +621,14 @@ std::string ReportHtml(std::span<const Material> ms, std::span<const Figure> fig
          Td(m.seg.normalization() == "NORMALIZATION_TOTAL" ? "total" : "row") + "</tr>";
   }
   h += "</table>\n";
+  // what the runs themselves warned of: a bed short of the feed, one not at rest
+  std::string warnings;
+  for (const Material& m : ms) {
+    for (const std::string& w : m.warnings)
+      warnings += "<li>" + svg::Escape(m.label) + " — " + svg::Escape(w) + "</li>";
+  }
+  if (!warnings.empty())
+    h += "<h2>Warnings of the runs</h2>\n<ul id=\"warnings\">" + warnings + "</ul>\n";
   for (const Figure& f : figures) {
     h += "<h2>" + svg::Escape(f.title) + "</h2>\n<figure>" + f.svg + "<figcaption><a href=\"" +
          svg::Escape(f.file) + "\">" + svg::Escape(f.file) + "</a></figcaption></figure>\n" +

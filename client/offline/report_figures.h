@@ -22,6 +22,9 @@ struct Material {
   // them as ± whiskers.
   std::map<std::string, double> sd;
   int runs = 1;  // the analyses behind it (run_statistics.h merges repeated runs)
+  // the runs' own warnings (RunSummary.warnings: e.g. particles left in the
+  // chute), each "SOURCE: warning"; index.html lists them
+  std::vector<std::string> warnings;
 };
 
 // Fig. 3: n_i(x,z) of every class of one bed, a heat map per class over the

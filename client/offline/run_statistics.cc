@@ -107,9 +107,11 @@ bool MergeRuns(std::span<const Material> runs, Material* merged, std::string* er
   merged->runs = 0;
   merged->sd.clear();
   merged->source.clear();
+  merged->warnings.clear();
   for (const Material& m : runs) {
     merged->runs += m.runs;
     merged->source += (merged->source.empty() ? "" : ", ") + m.source;
+    merged->warnings.insert(merged->warnings.end(), m.warnings.begin(), m.warnings.end());
   }
   v1::Segregation& seg = merged->seg;
   double z_top = 0.0;

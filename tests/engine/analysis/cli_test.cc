@@ -166,7 +166,21 @@ TEST_F(SegfillCli, ReportFromResultDirAndCsv) {
   EXPECT_NE(merged.find("±"), std::string::npos);
   EXPECT_NE(ReadWholeFile(merged_out / "fig5_segregation_index.svg").find("glass (2 runs)"),
             std::string::npos);
-  EXPECT_FALSE(fs::exists(merged_out / "fig3_counts_2.svg"));  // one material, one count map
+  EXPECT_FALSE(fs::exists(merged_out / "fig3_counts_2.svg"));         // one material, one count map
+  EXPECT_EQ(merged.find("Warnings of the runs"), std::string::npos);  // the runs warned of nothing
+  // a run's own warnings reach the page and stderr, under its material and source
+  std::ofstream(run2 / "summary.json")
+      << "{\"summary\": {\"particles\": \"90\", \"warnings\": [\"398 particles in the chute\"]},"
+      << " \"segregation\": " << seg_json << "}";
+  const Result warned = Run("report " + run.string() + " " + run2.string() +
+                            " --label glass --label glass --out " + merged_out.string());
+  ASSERT_EQ(warned.code, 0) << warned.err;
+  const std::string line = "glass — " + run2.string() + ": 398 particles in the chute";
+  EXPECT_NE(ReadWholeFile(merged_out / "index.html").find("<li>" + line + "</li>"),
+            std::string::npos);
+  EXPECT_NE(warned.err.find("warning: glass: " + run2.string() + ": 398 particles in the chute"),
+            std::string::npos)
+      << warned.err;
   // --group-by groups a daemon's jobs, not files
   EXPECT_EQ(Run("report " + run.string() + " --group-by numerics.seed").code, 2);
   // too many labels, and a CSV without --x-range, are usage errors
