@@ -7,7 +7,11 @@ set(SEGFILL_ENGINE_TESTS
     contact_batch_test.cc
     checkpoint_test.cc
     contact_laws_test.cc
+    contact_rebuild_test.cc
     estimate_test.cc
+    feed_test.cc
+    force_stage_test.cc
+    health_test.cc
     impact_cycle_test.cc
     impact_test.cc
     neighbor_search_test.cc
@@ -24,7 +28,7 @@ set(SEGFILL_ENGINE_TESTS
     validate_test.cc)
 # output and runner tests read the VTK files with a real XML parser (expat)
 find_package(EXPAT REQUIRED)
-add_executable(engine_tests ${SEGFILL_ENGINE_TESTS} test_scenes.cc vtk_xml.cc)
+add_executable(engine_tests ${SEGFILL_ENGINE_TESTS} pile.cc test_scenes.cc vtk_xml.cc)
 target_link_libraries(engine_tests PRIVATE segfill_engine segfill_warnings GTest::gtest_main
                                            EXPAT::EXPAT)
 target_compile_definitions(engine_tests PRIVATE SEGFILL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
