@@ -15,6 +15,7 @@ add_library(segfill_engine STATIC
     feed.cc
     force_stage.cc
     health.cc
+    heap_reach.cc
     kick_drift.cc
     model.cc
     model_feed.cc

@@ -8,6 +8,7 @@
 
 #include "accuracy.h"
 #include "contact_laws.h"
+#include "heap_reach.h"
 #include "model_feed.h"
 #include "neighbor_search.h"
 #include "restitution.h"
@@ -546,6 +547,7 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
     if (!issues->empty()) return false;
   }
   SetDiameterRange(model);
+  model->feeder.outlet_warning = OutletReachWarning(*model);
   const std::vector<int> particle_materials = ParticleMaterials(scene, index, *model);
   model->effects = CompileEffects(*model, particle_materials, wall_materials);
   const std::vector<InitialOverlap> overlaps = FindInitialOverlaps(*model);

@@ -77,6 +77,8 @@ struct Feeder {
   double feed_velocity = 0.0;              // m/s, downward
   double packing_fraction = 0.0;           // as achieved
   double x_min = 0, x_max = 0, y_max = 0;  // chute cross-section, m
+  // a heap of a common angle of repose reaches the outlet (engine/heap_reach.h)
+  std::string outlet_warning;
 };
 
 struct Numerics {

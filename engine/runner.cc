@@ -193,6 +193,14 @@ std::string Rounded(double v) {
   return out.str();
 }
 
+// What the compiled scene warns of before it runs: a coarse explicit time
+// step, a container whose heap reaches the chute's outlet.
+std::vector<std::string> SceneWarnings(const Model& model) {
+  std::vector<std::string> warnings = model.numerics.time_step_warnings;
+  if (!model.feeder.outlet_warning.empty()) warnings.push_back(model.feeder.outlet_warning);
+  return warnings;
+}
+
 // What a run did not do: empty the chute (a heap at rest against the outlet,
 // or max_time first), or come to rest. Its bed is then not the settled
 // filling of the whole feed that the scene describes.
@@ -278,7 +286,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
     record_traces();
   }
   if (control.on_time_step)
-    control.on_time_step(model.numerics.time_step_report, model.numerics.time_step_warnings);
+    control.on_time_step(model.numerics.time_step_report, SceneWarnings(model));
 
   const auto start = Clock::now();
   auto last_poll = start, last_progress = start, last_checkpoint = start;
@@ -418,7 +426,7 @@ RunOutcome RunScene(const v1::Scene& scene, const RunControl& control) {
   sum.set_neighbor_rebuilds(state.neighbor_rebuilds);
   sum.set_rayleigh_time(model.numerics.rayleigh_time);
   *sum.mutable_time_step_report() = model.numerics.time_step_report;
-  for (const std::string& warning : model.numerics.time_step_warnings) sum.add_warnings(warning);
+  for (const std::string& warning : SceneWarnings(model)) sum.add_warnings(warning);
   for (const std::string& warning : EndWarnings(model, state, end_reason))
     sum.add_warnings(warning);
   sum.set_feed_blocked_time(state.feed_blocked_time);

@@ -12,6 +12,7 @@ set(SEGFILL_ENGINE_TESTS
     feed_test.cc
     force_stage_test.cc
     health_test.cc
+    heap_reach_test.cc
     impact_cycle_test.cc
     impact_test.cc
     neighbor_search_test.cc

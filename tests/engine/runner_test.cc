@@ -295,8 +295,11 @@ TEST(Runner, AHeapAtRestAgainstTheOutletEndsTheRunWithTheRestInTheChute) {
   EXPECT_LT(out.summary.simulated_time(), 2.0 * 0.10 / 0.5 + 10.0);
   const int64_t left = out.summary.particles_unreleased();
   ASSERT_GT(left, 0);
-  ASSERT_EQ(out.summary.warnings_size(), 1);
-  EXPECT_EQ(out.summary.warnings(0),
+  // the compiled scene's warning that its heap reaches the outlet, then the run's
+  ASSERT_EQ(out.summary.warnings_size(), 2);
+  EXPECT_EQ(out.summary.warnings(0), CompileOrDie(scene).feeder.outlet_warning);
+  EXPECT_NE(out.summary.warnings(0).find("chute's outlet"), std::string::npos);
+  EXPECT_EQ(out.summary.warnings(1),
             "the heap came to rest against the chute's outlet: " + std::to_string(left) + " of " +
                 std::to_string(left + out.summary.particles()) +
                 " particles stay in the chute (the container is full below the outlet)");
