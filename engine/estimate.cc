@@ -37,6 +37,7 @@ RunEstimate EstimateModelRun(const v1::Scene& scene, const Model& model) {
   e.impact_overlap_ratio = model.numerics.impact_overlap_ratio;
   e.max_impact_speed = model.numerics.max_impact_speed;
   e.energy_ledger = model.effects.energy_ledger;
+  e.warnings = SceneWarnings(model);
   e.accuracy = num.accuracy();
   e.resolved.rayleigh_fraction = num.rayleigh_fraction();
   e.resolved.stiffness_scale = num.stiffness_scale();

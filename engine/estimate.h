@@ -36,6 +36,7 @@ struct RunEstimate {
   double impact_overlap_ratio = 0.0;
   double max_impact_speed = 0.0;  // m/s, as resolved
   bool energy_ledger = true;      // output.energy_balance, as resolved (a run without is faster)
+  std::vector<std::string> warnings;  // what the scene warns of before it runs (SceneWarnings)
 };
 
 // Settling after the last release, s of simulated time: the fall from the

@@ -561,4 +561,10 @@ bool CompileModel(const v1::Scene& input, const std::filesystem::path& scene_dir
   return true;
 }
 
+std::vector<std::string> SceneWarnings(const Model& model) {
+  std::vector<std::string> warnings = model.numerics.time_step_warnings;
+  if (!model.feeder.outlet_warning.empty()) warnings.push_back(model.feeder.outlet_warning);
+  return warnings;
+}
+
 }  // namespace segfill

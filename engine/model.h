@@ -142,4 +142,9 @@ bool CompileModel(const v1::Scene& scene, const std::filesystem::path& scene_dir
 // The scene with every default written out (what scene.json holds).
 v1::Scene NormalizeScene(const v1::Scene& scene);
 
+// What the compiled scene warns of before it runs, one sentence each: a
+// coarse explicit time step, a container whose heap reaches the chute's
+// outlet (the run's summary repeats them).
+std::vector<std::string> SceneWarnings(const Model& model);
+
 }  // namespace segfill

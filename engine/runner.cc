@@ -193,14 +193,6 @@ std::string Rounded(double v) {
   return out.str();
 }
 
-// What the compiled scene warns of before it runs: a coarse explicit time
-// step, a container whose heap reaches the chute's outlet.
-std::vector<std::string> SceneWarnings(const Model& model) {
-  std::vector<std::string> warnings = model.numerics.time_step_warnings;
-  if (!model.feeder.outlet_warning.empty()) warnings.push_back(model.feeder.outlet_warning);
-  return warnings;
-}
-
 // What a run did not do: empty the chute (a heap at rest against the outlet,
 // or max_time first), or come to rest. Its bed is then not the settled
 // filling of the whole feed that the scene describes.

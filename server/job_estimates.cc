@@ -59,6 +59,7 @@ void JobManager::EstimateFrom(const RunEstimate& e, const v1::Scene& scene, v1::
   out->set_ends_at_max_time(e.ends_at_max_time);
   out->set_steps(e.steps);
   out->set_particle_steps(e.particle_steps);
+  for (const std::string& warning : e.warnings) out->add_warnings(warning);
   const int threads = options_.threads_per_job > 0 || scene.numerics().threads() <= 0
                           ? JobThreads()
                           : scene.numerics().threads();

@@ -80,6 +80,7 @@ void PrintEstimate(const v1::JobEstimate& e, std::ostream& out) {
                   100 * kOverlapAbortRatio);
     out << line;
   }
+  for (const std::string& warning : e.warnings()) out << "  warning: " << warning << "\n";
 }
 
 int RunEstimate(std::span<const std::string> args, std::ostream& out, std::ostream& err) {

@@ -163,5 +163,36 @@ TEST(DaemonEstimate, CalibrationThenPastJobsAndTheActualCostIsKept) {
   EXPECT_EQ(d.Wait(), 0) << d.log();
 }
 
+// A scene whose container holds the feed below the chute's outlet only as a
+// shallow heap (the paper's, engine/heap_reach.h) is warned of in the
+// estimate, before it runs, and `segfill estimate` prints the warning; the
+// demo's container holds its heap, and its estimate warns of nothing.
+TEST(DaemonEstimate, AContainerWhoseHeapReachesTheOutletIsWarnedOfBeforeTheRun) {
+  Daemon d(FreshDir("estimate-outlet"));
+  ASSERT_TRUE(d.Start({})) << d.log();
+  auto stub = d.Stub();
+  const auto shipped = [](const std::string& name) {
+    v1::Scene scene;
+    std::string error;
+    EXPECT_TRUE(LoadSceneFile(fs::path(SEGFILL_SOURCE_DIR) / "scenes" / name, &scene, &error))
+        << error;
+    return scene;
+  };
+  v1::JobEstimate e;
+  ASSERT_TRUE(Estimate(stub.get(), shipped("paper-alumina.json"), &e).ok());
+  ASSERT_EQ(e.warnings_size(), 1);
+  EXPECT_NE(e.warnings(0).find("flatter than about 28.5 degrees"), std::string::npos)
+      << e.warnings(0);
+  ASSERT_TRUE(Estimate(stub.get(), shipped("demo-alumina.json"), &e).ok());
+  EXPECT_EQ(e.warnings_size(), 0);
+  const CommandResult cli = Segfill(
+      d, {"estimate", (fs::path(SEGFILL_SOURCE_DIR) / "scenes" / "paper-alumina.json").string()});
+  EXPECT_EQ(cli.exit_code, 0) << cli.err;
+  EXPECT_NE(cli.out.find("warning: the container holds the feed's bed"), std::string::npos)
+      << cli.out;
+  d.Signal(SIGTERM);
+  EXPECT_EQ(d.Wait(), 0) << d.log();
+}
+
 }  // namespace
 }  // namespace segfill::testing
