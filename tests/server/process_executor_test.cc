@@ -134,7 +134,9 @@ TEST(ProcessExecutor, AKilledDaemonsChildStopsAndTheNextDaemonResumesItsJob) {
   const std::vector<std::string> args = {"--checkpoint-interval", "0.2", "--calibrate", "0"};
   ASSERT_TRUE(d.Start(args)) << d.log();
   auto stub = d.Stub();
-  const int64_t id = SubmitSmall(stub.get(), 6, 4.0, true);
+  // 40 s of a bed that never comes to rest: seconds of wall time on any
+  // machine, so that the daemon is killed while its child runs
+  const int64_t id = SubmitSmall(stub.get(), 6, 40.0, true);
   const fs::path pid_file = d.data_dir() / "jobs" / ("job-" + std::to_string(id)) / "pid";
   const fs::path ckpt = d.data_dir() / "checkpoints" / ("job-" + std::to_string(id) + ".ckpt");
   WaitForJob(stub.get(), id, [&](const v1::Job& j) {
