@@ -30,21 +30,55 @@ inline constexpr size_t kPrefetchAhead = 8;
 // 16 (bench/RESULTS.md, "Engine yardstick: settled bed").
 inline constexpr size_t kRecordPrefetchAhead = 16;
 
-// What the contact stage asks for of a particle ahead: its position,
-// velocity, spin and radius (the arrays' addresses, taken once).
-struct PrefetchedArrays {
+// The arrays the contact stage reads of the particles and the pair
+// candidates, their addresses taken once: the lanes' pointer stores may
+// alias a vector's own, and GCC reads every address again after each.
+struct ContactArrays {
   const Vec3* x;
   const Vec3* v;
   const Vec3* w;
   const double* radius;
-  explicit PrefetchedArrays(const State& s)
-      : x(s.x.data()), v(s.v.data()), w(s.w.data()), radius(s.radius.data()) {}
+  const double* inv_mass;
+  const double* inv_inertia;
+  const double* mass;
+  const int32_t* material;
+  const int32_t* degree;  // candidates per particle
+  const int32_t* owner;
+  const int32_t* partner;
+  Vec3* tangential;     // per pair candidate (friction)
+  Vec3* rolling;        // per pair candidate (EPSD)
+  ImpactCycle* impact;  // per pair candidate (impacts sub-cycled)
+  const PairCoefficients* pair_table;
+  size_t materials;
+  ContactArrays(const Model& model, State& s)
+      : x(s.x.data()),
+        v(s.v.data()),
+        w(s.w.data()),
+        radius(s.radius.data()),
+        inv_mass(s.inv_mass.data()),
+        inv_inertia(s.inv_inertia.data()),
+        mass(s.mass.data()),
+        material(s.material.data()),
+        degree(s.contacts.degree.data()),
+        owner(s.contacts.owner.data()),
+        partner(s.contacts.partner.data()),
+        tangential(s.contacts.tangential.data()),
+        rolling(s.contacts.rolling.data()),
+        impact(s.contacts.impact.data()),
+        pair_table(model.pair_table.data()),
+        materials(model.materials.size()) {}
+  // What the contact stage asks for of a particle ahead: its position,
+  // velocity, spin and radius.
   void Prefetch(int32_t j) const {
     const auto p = static_cast<size_t>(j);
     __builtin_prefetch(&x[p]);
     __builtin_prefetch(&v[p]);
     __builtin_prefetch(&w[p]);
     __builtin_prefetch(&radius[p]);
+  }
+  const PairCoefficients& Pair(size_t i, size_t j) const {
+    return pair_table[static_cast<size_t>(material[i]) * materials +
+                      static_cast<size_t>(material[j])];
   }
 };
 
@@ -98,17 +132,17 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
   size_t touching_count = 0, apart_count = 0, parted_count = 0;
   // the arrays in locals: the byte stores to touched may alias anything, and
   // GCC reads every array's address again after each
-  const int32_t* const owner = cl.owner.data();
-  const int32_t* const partner = cl.partner.data();
-  const PrefetchedArrays ahead(s);
-  const Vec3* const x = ahead.x;
-  const double* const radius = ahead.radius;
+  const ContactArrays a(stage.model, s);
+  const int32_t* const owner = a.owner;
+  const int32_t* const partner = a.partner;
+  const Vec3* const x = a.x;
+  const double* const radius = a.radius;
   uint8_t* const touched = stage.touched;
   const bool prefetch = stage.prefetch;
   for (size_t k = first_pair; k < last_pair; ++k) {
     const auto i = static_cast<size_t>(owner[k]);
     const auto j = static_cast<size_t>(partner[k]);
-    if (prefetch && k + kPrefetchAhead < partners) ahead.Prefetch(partner[k + kPrefetchAhead]);
+    if (prefetch && k + kPrefetchAhead < partners) a.Prefetch(partner[k + kPrefetchAhead]);
     // the ledger reads the touching pairs' records after the sort (the
     // pending half): ask for them while the sort runs
     if (kLedger && prefetch && k + kRecordPrefetchAhead < last_pair)
@@ -156,31 +190,30 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
   }
   for (size_t q = 0; q < touching_count; ++q) {
     const auto k = static_cast<size_t>(touching_k[q]);
-    const auto i = static_cast<size_t>(cl.owner[k]);
-    const auto j = static_cast<size_t>(cl.partner[k]);
-    const RelativeMotion motion = PairMotion<kFriction, kRolling>(s, i, j);
+    const auto i = static_cast<size_t>(owner[k]);
+    const auto j = static_cast<size_t>(partner[k]);
+    const RelativeMotion motion = PairMotion<kFriction, kRolling>(a, i, j);
     PairInput in;
-    in.separation = s.x[j] - s.x[i];
+    in.separation = x[j] - x[i];
     in.distance2 = in.separation.squaredNorm();
-    in.radius_i = s.radius[i], in.radius_j = s.radius[j];
-    in.inv_mass_sum = s.inv_mass[i] + s.inv_mass[j];
+    in.radius_i = radius[i], in.radius_j = radius[j];
+    in.inv_mass_sum = a.inv_mass[i] + a.inv_mass[j];
     in.v_rel = motion.v_rel;
     in.spin_arms = motion.spin_arms;
     if constexpr (kRollingOn) {
       in.w_rel = motion.w_rel;
-      in.inv_inertia_sum = s.inv_inertia[i] + s.inv_inertia[j];
-      in.busiest = std::max({cl.degree[i], cl.degree[j], 1});
-      in.arm_inertia = s.radius[i] * s.inv_inertia[i] - s.radius[j] * s.inv_inertia[j];
+      in.inv_inertia_sum = a.inv_inertia[i] + a.inv_inertia[j];
+      in.busiest = std::max({a.degree[i], a.degree[j], 1});
+      in.arm_inertia = radius[i] * a.inv_inertia[i] - radius[j] * a.inv_inertia[j];
     }
     if constexpr (kEpsd) {
-      const double ri = 1.0 / s.inv_inertia[i] + s.mass[i] * s.radius[i] * s.radius[i];
-      const double rj = 1.0 / s.inv_inertia[j] + s.mass[j] * s.radius[j] * s.radius[j];
-      in.rolling_inertia = ri * rj / (ri + rj);
+      in.inv_inertia_i = a.inv_inertia[i], in.inv_inertia_j = a.inv_inertia[j];
+      in.mass_i = a.mass[i], in.mass_j = a.mass[j];
     }
     const int64_t second = j < stage.end ? static_cast<int64_t>(j) : -2 - static_cast<int64_t>(k);
-    stage.batcher.Add(in, stage.model.Pair(s.material[i], s.material[j]), i, second,
-                      kLedger ? &stage.ledger[k] : nullptr, kFriction ? &cl.tangential[k] : nullptr,
-                      kEpsd ? &cl.rolling[k] : nullptr, stage.impacts ? &cl.impact[k] : nullptr);
+    stage.batcher.Add(in, a.Pair(i, j), i, second, kLedger ? &stage.ledger[k] : nullptr,
+                      kFriction ? &a.tangential[k] : nullptr, kEpsd ? &a.rolling[k] : nullptr,
+                      stage.impacts ? &a.impact[k] : nullptr);
   }
 }
 

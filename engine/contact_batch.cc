@@ -118,6 +118,13 @@ template <bool kFriction, RollingKind kRolling, bool kLedger, bool kSpinFloor>
       b.r_roll[l] = pair ? 2.0 * r_star : b.r_roll[l];
       b.limit_share[l] = pair ? 1.0 / b.busiest[l] : b.limit_share[l];
     }
+    if constexpr (kRolling == RollingKind::kEpsd) {
+      // each body's inertia about the contact point, I + m r^2, in series
+      const double about_i = 1.0 / b.inv_inertia_i[l] + b.mass_i[l] * b.radius_i[l] * b.radius_i[l];
+      const double about_j = 1.0 / b.inv_inertia_j[l] + b.mass_j[l] * b.radius_j[l] * b.radius_j[l];
+      const double in_series = about_i * about_j / (about_i + about_j);
+      b.rolling_inertia[l] = pair ? in_series : b.rolling_inertia[l];
+    }
   }
   if (k.sub_cycle_impacts) SubCycleImpacts(k, b);
   for (int l = 0; l < count; ++l) {

@@ -74,8 +74,9 @@ struct ContactInput {
 };
 
 // A pair contact as the contact stage finds it: the kernel derives the
-// normal, overlap, R*, m*, the spin's contact-point velocity, the rolling arm
-// and the limiter's share from these (vectorised, as the law itself).
+// normal, overlap, R*, m*, the spin's contact-point velocity, the rolling arm,
+// the limiter's share and EPSD's rolling inertia from these (vectorised, as
+// the law itself).
 struct PairInput {
   Vec3 separation = Vec3::Zero();         // x_j - x_i, m
   double distance2 = 0.0;                 // |x_j - x_i|^2 < (r_i + r_j)^2, m^2
@@ -87,7 +88,9 @@ struct PairInput {
   Vec3 w_rel = Vec3::Zero();              // w_i - w_j, rad/s (rolling)
   double inv_inertia_sum = 0.0;           // 1/I_i + 1/I_j, 1/(kg m^2) (rolling)
   double arm_inertia = 0.0;               // r_i / I_i - r_j / I_j, 1/(kg m) (rolling)
-  double rolling_inertia = 0.0;           // EPSD, as ContactInput's
+  double inv_inertia_i = 1.0;             // 1/I_i, 1/(kg m^2) (EPSD)
+  double inv_inertia_j = 1.0;             // 1/I_j, 1/(kg m^2) (EPSD)
+  double mass_i = 1.0, mass_j = 1.0;      // kg (EPSD)
 };
 
 // What one contact exerts on body i (body j gets the opposite force and
@@ -151,7 +154,8 @@ struct ContactBatch {
   // a pair lane's raw geometry (PairInput; is_pair 1), from which the kernel
   // sets its inputs above; a lane put in with its inputs has is_pair 0
   LaneVectors separation, spin_arms;
-  alignas(64) LaneScalars is_pair, distance2, radius_i, radius_j, inv_mass_sum, busiest;
+  alignas(64) LaneScalars is_pair, distance2, radius_i, radius_j, inv_mass_sum, busiest,
+      inv_inertia_i, inv_inertia_j, mass_i, mass_j;
   // results (ContactOutput, lane by lane; sliding 1 or 0)
   LaneVectors tangential, rolling, force, arm;
   alignas(64) LaneScalars normal_force, damping, tangential_stored, rolling_stored, sliding,
@@ -181,6 +185,8 @@ struct ContactBatch {
     distance2[l] = radius_i[l] = radius_j[l] = inv_mass_sum[l] = 1.0;
     if constexpr (kFriction) spin_arms.Set(l, Vec3::Zero());
     if constexpr (kRolling != RollingKind::kNone) busiest[l] = 1.0;
+    if constexpr (kRolling == RollingKind::kEpsd)
+      inv_inertia_i[l] = inv_inertia_j[l] = mass_i[l] = mass_j[l] = 1.0;
     return l;
   }
 
@@ -192,7 +198,6 @@ struct ContactBatch {
     ContactInput given;
     given.v_rel = in.v_rel, given.w_rel = in.w_rel;
     given.inv_inertia_sum = in.inv_inertia_sum, given.arm_inertia = in.arm_inertia;
-    given.rolling_inertia = in.rolling_inertia;
     const int l = AddInputs<kFriction, kRolling, false>(given, c, spring_in, rolling_spring_in);
     is_pair[l] = 1.0;
     separation.Set(l, in.separation);
@@ -200,12 +205,16 @@ struct ContactBatch {
     inv_mass_sum[l] = in.inv_mass_sum;
     if constexpr (kFriction) spin_arms.Set(l, in.spin_arms);
     if constexpr (kRolling != RollingKind::kNone) busiest[l] = in.busiest;
+    if constexpr (kRolling == RollingKind::kEpsd) {
+      inv_inertia_i[l] = in.inv_inertia_i, inv_inertia_j[l] = in.inv_inertia_j;
+      mass_i[l] = in.mass_i, mass_j[l] = in.mass_j;
+    }
     return l;
   }
 
  private:
-  // kGeometry: the normal, overlap, R*, m*, spin velocity, rolling arm and
-  // limiter share are given (else the kernel derives them)
+  // kGeometry: the normal, overlap, R*, m*, spin velocity, rolling arm,
+  // limiter share and rolling inertia are given (else the kernel derives them)
   template <bool kFriction, RollingKind kRolling, bool kGeometry>
   int AddInputs(const ContactInput& in, const PairCoefficients& c, const Vec3& spring_in,
                 const Vec3& rolling_spring_in) {
@@ -231,7 +240,8 @@ struct ContactBatch {
       alpha[l] = c.alpha;
     }
     if constexpr (kRolling == RollingKind::kEpsd) {
-      rolling_inertia[l] = in.rolling_inertia, rolling_friction[l] = c.rolling_friction;
+      if constexpr (kGeometry) rolling_inertia[l] = in.rolling_inertia;
+      rolling_friction[l] = c.rolling_friction;
       rolling_spring.Set(l, rolling_spring_in);
     }
     return l;

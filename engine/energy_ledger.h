@@ -115,8 +115,9 @@ struct RelativeMotion {
   Vec3 w_rel = Vec3::Zero();      // rad/s
 };
 
-template <bool kFriction, RollingKind kRolling>
-[[gnu::always_inline]] inline RelativeMotion PairMotion(const State& s, size_t i, size_t j) {
+// Particles: the State, or the arrays' addresses (ContactArrays).
+template <bool kFriction, RollingKind kRolling, typename Particles>
+[[gnu::always_inline]] inline RelativeMotion PairMotion(const Particles& s, size_t i, size_t j) {
   RelativeMotion m;
   m.v_rel = s.v[i] - s.v[j];
   if constexpr (kFriction) m.spin_arms = s.radius[i] * s.w[i] + s.radius[j] * s.w[j];

@@ -270,6 +270,34 @@ TEST(ContactBatch, APairLaneDerivesTheInputsOfItsGeometry) {
   EXPECT_NEAR((p.rolling - a.rolling).norm(), 0.0, 1e-9 * a.rolling.norm());
 }
 
+// EPSD's dashpot acts on the bodies' inertias about the contact point in
+// series, [1/(I_i + m_i r_i^2) + 1/(I_j + m_j r_j^2)]^-1, which the kernel
+// derives for a pair lane; a wall lane keeps the one it was handed.
+TEST(ContactBatch, APairLaneDerivesItsRollingInertia) {
+  const double r_i = 0.003, r_j = 0.005, m_i = 3e-4, m_j = 1.4e-3;
+  const double inertia_i = 0.4 * m_i * r_i * r_i, inertia_j = 0.4 * m_j * r_j * r_j;  // kg m^2
+  const Vec3 d = (r_i + r_j - 1e-5) * Vec3(1.0, 2.0, -2.0).normalized();
+  PairInput raw;
+  raw.separation = d;
+  raw.distance2 = d.squaredNorm();
+  raw.radius_i = r_i, raw.radius_j = r_j;
+  raw.inv_mass_sum = 1.0 / m_i + 1.0 / m_j;
+  raw.v_rel = Vec3(0.02, 0.01, -0.03);
+  raw.w_rel = Vec3(3.0, -1.0, 0.5);
+  raw.inv_inertia_i = 1.0 / inertia_i, raw.inv_inertia_j = 1.0 / inertia_j;
+  raw.mass_i = m_i, raw.mass_j = m_j;
+  ContactInput wall = Touching(1e-6);
+  wall.rolling_inertia = 2.5e-9;
+  ContactBatch b{};
+  b.AddPair<true, RollingKind::kEpsd>(raw, Glass(), Vec3::Zero(), Vec3::Zero());
+  b.Add<true, RollingKind::kEpsd>(wall, Glass(), Vec3::Zero(), Vec3::Zero());
+  EvaluateContacts<true, RollingKind::kEpsd>(kStep, b);
+  // a solid sphere's inertia about a point of its surface, 1.4 m r^2
+  const double about_i = 1.4 * m_i * r_i * r_i, about_j = 1.4 * m_j * r_j * r_j;
+  EXPECT_NEAR(b.rolling_inertia[0], about_i * about_j / (about_i + about_j), 1e-14 * about_i);
+  EXPECT_EQ(b.rolling_inertia[1], 2.5e-9);
+}
+
 // The impact cycles' states of a batch's contacts, as a contact list keeps
 // them: zeros, each a fresh contact.
 using ImpactStates = std::array<ImpactCycle, kContactLanes>;
@@ -306,7 +334,8 @@ ContactBatch VariedBatch(ImpactStates* impacts = nullptr) {
     raw.busiest = l;
     raw.v_rel = in.v_rel, raw.w_rel = in.w_rel;
     raw.inv_inertia_sum = in.inv_inertia_sum, raw.arm_inertia = in.arm_inertia;
-    raw.rolling_inertia = in.rolling_inertia;
+    raw.inv_inertia_i = 1.0 / (1.4e-10 * (1 + l)), raw.inv_inertia_j = 1.0 / 1.1e-9;
+    raw.mass_i = 9e-5, raw.mass_j = 3e-4;
     b.AddPair<kFriction, kRolling>(raw, Glass(), spring, rolling_spring);
   }
   // the ledger's records of the last step, some slid
