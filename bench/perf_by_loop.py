@@ -31,34 +31,40 @@ def line_of(path, marker):
     sys.exit(f"{path}: no line with {marker!r}")
 
 
+# the lines that open the loops, found in the sources
+OPENERS = {
+    "sort": ("block_contacts.h", "for (size_t k = first_pair; k < last_pair; ++k)"),
+    "parted": ("block_contacts.h", "for (size_t q = 0; q < parted_count; ++q)"),
+    "queue": ("block_contacts.h", "for (size_t q = 0; q < touching_count; ++q)"),
+    "walls": ("block_contacts.h", "inline void QueueWallContacts("),
+    "prefetch": ("block_contacts.h", "void Prefetch(int32_t j) const"),
+    "pair": ("block_contacts.h", "const PairCoefficients& Pair(size_t i, size_t j) const"),
+    "add": ("contact_batcher.h", "void Add(const Input& in"),
+    "share": ("contact_batcher.h", "Share* ShareOf(size_t k) const"),
+    "records": ("contact_batcher.h", "void RecordFields("),
+    "members": ("contact_batcher.h", "const StepConstants constants_;"),
+    "drift": ("force_stage.cc", "const auto drift_chunk = "),
+    "gather": ("force_stage.cc", "const auto gather_chunk = "),
+    "gathered": ("force_stage.cc", "const auto gather_ready = "),
+}
+
+
 def loop_ranges():
     """(file, first line, last line, loop) for the stage files' loops, first match wins."""
-    sort = line_of("block_contacts.h", "for (size_t k = first_pair; k < last_pair; ++k)")
-    parted = line_of("block_contacts.h", "for (size_t q = 0; q < parted_count; ++q)")
-    queue = line_of("block_contacts.h", "for (size_t q = 0; q < touching_count; ++q)")
-    walls = line_of("block_contacts.h", "inline void QueueWallContacts(")
-    prefetch = line_of("block_contacts.h", "void Prefetch(int32_t j) const")
-    pair = line_of("block_contacts.h", "const PairCoefficients& Pair(size_t i, size_t j) const")
-    add = line_of("contact_batcher.h", "void Add(const Input& in")
-    share = line_of("contact_batcher.h", "Share* ShareOf(size_t k) const")
-    records = line_of("contact_batcher.h", "void RecordFields(")
-    members = line_of("contact_batcher.h", "const StepConstants constants_;")
-    drift = line_of("force_stage.cc", "const auto drift_chunk = ")
-    gather = line_of("force_stage.cc", "const auto gather_chunk = ")
-    gathered = line_of("force_stage.cc", "const auto gather_ready = ")
+    at = {name: line_of(path, marker) for name, (path, marker) in OPENERS.items()}
     queued = "pairs queued into lanes"
     return [
-        ("force_stage.cc", drift, gather - 1, "kick and drift"),
-        ("force_stage.cc", gather, gathered - 1, "gather and closing kick"),
+        ("force_stage.cc", at["drift"], at["gather"] - 1, "kick and drift"),
+        ("force_stage.cc", at["gather"], at["gathered"] - 1, "gather and closing kick"),
         ("force_stage.cc", 0, 10**9, "force stage, its other lines"),
-        ("block_contacts.h", prefetch, pair - 1, "candidates tested and sorted"),
-        ("block_contacts.h", pair, pair + 3, queued),
-        ("block_contacts.h", sort, parted - 1, "candidates tested and sorted"),
-        ("block_contacts.h", parted, queue - 1, "parted and apart pairs cleared"),
-        ("block_contacts.h", queue, walls - 1, queued),
-        ("block_contacts.h", walls, 10**9, "walls tested and queued"),
-        ("contact_batcher.h", add, share - 1, queued),
-        ("contact_batcher.h", records, members, "ledger records moved"),
+        ("block_contacts.h", at["prefetch"], at["pair"] - 1, "candidates tested and sorted"),
+        ("block_contacts.h", at["pair"], at["pair"] + 3, queued),
+        ("block_contacts.h", at["sort"], at["parted"] - 1, "candidates tested and sorted"),
+        ("block_contacts.h", at["parted"], at["queue"] - 1, "parted and apart pairs cleared"),
+        ("block_contacts.h", at["queue"], at["walls"] - 1, queued),
+        ("block_contacts.h", at["walls"], 10**9, "walls tested and queued"),
+        ("contact_batcher.h", at["add"], at["share"] - 1, queued),
+        ("contact_batcher.h", at["records"], at["members"], "ledger records moved"),
         ("contact_batcher.h", 0, 10**9, "results handed out"),
     ]
 
