@@ -24,10 +24,13 @@ namespace segfill::detail {
 // again (bench/RESULTS.md, "Engine yardstick: settled bed").
 inline constexpr size_t kPrefetchAhead = 8;
 
-// Candidates ahead whose ledger record the sort loop prefetches (every line
-// of them is asked for, some twice): 16 runs the 200k bed 1.03-1.04x faster
-// than none, and 32 (measured with double-precision records) no faster than
-// 16 (bench/RESULTS.md, "Engine yardstick: settled bed").
+// Candidates ahead whose ledger record the sort loop prefetches, on every
+// bed (every line of them is asked for, some twice): the records, 32-48 B
+// per candidate, outgrow the L2 cache from a few thousand particles on, and
+// the 20k yardstick runs 1.11-1.12x faster with them asked for than without;
+// 16 runs the 200k bed 1.03-1.04x faster than none, and 32 (measured with
+// double-precision records) no faster than 16 (bench/RESULTS.md, "Engine
+// yardstick: settled bed").
 inline constexpr size_t kRecordPrefetchAhead = 16;
 
 // The arrays the contact stage reads of the particles and the pair
@@ -143,10 +146,15 @@ template <bool kFriction, RollingKind kRolling, bool kLedger>
     const auto i = static_cast<size_t>(owner[k]);
     const auto j = static_cast<size_t>(partner[k]);
     if (prefetch && k + kPrefetchAhead < partners) a.Prefetch(partner[k + kPrefetchAhead]);
-    // the ledger reads the touching pairs' records after the sort (the
-    // pending half): ask for them while the sort runs
-    if (kLedger && prefetch && k + kRecordPrefetchAhead < last_pair)
-      __builtin_prefetch(&stage.ledger[k + kRecordPrefetchAhead]);
+    // the touching pairs' ledger records, tangential springs and impact
+    // cycles are read after the sort: ask for them while the sort runs (the
+    // springs and cycles gain the rolling models 1.08-1.15x and no rolling
+    // nothing; EPSD's rolling springs asked for as well gain nothing)
+    if (k + kRecordPrefetchAhead < last_pair) {
+      if constexpr (kLedger) __builtin_prefetch(&stage.ledger[k + kRecordPrefetchAhead]);
+      if constexpr (kFriction) __builtin_prefetch(&a.tangential[k + kRecordPrefetchAhead]);
+      if (stage.impacts) __builtin_prefetch(&a.impact[k + kRecordPrefetchAhead]);
+    }
     const double reach = radius[i] + radius[j];
     const bool touching = (x[j] - x[i]).squaredNorm() < reach * reach;
     touching_k[touching_count] = static_cast<int32_t>(k);

@@ -53,7 +53,8 @@ constexpr size_t kSpatialSortMinParticles = 512;
 
 // Bytes of the force stage's arrays (particles, candidates, springs and
 // records) from which its contact stage prefetches the partners of the
-// candidates ahead: there the partners' cache lines mostly come from memory.
+// candidates ahead: there the partners' cache lines mostly come from memory
+// (the ledger's records are prefetched on every bed: block_contacts.h).
 // On the Zen 5 host prefetching moves the 20k yardstick bed with the energy
 // ledger (about 9 MiB) and the 40k bed (19 MiB) by less than 1 % either way,
 // slows the 20k bed without the ledger (about 5 MiB) by 1-12 % and speeds up
